@@ -1,1 +1,30 @@
-"""trmbrl.planning."""
+"""Probabilistic MPC with task-relevant control spaces (thesis §2.2.2, §2.3.2, §3.2, Eq. 4.32).
+
+Public API::
+
+    from trmbrl.planning import PMPC, AheadPMPC, Belief, GradientOptimizer, CEMOptimizer, Budget
+    from trmbrl.planning import Box, UncertaintyAware, LinearChanging, EnergyStateAware
+"""
+
+from trmbrl.planning.ahead import AheadPMPC, AheadState, predict_ahead
+from trmbrl.planning.budget import Budget
+from trmbrl.planning.control_spaces import (
+    Bounds,
+    Box,
+    ControlSpace,
+    EnergyStateAware,
+    Factors,
+    LinearChanging,
+    UncertaintyAware,
+)
+from trmbrl.planning.gradient import GradientOptimizer
+from trmbrl.planning.losses import QuadraticLoss
+from trmbrl.planning.pmpc import PMPC, Belief, PlanInfo, PlannerState, Solution, predict, to_state
+from trmbrl.planning.sampling import CEMOptimizer
+
+__all__ = [
+    "AheadPMPC", "AheadState", "Belief", "Bounds", "Box", "Budget", "CEMOptimizer",
+    "ControlSpace", "EnergyStateAware", "Factors", "GradientOptimizer", "LinearChanging",
+    "PMPC", "PlanInfo", "PlannerState", "QuadraticLoss", "Solution", "UncertaintyAware",
+    "predict", "predict_ahead", "to_state",
+]
