@@ -1,0 +1,219 @@
+"""Where runs execute: in this process, on a local process pool (default), or on Ray.
+
+All executors take the same picklable :class:`~trmbrl.experiments.runner.RunTask` list
+and yield :class:`~trmbrl.experiments.runner.RunResult` objects as runs finish (in
+completion order), forwarding the runs' progress events to ``emit`` meanwhile. Because a
+run is fully determined by its task, the executor never changes a result, only where and
+when it is computed (the Ray test checks this).
+
+- ``inline`` (``workers=1``): runs one after another in this process.
+- ``local``: a ``spawn`` process pool (fork is unsafe once JAX has started threads);
+  workers are started once and reused, so process start is paid once per worker.
+  A worker that dies (segfault, out-of-memory kill) marks its run failed; the other
+  runs are resubmitted to a fresh pool.
+- ``ray``: one Ray task per run (``pip install 'trmbrl[ray]'``); ``address`` connects
+  to a running cluster, whose nodes must see the output directory (a shared filesystem)
+  and have trmbrl installed. At most ``workers`` runs are in flight at once.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import queue as queue_mod
+from collections.abc import Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from pathlib import Path
+from typing import Any, Protocol
+
+from trmbrl.errors import ConfigError, TrmbrlError
+from trmbrl.experiments import results as R
+from trmbrl.experiments.runner import EventSink, RunResult, RunTask, execute
+
+EXECUTORS = ("local", "ray")
+
+
+class Executor(Protocol):
+    """Runs tasks and yields their results as they finish."""
+
+    name: str
+    workers: int
+
+    def run(self, tasks: Sequence[RunTask], emit: EventSink) -> Iterator[RunResult]: ...
+
+    def close(self) -> None: ...
+
+
+def _died(task: RunTask, why: str) -> RunResult:
+    """Record a run whose worker died before it could write its own failure."""
+    meta_path = Path(task.run_dir) / R.META
+    meta = R.read_json(meta_path) if meta_path.exists() else {"start": None}
+    meta.update(status="failed", end=R.now_iso(), error=why, traceback=why)
+    R.atomic_write_json(meta_path, meta)
+    return RunResult(task.run_id, task.setting, task.seed, task.run_dir, "failed", error=why)
+
+
+class InlineExecutor:
+    """Runs every task in this process, one after another."""
+
+    name, workers = "inline", 1
+
+    def run(self, tasks: Sequence[RunTask], emit: EventSink) -> Iterator[RunResult]:
+        """Yield each task's result in order."""
+        for task in tasks:
+            yield execute(task, emit)
+
+    def close(self) -> None:
+        """Nothing to release."""
+
+
+_WORKER_QUEUE: Any = None
+
+
+def _init_worker(events: Any) -> None:
+    global _WORKER_QUEUE
+    _WORKER_QUEUE = events
+
+
+def _pool_execute(task: RunTask) -> RunResult:
+    return execute(task, _WORKER_QUEUE.put)
+
+
+class LocalExecutor:
+    """A pool of ``workers`` spawned processes on this machine."""
+
+    name = "local"
+
+    def __init__(self, workers: int):
+        if workers < 1:
+            raise ConfigError(f"workers must be >= 1, got {workers}")
+        self.workers = workers
+        self._ctx = mp.get_context("spawn")
+        self._events = self._ctx.Queue()
+        self._pool: ProcessPoolExecutor | None = None
+
+    def _fresh_pool(self) -> ProcessPoolExecutor:
+        if self._pool is not None:
+            self._pool.shutdown(wait=False, cancel_futures=True)
+        self._pool = ProcessPoolExecutor(
+            self.workers, mp_context=self._ctx, initializer=_init_worker,
+            initargs=(self._events,),
+        )
+        return self._pool
+
+    def _drain(self, emit: EventSink) -> None:
+        while True:
+            try:
+                emit(self._events.get_nowait())
+            except queue_mod.Empty:
+                return
+
+    def run(self, tasks: Sequence[RunTask], emit: EventSink) -> Iterator[RunResult]:
+        """Yield results in completion order; a dead worker fails only its own run."""
+        pool = self._pool or self._fresh_pool()
+        pending = {pool.submit(_pool_execute, t): t for t in tasks}
+        while pending:
+            done, _ = wait(pending, timeout=0.05, return_when=FIRST_COMPLETED)
+            self._drain(emit)
+            broken: list[RunTask] = []
+            for future in done:
+                task = pending.pop(future)
+                try:
+                    yield future.result()
+                except BrokenProcessPool:
+                    broken.append(task)
+            if broken:
+                broken += list(pending.values())
+                pool = self._fresh_pool()
+                pending = {}
+                for task in broken:
+                    if R.run_status(task.run_dir) == "running":  # it was executing: its worker died
+                        yield _died(task, "worker process died (BrokenProcessPool)")
+                    else:
+                        pending[pool.submit(_pool_execute, task)] = task
+        self._drain(emit)
+
+    def close(self) -> None:
+        """Shut the pool down (cancelling queued runs)."""
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
+
+
+def _ray_execute(task: RunTask, events: Any) -> RunResult:
+    return execute(task, events.put)
+
+
+class RayExecutor:
+    """Runs each task as a Ray task on a local instance or on the cluster at ``address``."""
+
+    name = "ray"
+
+    def __init__(self, workers: int, address: str | None = None):
+        try:
+            import ray
+            from ray.util.queue import Queue
+        except ImportError as exc:
+            raise TrmbrlError(
+                "--executor ray needs Ray: pip install 'trmbrl[ray]'"
+            ) from exc
+        if workers < 1:
+            raise ConfigError(f"workers must be >= 1, got {workers}")
+        self.workers, self.address, self._ray = workers, address, ray
+        os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")  # no network calls from sweeps
+        self._owns = not ray.is_initialized()
+        if self._owns:
+            ray.init(
+                address=address, num_cpus=None if address else workers,
+                include_dashboard=False, log_to_driver=False, logging_level="WARNING",
+            )
+        self._events = Queue()
+        self._remote = ray.remote(num_cpus=1, max_retries=0)(_ray_execute)
+
+    def _drain(self, emit: EventSink) -> None:
+        size = self._events.qsize()
+        if size:
+            for event in self._events.get_nowait_batch(size):
+                emit(event)
+
+    def run(self, tasks: Sequence[RunTask], emit: EventSink) -> Iterator[RunResult]:
+        """Yield results in completion order, with at most ``workers`` runs in flight."""
+        ray = self._ray
+        todo = list(tasks)[::-1]
+        in_flight: dict[Any, RunTask] = {}
+        while todo or in_flight:
+            while todo and len(in_flight) < self.workers:
+                task = todo.pop()
+                in_flight[self._remote.remote(task, self._events)] = task
+            done, _ = ray.wait(list(in_flight), num_returns=1, timeout=0.05)
+            self._drain(emit)
+            for ref in done:
+                task = in_flight.pop(ref)
+                try:
+                    yield ray.get(ref)
+                except ray.exceptions.RayError as exc:  # the worker died, not the run function
+                    yield _died(task, f"Ray task failed: {type(exc).__name__}: {exc}")
+        self._drain(emit)
+
+    def close(self) -> None:
+        """Shut down the Ray instance if this executor started it."""
+        if self._owns and self._ray.is_initialized():
+            self._ray.shutdown()
+
+
+def make_executor(kind: str, workers: int, address: str | None = None) -> Executor:
+    """Build the executor for ``--executor kind --workers K [--address A]``.
+
+    ``local`` with one worker runs in this process (no pool).
+
+    Raises:
+        ConfigError: ``kind`` is unknown, or ``address`` is given for a local executor.
+    """
+    if kind not in EXECUTORS:
+        raise ConfigError(f"unknown executor {kind!r}; valid executors: {', '.join(EXECUTORS)}")
+    if kind == "local":
+        if address is not None:
+            raise ConfigError("--address is only used with --executor ray")
+        return InlineExecutor() if workers == 1 else LocalExecutor(workers)
+    return RayExecutor(workers, address)

@@ -1,0 +1,155 @@
+"""The experiment registry: a name -> (typed config, run function, plot and video hooks).
+
+An experiment is registered once, by name, next to its run function::
+
+    @register("demo_quadratic", DemoQuadraticConfig, description="...")
+    def run(config: DemoQuadraticConfig, seed: int, rec: Recorder) -> dict | None: ...
+
+The run function receives the resolved config, the seed (which must fully determine the
+run) and a :class:`~trmbrl.experiments.recorder.Recorder` for the run directory. It may
+return a dict of summary numbers for the sweep table; by default the last trial's metrics
+are used.
+
+Built-in experiments live in ``trmbrl.experiments.<name>`` modules listed below. Other
+packages add theirs through the ``trmbrl.experiments`` entry-point group (each entry point
+names a module that calls :func:`register` at import).
+"""
+
+from __future__ import annotations
+
+import importlib
+import importlib.metadata
+import importlib.util
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from trmbrl.errors import ConfigError
+from trmbrl.experiments.config import check_config_class, undocumented_fields, unknown_key_error
+
+BUILTIN_MODULES = (
+    "trmbrl.experiments.demo_quadratic",
+    "trmbrl.experiments.toy_tracking",
+)
+ENTRY_POINT_GROUP = "trmbrl.experiments"
+
+
+@dataclass(frozen=True)
+class PlotSpec:
+    """Which recorded columns ``trmbrl plot`` draws for an experiment.
+
+    Attributes:
+        metrics: Per-trial metrics drawn as mean ± 95 % CI across seeds against the trial;
+            empty draws every numeric per-trial metric.
+        time_column: Per-trial metric holding the cumulative collected sample time [s];
+            when set, metrics are also drawn against it (thesis Figs. 4.7, 4.9).
+        success_column: Per-trial boolean metric; drawn as success-rate bars of the last
+            trial per setting (thesis Figs. 4.12, 4.13).
+        heatmap: Per-step columns ``(x, y, value)``; drawn as the maximum value per
+            workspace cell over all runs of a setting (thesis Fig. 3.8).
+        headline: Metric shown in the summary table and the report's key numbers.
+    """
+
+    metrics: tuple[str, ...] = ()
+    time_column: str | None = None
+    success_column: str | None = None
+    heatmap: tuple[str, str, str] | None = None
+    headline: str | None = None
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """A registered experiment.
+
+    Attributes:
+        name: Registry name, used on the command line.
+        config_cls: Frozen dataclass of the run's settings (defaults = thesis settings).
+        run: ``run(config, seed, rec) -> dict | None``.
+        description: One line for ``trmbrl list`` and ``--help``.
+        module: Module that registers the experiment (imported again in worker processes).
+        env_id: Gymnasium id of the environment it runs on, if any.
+        mujoco_model: ``mujoco_model(config, seed) -> mujoco.MjModel`` for ``trmbrl video``; the
+            run must then save ``qpos`` (T, nq), optionally ``qvel`` (T, nv), and ``dt`` [s]
+            in each trial's arrays.
+        plot: What ``trmbrl plot`` draws.
+    """
+
+    name: str
+    config_cls: type
+    run: Callable[..., dict | None]
+    description: str
+    module: str
+    env_id: str | None = None
+    mujoco_model: Callable[[Any], Any] | None = None
+    plot: PlotSpec = field(default_factory=PlotSpec)
+
+
+_REGISTRY: dict[str, Experiment] = {}
+_loaded = False
+
+
+def register(
+    name: str,
+    config_cls: type,
+    *,
+    description: str,
+    env_id: str | None = None,
+    mujoco_model: Callable[[Any], Any] | None = None,
+    plot: PlotSpec = PlotSpec(),
+) -> Callable[[Callable], Callable]:
+    """Decorator registering ``run(config, seed, rec)`` as experiment ``name``.
+
+    Raises:
+        ConfigError: ``config_cls`` is not a frozen dataclass, a field lacks a docstring,
+            or another experiment already uses ``name``.
+    """
+    check_config_class(config_cls)
+    missing = undocumented_fields(config_cls)
+    if missing:
+        raise ConfigError(f"{config_cls.__name__} fields without a docstring: {missing}")
+
+    def decorator(run: Callable) -> Callable:
+        previous = _REGISTRY.get(name)
+        if previous is not None and previous.module != run.__module__:
+            raise ConfigError(f"experiment {name!r} is already registered by {previous.module}")
+        _REGISTRY[name] = Experiment(
+            name=name, config_cls=config_cls, run=run, description=description,
+            module=run.__module__, env_id=env_id, mujoco_model=mujoco_model, plot=plot,
+        )
+        return run
+
+    return decorator
+
+
+def load_all() -> None:
+    """Import the built-in experiment modules and the entry points (once per process)."""
+    global _loaded
+    if _loaded:
+        return
+    _loaded = True
+    for module in BUILTIN_MODULES:
+        if importlib.util.find_spec(module) is not None:
+            importlib.import_module(module)
+    for ep in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP):
+        ep.load()
+
+
+def names() -> list[str]:
+    """Return the sorted names of all registered experiments."""
+    load_all()
+    return sorted(_REGISTRY)
+
+
+def get(name: str, module: str | None = None) -> Experiment:
+    """Return experiment ``name``, importing ``module`` first if given (for worker processes).
+
+    Raises:
+        ConfigError: No experiment has that name; the message lists the registered ones.
+    """
+    if module is not None and name not in _REGISTRY:
+        importlib.import_module(module)
+    if name not in _REGISTRY:
+        load_all()
+    if name not in _REGISTRY:
+        raise unknown_key_error(name, _REGISTRY, "the experiment registry")
+    return _REGISTRY[name]
