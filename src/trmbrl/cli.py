@@ -41,7 +41,7 @@ class ListCmd:
 class PlotCmd:
     """Draw the figures of a run or sweep directory and write report.md next to them."""
 
-    directory: tyro.conf.Positional[Path]
+    directory: Annotated[tyro.conf.Positional[Path], tyro.conf.arg(metavar="RUN_OR_SWEEP_DIR")]
     """A run directory (holding config.json) or a sweep directory (holding sweep.json)."""
     out: Path | None = None
     """Where to write figures and report.md (default: DIRECTORY/figures)."""
@@ -51,7 +51,7 @@ class PlotCmd:
 class VideoCmd:
     """Render a recorded trial of a run to MP4 (headless MuJoCo: EGL, else OSMesa)."""
 
-    run_dir: tyro.conf.Positional[Path]
+    run_dir: Annotated[tyro.conf.Positional[Path], tyro.conf.arg(metavar="RUN_DIR")]
     """The run directory."""
     trial: int | None = None
     """Trial to render (default: the last recorded one)."""

@@ -33,6 +33,11 @@ from trmbrl.experiments.config import config_from_dict, field_docs, flat_keys, u
 console = Console()
 
 
+def _say(text: str) -> None:
+    """Print one unwrapped line (paths must survive copy-paste and scripts)."""
+    console.print(text, soft_wrap=True, highlight=False, markup=False)
+
+
 def _stamp() -> str:
     return datetime.now(timezone.utc).strftime("%Y%m%d-%H%M%S")
 
@@ -125,7 +130,7 @@ def run_one(exp: registry.Experiment, config: Any, seed: int, out: Path | None,
         result = execute(task, progress.event)
         progress.result(result)
     console.print(summary_table([result], exp.plot.headline, title=f"{exp.name} run"))
-    console.print(f"run directory: {run_dir}")
+    _say(f"run directory: {run_dir}")
     if result.status == "failed":
         raise TrmbrlError(f"run failed: {result.error} (traceback in {run_dir / R.META})")
     return run_dir
@@ -147,7 +152,7 @@ def sweep(exp: registry.Experiment, base: Any, *, seeds: int, seed_start: int,
     tasks = S.plan(exp, base, parsed, seed_list, sweep_dir, provenance={})  # validates first
     keep = {"done", "failed"} if keep_failed else {"done"}
     n_runs, n_finished = len(tasks), sum(R.run_status(t.run_dir) in keep for t in tasks)
-    console.print(f"sweep {exp.name}: {n_runs} runs ({n_finished} finished earlier) -> {sweep_dir}")
+    _say(f"sweep {exp.name}: {n_runs} runs ({n_finished} finished earlier) -> {sweep_dir}")
     runner = make_executor(executor, workers, address)
     try:
         with SweepProgress(n_runs, n_finished, enabled=not quiet) as progress:
@@ -170,7 +175,7 @@ def sweep(exp: registry.Experiment, base: Any, *, seeds: int, seed_start: int,
         f"skipped, wall {result.wall_s:.1f} s, overhead {100 * result.overhead:.1f} % "
         f"of {result.workers} worker(s)"
     )
-    console.print(f"results: {sweep_dir}   (resume: same command with --out {sweep_dir})")
+    _say(f"results: {sweep_dir}   (resume: same command with --out {sweep_dir})")
     return result
 
 
@@ -180,7 +185,7 @@ def plot(directory: Path, out: Path | None) -> list[Path]:
 
     written = make_report(directory, out)
     for path in written:
-        console.print(str(path))
+        _say(str(path))
     return written
 
 
@@ -209,7 +214,7 @@ def video(run_dir: Path, trial: int | None, out: Path | None, fps: float | None,
         model, arrays["qpos"], arrays.get("qvel"), path=path, fps=fps, width=width,
         height=height, camera=Camera(name=camera),
     )
-    console.print(f"video: {path}")
+    _say(f"video: {path}")
     return path
 
 
@@ -228,7 +233,7 @@ def bench(pattern: str, as_json: bool, only_list: bool, script_args: Sequence[st
     scripts = find_benchmarks(pattern)
     if only_list or not scripts:
         for s in scripts:
-            console.print(str(s))
+            _say(str(s))
         return 0
     rows, outputs, worst = [], {}, 0
     for script in scripts:
