@@ -48,7 +48,7 @@ class SpringBipedConfig:
     max_episode_time: float = 120.0
     initial_support: int = 0
     reset_noise: float = 0.0
-    settle_time: float = 0.1
+    settle_time: float = 0.3
     render_width: int = 640
     render_height: int = 360
 

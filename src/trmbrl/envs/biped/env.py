@@ -170,11 +170,13 @@ class SpringBipedEnv(gym.Env):
         self.data.ctrl[:] = 0.0
         # let the feet load and the springs take the weight, then restart the clock
         settle = int(round(self.config.settle_time / self.config.model.timestep))
-        if settle:
-            mujoco.mj_step(self.model, self.data, nstep=settle)
-            self.data.time = 0.0
         mujoco.mj_forward(self.model, self.data)
         self._force = self.data.sensordata[self._touch_adr].copy()
+        if settle:
+            if settle > self.config.substeps:
+                mujoco.mj_step(self.model, self.data, nstep=settle - self.config.substeps)
+            self._substeps(min(settle, self.config.substeps))
+            self.data.time = 0.0
         self._phase = PhaseState(DS, self.config.initial_support, 0)
         self._bad_count = 0
         return self._observe()
@@ -187,15 +189,7 @@ class SpringBipedEnv(gym.Env):
         lim = self.config.model.motor_vel_limit
         self.data.ctrl[:] = np.clip(a, -lim, lim)
         x0 = float(self.data.qpos[self._qadr["root_x"]])
-        # the force sensor reports its mean over the control period (an anti-aliased 40 Hz
-        # reading); an instantaneous sample would alias the feet's contact chatter
-        force_sum = np.zeros(2)
-        for _ in range(self.config.substeps):
-            mujoco.mj_step(self.model, self.data)
-            force_sum += self.data.sensordata[self._touch_adr]
-        self._force = force_sum / self.config.substeps
-        # mj_step leaves positions computed before its last integration; refresh them
-        mujoco.mj_kinematics(self.model, self.data)
+        self._substeps(self.config.substeps)
         # MuJoCo resets the data itself when it detects a blow-up; its warning counter tells
         bad = self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > self._bad_count
         if bad or not np.isfinite(self.data.qpos).all():
@@ -209,6 +203,20 @@ class SpringBipedEnv(gym.Env):
         terminated = info["termination"] is not None
         truncated = (not terminated) and self.data.time >= self.config.max_episode_time - 1e-9
         return obs, reward, terminated, truncated, info
+
+    def _substeps(self, n: int) -> None:
+        """Advance ``n`` physics steps; the force reading becomes their mean.
+
+        The force sensor reports its mean over the control period (an anti-aliased 40 Hz
+        reading); an instantaneous sample would alias the feet's contact chatter.
+        """
+        force_sum = np.zeros(2)
+        for _ in range(n):
+            mujoco.mj_step(self.model, self.data)
+            force_sum += self.data.sensordata[self._touch_adr]
+        self._force = force_sum / n
+        # mj_step leaves positions computed before its last integration; refresh them
+        mujoco.mj_kinematics(self.model, self.data)
 
     @property
     def phase(self) -> PhaseState:

@@ -71,8 +71,11 @@ class BipedModelConfig:
         torso_inertia: Torso rotational inertia about its CoM (at the hip) [kg m^2]; its
             pitch entry is what matters in the plane.
         spring_stiffness: k of every series spring [Nm/rad] (Table 4.1).
-        joint_damping: Viscous damping of spring, knee and rod joints [Nm s/rad].
-        joint_friction: Coulomb friction (MuJoCo frictionloss) of those joints [Nm].
+        spring_damping: Viscous damping across each series spring [Nm s/rad]; about 10 %
+            of critical for the body bouncing on its stance legs.
+        joint_damping: Viscous damping of the passive knee and rod joints [Nm s/rad].
+        joint_friction: Coulomb friction (MuJoCo frictionloss) of the spring, knee and rod
+            joints [Nm].
         motor_armature: Reflected rotor inertia on each ``act`` joint [kg m^2].
         motor_kv: Velocity-servo gain k_v [Nm s/rad].
         motor_torque: Servo torque limit [Nm].
@@ -82,7 +85,9 @@ class BipedModelConfig:
         ground_friction: Sliding friction coefficient foot-ground.
         timestep: Physics timestep [s].
         integrator: MuJoCo integrator name ("implicitfast", "RK4", "Euler", "implicit").
-        contact_solref: Contact (timeconst [s], dampratio).
+        contact_solref: Contact (timeconst [s], dampratio); MuJoCo clamps timeconst to
+            at least 2 timesteps, so the default is as stiff as the timestep allows.
+        contact_solimp: Contact impedance (d0, dwidth, width).
         eq_solref: Linkage-constraint (timeconst [s], dampratio).
         eq_solimp: Linkage-constraint impedance (d0, dwidth, width).
         fixed_torso: Weld the torso in the air (no root joints) at ``torso_height``.
@@ -101,6 +106,7 @@ class BipedModelConfig:
     foot_mass: float = 0.05
     torso_inertia: float = 0.2
     spring_stiffness: float = 150.0
+    spring_damping: float = 0.5
     joint_damping: float = 0.05
     joint_friction: float = 0.02
     motor_armature: float = 0.02
@@ -112,7 +118,8 @@ class BipedModelConfig:
     ground_friction: float = 1.0
     timestep: float = 0.00125
     integrator: str = "implicitfast"
-    contact_solref: tuple[float, float] = (0.005, 1.0)
+    contact_solref: tuple[float, float] = (0.0025, 1.0)
+    contact_solimp: tuple[float, float, float] = (0.99, 0.999, 0.001)
     eq_solref: tuple[float, float] = (0.005, 1.0)
     eq_solimp: tuple[float, float, float] = (0.99, 0.999, 0.001)
     fixed_torso: bool = False
@@ -176,7 +183,7 @@ def _rotor(cfg: BipedModelConfig, leg: int, name: str, rng_deg, extra_mass: floa
 
 def _spring_joint(cfg: BipedModelConfig, name: str, side: str) -> str:
     return (f'<joint name="spr{name}_{side}" type="hinge" axis="0 1 0" '
-            f'stiffness="{cfg.spring_stiffness}" springref="0"/>')
+            f'stiffness="{cfg.spring_stiffness}" springref="0" damping="{cfg.spring_damping}"/>')
 
 
 def _leg(cfg: BipedModelConfig, leg: int) -> str:
@@ -242,7 +249,7 @@ def _spring2_tendon(cfg: BipedModelConfig, leg: int) -> str:
     else:
         joints += [f'<joint joint="act1_{side}" coef="1"/>', f'<joint joint="act2_{side}" coef="-1"/>']
     return (f'<fixed name="spring2_{side}" stiffness="{cfg.spring_stiffness}" '
-            f'springlength="{rest:.12g}" damping="{cfg.joint_damping}" '
+            f'springlength="{rest:.12g}" damping="{cfg.spring_damping}" '
             f'frictionloss="{cfg.joint_friction}">' + "".join(joints) + "</fixed>")
 
 
@@ -298,7 +305,7 @@ def build_mjcf(cfg: BipedModelConfig = BipedModelConfig()) -> str:
           cone="pyramidal" jacobian="dense"/>
   <default>
     <joint damping="{dmp}" frictionloss="{fric}"/>
-    <geom solref="{_f(*cfg.contact_solref)}" solimp="0.95 0.99 0.001"/>
+    <geom solref="{_f(*cfg.contact_solref)}" solimp="{_f(*cfg.contact_solimp)}"/>
   </default>
   <visual><global offwidth="1280" offheight="720"/></visual>
   <asset>

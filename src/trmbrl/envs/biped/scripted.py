@@ -42,9 +42,9 @@ class ScriptedConfig:
 
     gait: gt.GaitParams = field(default_factory=gt.GaitParams)
     hold: PDGains = field(default_factory=lambda: PDGains(kp=20.0, kd=0.0))
-    pitch: float = 10.0
-    pitch_rate: float = 0.0
-    phi_min: float = math.radians(4.0)
+    pitch: float = 5.0
+    pitch_rate: float = 1.0
+    phi_min: float = math.radians(10.0)
     limit: float = 6.0
 
 
