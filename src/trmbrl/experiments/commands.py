@@ -153,13 +153,14 @@ def sweep(exp: registry.Experiment, base: Any, *, seeds: int, seed_start: int,
     keep = {"done", "failed"} if keep_failed else {"done"}
     n_runs, n_finished = len(tasks), sum(R.run_status(t.run_dir) in keep for t in tasks)
     _say(f"sweep {exp.name}: {n_runs} runs ({n_finished} finished earlier) -> {sweep_dir}")
-    runner = make_executor(executor, workers, address)
+    started = time.perf_counter()
+    runner = make_executor(executor, workers, address, preload=(exp.module,))
     try:
         with SweepProgress(n_runs, n_finished, enabled=not quiet) as progress:
             result = S.run_sweep(
                 exp, base, seeds=seed_list, sweep_dir=sweep_dir, executor=runner,
                 grid=parsed, emit=progress.event, on_result=progress.result,
-                rerun_failed=not keep_failed,
+                rerun_failed=not keep_failed, started_at=started,
             )
     except KeyboardInterrupt:
         console.print(f"[yellow]interrupted[/yellow]; run the same command with --out {sweep_dir} to resume")

@@ -7,8 +7,11 @@ run is fully determined by its task, the executor never changes a result, only w
 when it is computed (the Ray test checks this).
 
 - ``inline`` (``workers=1``): runs one after another in this process.
-- ``local``: a ``spawn`` process pool (fork is unsafe once JAX has started threads);
-  workers are started once and reused, so process start is paid once per worker.
+- ``local``: a process pool started from a ``forkserver`` (``spawn`` where there is none;
+  plain fork is unsafe once JAX has started threads): a clean server process imports the
+  runner and the experiment module once, and each worker is a fork of it. Workers start
+  when the executor is built and are reused, so process start is paid once per sweep.
+  ``TRMBRL_START_METHOD=spawn`` forces spawned workers.
   A worker that dies (segfault, out-of-memory kill) marks its run failed; the other
   runs are resubmitted to a fresh pool.
 - ``ray``: one Ray task per run (``pip install 'trmbrl[ray]'``); ``address`` connects
@@ -76,22 +79,47 @@ def _init_worker(events: Any) -> None:
     _WORKER_QUEUE = events
 
 
+def _warm(modules: tuple[str, ...]) -> int:
+    """Import ``modules`` in a worker (before the first run arrives); return its pid."""
+    import importlib
+
+    for module in modules:
+        importlib.import_module(module)
+    return os.getpid()
+
+
 def _pool_execute(task: RunTask) -> RunResult:
     return execute(task, _WORKER_QUEUE.put)
 
 
 class LocalExecutor:
-    """A pool of ``workers`` spawned processes on this machine."""
+    """A pool of ``workers`` spawned processes on this machine, started at construction.
+
+    Args:
+        workers: Number of processes.
+        preload: Modules each worker imports as soon as it starts (e.g. the experiment's).
+    """
 
     name = "local"
 
-    def __init__(self, workers: int):
+    def __init__(self, workers: int, preload: tuple[str, ...] = ("trmbrl.experiments.runner",)):
         if workers < 1:
             raise ConfigError(f"workers must be >= 1, got {workers}")
         self.workers = workers
-        self._ctx = mp.get_context("spawn")
+        method = os.environ.get("TRMBRL_START_METHOD") or (
+            "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
+        )
+        self._ctx = mp.get_context(method)
+        if method == "forkserver":
+            # The server imports these once; each worker is a cheap fork of it. Leaving out
+            # __main__ means a worker never re-runs the user's script.
+            self._ctx.set_forkserver_preload(list(preload))
         self._events = self._ctx.Queue()
         self._pool: ProcessPoolExecutor | None = None
+        self._fresh_pool()
+        # Start the workers now, so that their start overlaps the sweep's planning.
+        for _ in range(workers):
+            self._pool.submit(_warm, preload)
 
     def _fresh_pool(self) -> ProcessPoolExecutor:
         if self._pool is not None:
@@ -202,10 +230,12 @@ class RayExecutor:
             self._ray.shutdown()
 
 
-def make_executor(kind: str, workers: int, address: str | None = None) -> Executor:
+def make_executor(kind: str, workers: int, address: str | None = None,
+                  preload: tuple[str, ...] = ()) -> Executor:
     """Build the executor for ``--executor kind --workers K [--address A]``.
 
-    ``local`` with one worker runs in this process (no pool).
+    ``local`` with one worker runs in this process (no pool); ``preload`` names modules
+    (e.g. the experiment's) that pool workers import as soon as they start.
 
     Raises:
         ConfigError: ``kind`` is unknown, or ``address`` is given for a local executor.
@@ -215,5 +245,7 @@ def make_executor(kind: str, workers: int, address: str | None = None) -> Execut
     if kind == "local":
         if address is not None:
             raise ConfigError("--address is only used with --executor ray")
-        return InlineExecutor() if workers == 1 else LocalExecutor(workers)
+        if workers == 1:
+            return InlineExecutor()
+        return LocalExecutor(workers, ("trmbrl.experiments.runner", *preload))
     return RayExecutor(workers, address)

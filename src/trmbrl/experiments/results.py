@@ -16,7 +16,8 @@ A sweep directory holds ``sweep.json`` (experiment, base config, grid, seeds),
 
 Every file is written to a temporary name in the same directory, flushed to disk and
 renamed into place (``os.replace`` is atomic on POSIX), so a killed process leaves either
-the old file or the new one, never a torn one. A run counts as finished only once its
+the old file or the new one, never a torn one. Set ``TRMBRL_FSYNC=1`` to also flush each
+file to disk before the rename (durable across power loss, slower). A run counts as finished only once its
 ``meta.json`` says ``"done"``, which is written last.
 """
 
@@ -51,6 +52,11 @@ TRACKED_PACKAGES = (
 )
 
 
+# The rename alone is atomic against a killed process, which is what resuming needs; an
+# fsync per file also survives a power loss but costs milliseconds per write.
+FSYNC = os.environ.get("TRMBRL_FSYNC", "0") == "1"
+
+
 class ResultsError(TrmbrlError):
     """A results directory is missing a file or does not match what was asked."""
 
@@ -71,8 +77,9 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     tmp = path.with_name(f".{path.stem}.tmp{os.getpid()}{path.suffix}")
     try:
         yield tmp
-        with open(tmp, "rb+") as fh:
-            os.fsync(fh.fileno())
+        if FSYNC:
+            with open(tmp, "rb+") as fh:
+                os.fsync(fh.fileno())
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)

@@ -162,6 +162,7 @@ def run_sweep(
     emit: EventSink | None = None,
     on_result: Any = None,
     rerun_failed: bool = True,
+    started_at: float | None = None,
 ) -> SweepResult:
     """Run (or resume) a sweep and return its results in plan order.
 
@@ -175,8 +176,10 @@ def run_sweep(
         emit: Receives progress events of the runs.
         on_result: Called with each :class:`RunResult` as it arrives (skipped ones first).
         rerun_failed: Redo runs that failed in an earlier invocation (else keep them).
+        started_at: ``time.perf_counter()`` when the sweep began (e.g. before the executor
+            started its workers), so the wall time includes the process start; default: now.
     """
-    start = time.perf_counter()
+    start = time.perf_counter() if started_at is None else started_at
     grid = {k: list(v) for k, v in (grid or {}).items()}
     sweep_dir = Path(sweep_dir).resolve()
     tasks = plan(experiment, base, grid, list(seeds), sweep_dir)
