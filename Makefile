@@ -22,7 +22,7 @@ test: $(STAMP)
 	MUJOCO_GL=$${MUJOCO_GL:-egl} $(BIN)/python -m pytest
 
 bench: $(STAMP)
-	$(BIN)/python benchmarks/bench_moments.py
+	$(BIN)/trmbrl bench
 
 clean:
 	rm -rf $(VENV) .pytest_cache
