@@ -309,9 +309,11 @@ def build_mjcf(cfg: BipedModelConfig = BipedModelConfig()) -> str:
   </default>
   <visual><global offwidth="1280" offheight="720"/></visual>
   <asset>
+    <texture type="skybox" builtin="gradient" rgb1="0.55 0.7 0.88" rgb2="0.95 0.97 1" width="256"
+             height="256"/>
     <texture name="grid" type="2d" builtin="checker" rgb1="0.82 0.85 0.88" rgb2="0.7 0.74 0.78"
              width="256" height="256"/>
-    <material name="grid" texture="grid" texrepeat="8 8" texuniform="true" reflectance="0.05"/>
+    <material name="grid" texture="grid" texrepeat="8 8" texuniform="true"/>
     {floor_asset}
   </asset>
   <worldbody>
@@ -323,7 +325,7 @@ def build_mjcf(cfg: BipedModelConfig = BipedModelConfig()) -> str:
       <geom name="torso" type="box" size="{torso_box}" pos="0 0 0.11" mass="0"
             contype="1" conaffinity="0" rgba="0.35 0.35 0.4 1"/>
       <site name="hip" pos="0 0 0" size="0.01"/>
-      <camera name="side" mode="trackcom" pos="0 -2.2 0.35" xyaxes="1 0 0 0 0 1"/>
+      <camera name="side" mode="trackcom" pos="0 -1.6 0.3" xyaxes="1 0 0 0 0.25 1"/>
       {_leg(cfg, 0)}
       {_leg(cfg, 1)}
     </body>

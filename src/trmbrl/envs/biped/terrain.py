@@ -80,7 +80,7 @@ def hfield_spec(cfg: TerrainConfig) -> tuple[int, int, float, float, float, floa
         return None
     ncol = sample_x(cfg).shape[0]
     half_x = 0.5 * (ncol - 1) * cfg.resolution
-    return (2, ncol, half_x, 0.5, cfg.max_height, 0.05)
+    return (2, ncol, half_x, 2.0, cfg.max_height, 0.05)
 
 
 def hfield_data(cfg: TerrainConfig, seed: int) -> np.ndarray:
