@@ -168,3 +168,35 @@ def test_drop_from_5cm_is_stable_without_deep_penetration(kind):
     assert d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number == 0
     assert np.isfinite(d.qpos).all()
     assert 0.0 < deepest <= 0.002
+
+
+@pytest.mark.filterwarnings("ignore:.*(Box|infinity).*:UserWarning")
+def test_gymnasium_env_checker_passes():
+    from gymnasium.utils.env_checker import check_env
+
+    check_env(SpringBipedEnv(), skip_render_check=True)
+
+
+def test_truncates_at_max_episode_time_and_is_deterministic():
+    a, b = SpringBipedEnv(max_episode_time=0.1), SpringBipedEnv(max_episode_time=0.1)
+    a.reset(seed=5)
+    b.reset(seed=5)
+    rng = np.random.default_rng(0)
+    for k in range(4):
+        act = rng.uniform(-1, 1, 4)
+        oa, _, ta, tra, _ = a.step(act)
+        ob, _, tb, trb, _ = b.step(act)
+        np.testing.assert_array_equal(oa, ob)
+    assert tra and trb and not ta
+
+
+def test_render_rgb_frame():
+    e = SpringBipedEnv(render_mode="rgb_array", render_width=160, render_height=96)
+    e.reset(seed=0)
+    try:
+        frame = e.render()
+    except Exception as exc:  # no GL in this process: nothing to check here
+        pytest.skip(f"offscreen GL unavailable: {exc}")
+    finally:
+        e.close()
+    assert frame.shape == (96, 160, 3) and frame.dtype == np.uint8 and frame.std() > 5

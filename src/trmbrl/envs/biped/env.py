@@ -20,16 +20,25 @@
 
 from __future__ import annotations
 
-import gymnasium as gym
-import mujoco
-import numpy as np
+import ctypes.util
+import dataclasses
+import os
+import sys
 
-from trmbrl.envs.biped import energies, kinematics as kin
-from trmbrl.envs.biped import terrain as ter
-from trmbrl.envs.biped.config import SpringBipedConfig, make_config
-from trmbrl.envs.biped.model import LEGS, build_mjcf
-from trmbrl.envs.biped.phases import DS, PHASE_NAMES, PhaseState, update_phase
-from trmbrl.errors import ShapeError, check_finite
+if "mujoco" not in sys.modules and not os.environ.get("MUJOCO_GL"):
+    # MuJoCo reads MUJOCO_GL once, at import; pick a headless backend for render()
+    os.environ["MUJOCO_GL"] = "egl" if ctypes.util.find_library("EGL") else "osmesa"
+
+import gymnasium as gym  # noqa: E402
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+
+from trmbrl.envs.biped import energies, kinematics as kin  # noqa: E402
+from trmbrl.envs.biped import terrain as ter  # noqa: E402
+from trmbrl.envs.biped.config import SpringBipedConfig, make_config  # noqa: E402
+from trmbrl.envs.biped.model import LEGS, build_mjcf  # noqa: E402
+from trmbrl.envs.biped.phases import DS, PHASE_NAMES, PhaseState, update_phase  # noqa: E402
+from trmbrl.errors import ConfigError, ShapeError, check_finite  # noqa: E402
 
 OBS_NAMES = (
     *(f"{a}_{leg}" for leg in LEGS for a in ("theta1_act", "theta2_act", "theta1_spr", "theta2_spr")),
@@ -73,16 +82,17 @@ class SpringBipedEnv(gym.Env):
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         self.render_mode = render_mode
+        if cfg.model.fixed_torso or cfg.model.lock_motors:
+            raise ConfigError("the env needs a free torso and driven motors; build fixed_torso / "
+                              "lock_motors models with trmbrl.envs.biped.build_mjcf")
         spec = ter.hfield_spec(cfg.terrain)
-        mcfg = cfg.model if spec is None else type(cfg.model)(**{**cfg.model.__dict__, "hfield": spec})
+        mcfg = dataclasses.replace(cfg.model, hfield=spec)
         self.model = mujoco.MjModel.from_xml_string(build_mjcf(mcfg))
         self.data = mujoco.MjData(self.model)
         self._set_terrain(cfg.terrain_seed)
         m = self.model
-        jid = lambda n: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)  # noqa: E731
         self._qadr = {m.joint(j).name: int(m.jnt_qposadr[j]) for j in range(m.njnt)}
         self._vadr = {m.joint(j).name: int(m.jnt_dofadr[j]) for j in range(m.njnt)}
-        assert all(jid(n) >= 0 for n in ("root_x", "root_z", "root_pitch"))
         self._foot_site = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f"foot_{s}") for s in LEGS]
         self._touch_adr = np.array([int(m.sensor_adr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR,
                                                                f"touch_{s}")]) for s in LEGS])
