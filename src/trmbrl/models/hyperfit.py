@@ -1,0 +1,167 @@
+"""Type-II maximum likelihood for the LGM-FF hyperparameters, with restarts (float64).
+
+Strategy, chosen so that N = 20 000 fits in seconds (see benchmarks/bench_moments.py):
+
+1. ``restarts`` initialisations (the first is the usual default ℓ = 1, σ_n = 0.1, s_f = 1
+   in normalised units; the others are log-normal perturbations) are optimised on a random
+   subset of at most ``subset`` samples. Every (restart, output) pair is an independent
+   problem; we hand their *sum* to SciPy's L-BFGS-B with an exact JAX gradient, which
+   solves them jointly because the Hessian is block diagonal.
+2. The best restart per output (by evidence on that subset) is refined for at most
+   ``refine_steps`` L-BFGS-B iterations on all N samples (skipped when N ≤ subset).
+
+Sample counts are zero-padded (with a mask) to a power-of-two capacity, so a learning loop
+whose data grows every trial compiles the objective once per capacity, not once per N.
+Shared features couple the outputs through one lengthscale vector, so there each restart
+is one problem over all outputs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import partial
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import scipy.optimize
+from jax.flatten_util import ravel_pytree
+
+from trmbrl.models.evidence import (
+    HyperBounds,
+    constrain,
+    per_output_objective,
+    shared_objective,
+    unconstrain,
+)
+
+
+@dataclass(frozen=True)
+class FitOptions:
+    """How hard to search for hyperparameters.
+
+    Attributes:
+        restarts: number of initialisations per problem (≥ 1).
+        subset: max samples used by the restart stage.
+        max_steps: L-BFGS-B iterations of the restart stage.
+        refine_steps: L-BFGS-B iterations of the full-data refinement (N > subset only).
+        bounds: hyperparameter boxes in normalised units.
+    """
+
+    restarts: int = 3
+    subset: int = 1500
+    max_steps: int = 100
+    refine_steps: int = 10
+    bounds: HyperBounds = HyperBounds()
+
+
+def _initial_values(key: jax.Array, restarts: int, lead: tuple[int, ...], input_dim: int,
+                    num_outputs: int, shared: bool) -> dict:
+    """Initial hyperparameters with leading axes (restarts, *lead); restart 0 is default."""
+    k1, k2, k3 = jax.random.split(key, 3)
+    shape_l = (restarts, *lead, input_dim)
+    shape_o = (restarts, num_outputs) if shared else (restarts, *lead)
+    first_l = (jnp.arange(restarts) > 0).reshape((restarts,) + (1,) * (len(shape_l) - 1))
+    first_o = (jnp.arange(restarts) > 0).reshape((restarts,) + (1,) * (len(shape_o) - 1))
+    ls = jnp.exp(jnp.where(first_l, 0.7 * jax.random.normal(k1, shape_l), 0.0))
+    noise = 0.1 * jnp.exp(jnp.where(first_o, jax.random.normal(k2, shape_o), 0.0))
+    signal = jnp.exp(jnp.where(first_o, 0.5 * jax.random.normal(k3, shape_o), 0.0))
+    return {"lengthscales": ls, "noise": noise, "signal": signal}
+
+
+@partial(jax.jit, static_argnames=("shared", "bounds"))
+def _values(raw, xn, yn, mask, omega, shared, bounds):
+    """Per-problem objectives: (R, D) per-output or (R,) shared."""
+    if shared:
+        return jax.vmap(shared_objective, in_axes=(0, None, None, None, None, None))(
+            raw, xn, yn, mask, omega[0], bounds)
+    per_out = jax.vmap(per_output_objective, in_axes=(0, None, 1, None, 0, None))
+    return jax.vmap(per_out, in_axes=(0, None, None, None, None, None))(
+        raw, xn, yn, mask, omega, bounds)
+
+
+@partial(jax.jit, static_argnames=("shared", "bounds"))
+def _total_and_grad(raw, xn, yn, mask, omega, shared, bounds):
+    return jax.value_and_grad(lambda r: jnp.sum(_values(r, xn, yn, mask, omega, shared,
+                                                        bounds)))(raw)
+
+
+def _lbfgs(raw0: dict, data: tuple, shared: bool, bounds: HyperBounds, max_steps: int):
+    """Minimise the summed objective with SciPy L-BFGS-B; returns (raw, per-problem values)."""
+    flat0, unravel = ravel_pytree(raw0)
+
+    def fun(v):
+        value, grad = _total_and_grad(unravel(jnp.asarray(v)), *data, shared, bounds)
+        value = float(value)
+        grad = np.asarray(ravel_pytree(grad)[0], dtype=np.float64)
+        if not np.isfinite(value) or not np.all(np.isfinite(grad)):
+            return 1e30, np.zeros_like(grad)  # forces the line search to step back
+        return value, grad
+
+    res = scipy.optimize.minimize(fun, np.asarray(flat0, np.float64), jac=True,
+                                  method="L-BFGS-B", options={"maxiter": max_steps})
+    raw = unravel(jnp.asarray(res.x))
+    values = np.asarray(_values(raw, *data, shared, bounds))
+    return raw, np.where(np.isfinite(values), values, np.inf)
+
+
+def _padded(xn: np.ndarray, yn: np.ndarray) -> tuple:
+    """Zero-pad to the next power of two ≥ 64 rows, with a 0/1 mask."""
+    n = xn.shape[0]
+    cap = max(64, 1 << (n - 1).bit_length())
+    mask = np.zeros(cap)
+    mask[:n] = 1.0
+    pad = ((0, cap - n), (0, 0))
+    return jnp.asarray(np.pad(xn, pad)), jnp.asarray(np.pad(yn, pad)), jnp.asarray(mask)
+
+
+def fit_hyperparameters(xn: np.ndarray, yn: np.ndarray, omega: np.ndarray, shared: bool,
+                        key: jax.Array, options: FitOptions) -> dict:
+    """Maximise the evidence for normalised data (call inside ``jax.enable_x64``).
+
+    Args:
+        xn: normalised inputs, shape (N, Din). yn: normalised targets, shape (N, D).
+        omega: base draws, shape (D, n, Din) (per-output) or (1, n, Din) (shared).
+        shared: whether one feature set serves all outputs.
+        key: PRNG key for the restarts and the subset.
+        options: search settings.
+
+    Returns:
+        {"lengthscales": (G, Din), "noise": (D,), "signal": (D,)} as float64 NumPy arrays
+        in normalised units, and "neg_log_evidence": the per-sample objective on the data
+        the last stage used, (D,) per-output or () shared.
+    """
+    n_samples, input_dim = xn.shape
+    num_outputs = yn.shape[1]
+    k_init, k_sub = jax.random.split(key)
+    bounds = options.bounds
+    restarts = max(1, int(options.restarts))
+    lead = () if shared else (num_outputs,)
+    raw0 = unconstrain(_initial_values(k_init, restarts, lead, input_dim, num_outputs, shared),
+                       bounds)
+    subsampled = n_samples > options.subset
+    if subsampled:
+        idx = np.sort(np.asarray(jax.random.permutation(k_sub, n_samples))[: options.subset])
+        data = (*_padded(xn[idx], yn[idx]), jnp.asarray(omega))
+    else:
+        data = (*_padded(xn, yn), jnp.asarray(omega))
+    raw, values = _lbfgs(raw0, data, shared, bounds, options.max_steps)
+    best = np.argmin(values, axis=0)
+    if shared:
+        raw = jax.tree.map(lambda x: x[best][None], raw)
+        values = values[best][None]
+    else:
+        cols = np.arange(num_outputs)
+        raw = jax.tree.map(lambda x: x[best, cols][None], raw)
+        values = values[best, cols][None]
+    if subsampled and options.refine_steps > 0:
+        raw, values = _lbfgs(raw, (*_padded(xn, yn), jnp.asarray(omega)), shared, bounds,
+                             options.refine_steps)
+    out = constrain(jax.tree.map(lambda x: x[0], raw), bounds)
+    ls = np.asarray(out["lengthscales"], dtype=np.float64)
+    return {
+        "lengthscales": ls[None] if shared else ls,
+        "noise": np.asarray(out["noise"], dtype=np.float64),
+        "signal": np.asarray(out["signal"], dtype=np.float64),
+        "neg_log_evidence": np.asarray(values[0], dtype=np.float64),
+    }

@@ -1,0 +1,173 @@
+"""Exact moment matching through the LGM-FF, thesis Eq. (2.10)-(2.14) and (A.1)-(A.7).
+
+Given a belief x ~ N(μ, diag σ²) of shape (D,) and a deterministic control u (U,), the
+state-control input x̃ = [x, u] ~ N(μ̃, diag[σ², 0]). Each feature set has frequencies
+a(x̃) = W x̃ + b (W (n, Din), b (n,)). With C = W Σ̃ Wᵀ, d = diag C and f = exp(-½d):
+
+    q = E[Φ] = [1, n^{-1/2} f∘cos(a(μ̃)), n^{-1/2} f∘sin(a(μ̃))]           Eq. (A.1)
+
+and, instead of Q = E[ΦΦᵀ] of Eq. (A.2)-(A.7), we form the feature *covariance*
+Cov[Φ] = Q - qqᵀ directly, using expm1 so that it stays exact and non-negative as σ² → 0:
+
+    Cov[cos_k, cos_l] = (f_k f_l / 2n)[expm1(C_kl) cos(a_k - a_l) + expm1(-C_kl) cos(a_k + a_l)]
+    Cov[sin_k, sin_l] = (f_k f_l / 2n)[expm1(C_kl) cos(a_k - a_l) - expm1(-C_kl) cos(a_k + a_l)]
+    Cov[cos_k, sin_l] = (f_k f_l / 2n)[expm1(-C_kl) sin(a_k + a_l) - expm1(C_kl) sin(a_k - a_l)]
+
+(the G, H terms of Eq. (A.6)-(A.7); the bias row of Cov is zero). Then, per output i,
+
+    μ'_i  = m_i + w_iᵀ q                                                    Eq. (2.10)
+    σ'²_i = tr(A_i⁻¹Q) + w_iᵀQw_i - (w_iᵀq)²                                Eq. (2.11)
+          = ⟨A_i⁻¹ + w_i w_iᵀ, Cov[Φ]⟩ + qᵀA_i⁻¹q
+
+which is the same quantity written as a sum of non-negative terms. The trigonometric
+terms come from outer products of cos(a), sin(a), so the cost is O(n² Din) per feature
+set and independent of the number of training samples N.
+
+With delta targets the model predicts Δ = x' - x, and x' = x + Δ is propagated exactly:
+var(x'_i) = σ_i² + var(Δ_i) + 2 cov(x_i, Δ_i), where Stein's lemma gives
+cov(x_i, Δ_i) = σ_i² ∂E[Δ_i]/∂μ_i in closed form. Like the thesis, only the diagonal of
+the output covariance is propagated.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import jax
+import jax.numpy as jnp
+
+
+@jax.tree_util.register_dataclass
+@dataclass(frozen=True)
+class Predictive:
+    """The arrays moment matching needs, in raw (user) units.
+
+    Attributes:
+        W: frequencies, shape (G, n, Din); G = D per-output, G = 1 shared.
+        b: phase offsets, shape (G, n).
+        weights: posterior mean weights w_i scaled to output units, shape (D, M).
+        weight_cov: A_i⁻¹ scaled to output units², shape (D, M, M).
+        second: (A_i⁻¹ + w_i w_iᵀ) without its bias row/column, shape (D, 2n, 2n).
+        out_mean: output normalisation offset m_i, shape (D,).
+        noise_var: σ²_{n,i} in output units², shape (D,).
+        shared: one feature set for all outputs (static).
+        delta: targets are x' - x (static).
+    """
+
+    W: jax.Array
+    b: jax.Array
+    weights: jax.Array
+    weight_cov: jax.Array
+    second: jax.Array
+    out_mean: jax.Array
+    noise_var: jax.Array
+    shared: bool = field(metadata=dict(static=True), default=False)
+    delta: bool = field(metadata=dict(static=True), default=False)
+
+
+def feature_moments(W: jax.Array, b: jax.Array, mean_in: jax.Array, var_in: jax.Array):
+    """E[Φ] and the blocks of Cov[Φ] for x̃ ~ N(mean_in, diag var_in).
+
+    Args:
+        W: (n, Din). b: (n,). mean_in: (Din,). var_in: (Din,), non-negative.
+
+    Returns:
+        q (M,), and (cov_cc, cov_cs, cov_ss), each (n, n), with cov_cs[k, l] =
+        Cov[cos_k, sin_l].
+    """
+    n = W.shape[0]
+    a = W @ mean_in + b
+    C = (W * var_in[None, :]) @ W.T
+    f = jnp.exp(-0.5 * jnp.diagonal(C))
+    c, s = jnp.cos(a), jnp.sin(a)
+    inv_sqrt_n = 1.0 / jnp.sqrt(jnp.asarray(n, dtype=a.dtype))
+    q = jnp.concatenate([jnp.ones((1,), a.dtype), inv_sqrt_n * f * c, inv_sqrt_n * f * s])
+    em, ep = jnp.expm1(C), jnp.expm1(-C)
+    P = (0.5 / n) * jnp.outer(f, f)
+    cc, ss, sc = jnp.outer(c, c), jnp.outer(s, s), jnp.outer(s, c)
+    cos_minus, cos_plus = cc + ss, cc - ss
+    sin_plus, sin_minus = sc + sc.T, sc - sc.T
+    cov_cc = P * (em * cos_minus + ep * cos_plus)
+    cov_ss = P * (em * cos_minus - ep * cos_plus)
+    cov_cs = P * (ep * sin_plus - em * sin_minus)
+    return q, (cov_cc, cov_cs, cov_ss)
+
+
+def _block_inner(second: jax.Array, blocks) -> jax.Array:
+    """⟨S, Cov⟩ for S (..., 2n, 2n) and three Cov blocks of matching rank -> shape (...)."""
+    n = blocks[0].shape[-1]
+    cc, cs, ss = blocks
+    s_cc, s_cs, s_ss = second[..., :n, :n], second[..., :n, n:], second[..., n:, n:]
+    return (jnp.sum(s_cc * cc, axis=(-2, -1)) + 2.0 * jnp.sum(s_cs * cs, axis=(-2, -1))
+            + jnp.sum(s_ss * ss, axis=(-2, -1)))
+
+
+def propagate(pred: Predictive, mean: jax.Array, var: jax.Array, u: jax.Array,
+              include_noise: bool = False) -> tuple[jax.Array, jax.Array]:
+    """One exact moment-matching step, Eq. (2.14).
+
+    Args:
+        pred: the model's :class:`Predictive` arrays.
+        mean: belief mean μ, shape (D,).
+        var: diagonal of the belief covariance σ², shape (D,), ≥ 0.
+        u: deterministic control, shape (U,).
+        include_noise: add the learnt observation noise σ²_n to the output variance.
+
+    Returns:
+        (μ', σ'²), each shape (D,).
+    """
+    mean_in = jnp.concatenate([mean, u])
+    var_in = jnp.concatenate([var, jnp.zeros_like(u)])
+    if pred.shared:
+        q, blocks = feature_moments(pred.W[0], pred.b[0], mean_in, var_in)
+        out_mean = pred.out_mean + pred.weights @ q
+        out_var = (_block_inner(pred.second, tuple(blk[None] for blk in blocks))
+                   + jnp.einsum("k,ikl,l->i", q, pred.weight_cov, q))
+        qs = jnp.broadcast_to(q, pred.weights.shape)
+    else:
+        qs, blocks = jax.vmap(feature_moments, in_axes=(0, 0, None, None))(
+            pred.W, pred.b, mean_in, var_in)
+        out_mean = pred.out_mean + jnp.sum(pred.weights * qs, axis=1)
+        out_var = (jax.vmap(_block_inner)(pred.second, blocks)
+                   + jnp.einsum("ik,ikl,il->i", qs, pred.weight_cov, qs))
+    if include_noise:
+        out_var = out_var + pred.noise_var
+    if pred.delta:
+        out_mean = out_mean + mean
+        out_var = out_var + var + 2.0 * _state_delta_cov(pred, qs, var)
+    return out_mean, jnp.maximum(out_var, 0.0)
+
+
+def _state_delta_cov(pred: Predictive, qs: jax.Array, var: jax.Array) -> jax.Array:
+    """cov(x_i, Δ_i) = σ_i² ∂E[Δ_i]/∂μ_i (Stein's lemma), shape (D,)."""
+    d = var.shape[0]
+    n = pred.W.shape[1]
+    qc, qsn = qs[:, 1:n + 1], qs[:, n + 1:]
+    wc, ws = pred.weights[:, 1:n + 1], pred.weights[:, n + 1:]
+    # ∂q_cos/∂μ_i = -q_sin W[:, i],  ∂q_sin/∂μ_i = q_cos W[:, i]
+    W_state = jnp.broadcast_to(pred.W, (d,) + pred.W.shape[1:])[:, :, :d]
+    w_ii = jnp.diagonal(W_state, axis1=0, axis2=2).T  # (D, n): W_i[k, i]
+    dmean = jnp.sum((ws * qc - wc * qsn) * w_ii, axis=1)
+    return var * dmean
+
+
+def rollout(model, mean: jax.Array, var: jax.Array, controls: jax.Array,
+            include_noise: bool = False) -> tuple[jax.Array, jax.Array]:
+    """Multi-step moment-matched prediction p(x̂_{k+1}) = f_MM(p(x̂_k), u_k).
+
+    Args:
+        model: an LGMFF (or anything with ``.predictive``) or a :class:`Predictive`.
+        mean: initial mean, shape (D,). var: initial variance, shape (D,).
+        controls: control sequence, shape (H, U).
+
+    Returns:
+        (means, vars), each shape (H, D): the beliefs after each control.
+    """
+    pred = getattr(model, "predictive", model)
+
+    def step(carry, u):
+        m, v = propagate(pred, carry[0], carry[1], u, include_noise)
+        return (m, v), (m, v)
+
+    _, (means, variances) = jax.lax.scan(step, (mean, var), controls)
+    return means, variances

@@ -1,0 +1,150 @@
+"""Exact moment matching (Eq. 2.10-2.14, A.1-A.7) against Monte Carlo and a literal
+NumPy transcription of Appendix A.1."""
+
+import importlib.util
+import pathlib
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from trmbrl.models import propagate, rollout
+
+_helpers = importlib.util.spec_from_file_location(
+    "model_helpers", pathlib.Path(__file__).with_name("helpers.py"))
+helpers = importlib.util.module_from_spec(_helpers)
+_helpers.loader.exec_module(helpers)
+
+NUM_MC = 100_000
+
+
+def _mc_moments(model, mean, var, u, rng):
+    """Monte Carlo of x' for x ~ N(mean, diag var): law of total variance per sample."""
+    d = mean.shape[0]
+    x = mean + np.sqrt(var) * rng.standard_normal((NUM_MC, d))
+    xt = np.concatenate([x, np.broadcast_to(u, (NUM_MC, u.shape[0]))], axis=1)
+    m, v = jax.jit(lambda mdl, z: mdl.predict(z))(model, xt)
+    m, v = np.asarray(m), np.asarray(v)  # predict already adds x for delta targets
+    mc_mean = m.mean(0)
+    z = v + (m - mc_mean) ** 2  # E[z] = total variance
+    return mc_mean, m.std(0) / np.sqrt(NUM_MC), z.mean(0), z.std(0) / np.sqrt(NUM_MC)
+
+
+@pytest.mark.parametrize("d", [2, 5, 9, 16])
+@pytest.mark.parametrize("shared,delta", [(False, False), (True, False), (False, True)])
+def test_moment_matching_matches_monte_carlo(d, shared, delta):
+    u_dim = 2
+    model = helpers.random_model(d, u_dim, shared=shared, delta=delta, seed=d)
+    rng = np.random.default_rng(100 + d)
+    mean = rng.normal(size=d)
+    var = rng.uniform(0.05, 0.6, size=d) ** 2
+    u = rng.normal(size=u_dim)
+    mm_mean, mm_var = model.propagate(jnp.asarray(mean), jnp.asarray(var), jnp.asarray(u))
+    mc_mean, se_mean, mc_var, se_var = _mc_moments(model, mean, var, u, rng)
+    z_mean = np.abs(np.asarray(mm_mean) - mc_mean) / (se_mean + 1e-12)
+    z_var = np.abs(np.asarray(mm_var) - mc_var) / (se_var + 1e-12)
+    assert z_mean.max() < 5.0, (z_mean, mm_mean, mc_mean)
+    assert z_var.max() < 5.0, (z_var, mm_var, mc_var)
+
+
+def test_zero_variance_belief_equals_prediction():
+    model = helpers.random_model(4, 1, seed=3)
+    x = np.linspace(-1, 1, 5)
+    m, v = model.propagate(jnp.asarray(x[:4]), jnp.zeros(4), jnp.asarray(x[4:]))
+    pm, pv = model.predict(x)
+    np.testing.assert_allclose(m, pm, rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(v, pv, rtol=1e-8, atol=1e-14)
+
+
+def _numpy_reference(model, mean, var, u):
+    """Literal transcription of Eq. (A.1)-(A.7) and (2.10)-(2.11), full Q matrix."""
+    p = model.predictive
+    mu = np.concatenate([mean, u])
+    sig = np.concatenate([var, np.zeros_like(u)])
+    out_m, out_v = [], []
+    for i in range(mean.shape[0]):
+        g = 0 if model.shared else i
+        V, b = np.asarray(p.W[g]), np.asarray(p.b[g])
+        n = V.shape[0]
+        a = V @ mu + b
+        quad = np.einsum("kj,j,kj->k", V, sig, V)
+        q = np.concatenate([[1.0], n**-0.5 * np.exp(-0.5 * quad) * np.cos(a),
+                            n**-0.5 * np.exp(-0.5 * quad) * np.sin(a)])
+        dm = (V[:, None, :] - V[None, :, :])
+        dp = (V[:, None, :] + V[None, :, :])
+        G = np.exp(-0.5 * np.einsum("klj,j,klj->kl", dm, sig, dm)) / (2 * n)
+        H = np.exp(-0.5 * np.einsum("klj,j,klj->kl", dp, sig, dp)) / (2 * n)
+        am, ap = a[:, None] - a[None, :], a[:, None] + a[None, :]
+        CC = G * np.cos(am) + H * np.cos(ap)
+        SS = G * np.cos(am) - H * np.cos(ap)
+        CS = H * np.sin(ap) - G * np.sin(am)  # E[cos_k sin_l]
+        Q = np.block([[np.ones((1, 1)), q[None, 1:]],
+                      [q[1:, None], np.block([[CC, CS], [CS.T, SS]])]])
+        w, Ainv = np.asarray(p.weights[i]), np.asarray(p.weight_cov[i])
+        out_m.append(p.out_mean[i] + w @ q)
+        out_v.append(np.trace(Ainv @ Q) + w @ Q @ w - (w @ q) ** 2)
+    return np.array(out_m), np.array(out_v)
+
+
+@pytest.mark.parametrize("shared", [False, True])
+def test_matches_literal_appendix_transcription(shared):
+    model = helpers.random_model(6, 2, shared=shared, seed=11)
+    rng = np.random.default_rng(5)
+    mean, var, u = rng.normal(size=6), rng.uniform(0.01, 0.5, size=6), rng.normal(size=2)
+    m, v = model.propagate(jnp.asarray(mean), jnp.asarray(var), jnp.asarray(u))
+    rm, rv = _numpy_reference(model, mean, var, u)
+    np.testing.assert_allclose(m, rm, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(v, rv, rtol=1e-7, atol=1e-12)
+
+
+def test_jit_and_vmap_agree_with_eager():
+    model = helpers.random_model(3, 1, seed=2)
+    rng = np.random.default_rng(0)
+    means = jnp.asarray(rng.normal(size=(7, 3)))
+    var = jnp.full((3,), 0.04)
+    u = jnp.asarray([0.3])
+    batched = jax.jit(jax.vmap(propagate, in_axes=(None, 0, None, None)))(
+        model.predictive, means, var, u)
+    for k in range(7):
+        m, v = model.propagate(means[k], var, u)
+        np.testing.assert_allclose(batched[0][k], m, rtol=1e-12)
+        np.testing.assert_allclose(batched[1][k], v, rtol=1e-10)
+
+
+@pytest.mark.parametrize("shared,delta", [(False, False), (True, True)])
+def test_rollout_gradient_matches_central_differences(shared, delta):
+    model = helpers.random_model(3, 2, shared=shared, delta=delta, seed=7)
+    rng = np.random.default_rng(1)
+    mean0 = jnp.asarray(rng.normal(size=3))
+    var0 = jnp.asarray(rng.uniform(0.01, 0.1, size=3))
+    controls = jnp.asarray(rng.normal(size=(3, 2)) * 0.5)
+    weights = jnp.asarray(rng.normal(size=(3, 3)))
+
+    def loss(m0, v0, us):
+        means, variances = rollout(model, m0, v0, us)
+        return jnp.sum(weights * means**2) + jnp.sum(variances)
+
+    loss = jax.jit(loss)
+    grads = jax.grad(loss, argnums=(0, 1, 2))(mean0, var0, controls)
+    eps = 1e-6
+    for arg, g in zip(range(3), grads):
+        base = [mean0, var0, controls]
+        flat = np.asarray(base[arg]).ravel()
+        fd = np.empty_like(flat)
+        for j in range(flat.size):
+            hi, lo = flat.copy(), flat.copy()
+            hi[j] += eps
+            lo[j] -= eps
+            args_hi, args_lo = list(base), list(base)
+            args_hi[arg] = jnp.asarray(hi.reshape(base[arg].shape))
+            args_lo[arg] = jnp.asarray(lo.reshape(base[arg].shape))
+            fd[j] = (loss(*args_hi) - loss(*args_lo)) / (2 * eps)
+        np.testing.assert_allclose(np.asarray(g).ravel(), fd, rtol=1e-5, atol=1e-7)
+
+
+def test_gradient_is_finite_at_zero_variance():
+    model = helpers.random_model(2, 1, seed=4)
+    f = lambda v: jnp.sum(model.propagate(jnp.ones(2), v, jnp.zeros(1))[1])  # noqa: E731
+    g = jax.grad(f)(jnp.zeros(2))
+    assert np.all(np.isfinite(np.asarray(g)))
