@@ -1,0 +1,87 @@
+"""Algorithm 1 on the toy arm with a fast least-squares stand-in model (no LGM-FF needed)."""
+
+import importlib.util
+import pathlib
+
+import jax
+import numpy as np
+import pytest
+
+from trmbrl.errors import ConfigError
+from trmbrl.learning.loop import LoopConfig, learn
+from trmbrl.planning import LinearChanging
+from trmbrl.tasks.toy import make_toy
+
+_spec = importlib.util.spec_from_file_location(
+    "linear_gaussian", pathlib.Path(__file__).parents[1] / "planning" / "linear_gaussian.py")
+_lg = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(_lg)
+
+
+def lstsq_fit(X, Y, key):
+    """x' ≈ A x + B u + c by least squares; residual variances as process noise."""
+    d = Y.shape[1]
+    Z = np.hstack([X, np.ones((len(X), 1))])
+    W, *_ = np.linalg.lstsq(Z, Y, rcond=None)
+    res = Y - Z @ W
+    return _lg.LinearGaussian.create(W[:d].T, W[d:-1].T, W[-1], res.var(axis=0))
+
+
+_TOY = make_toy(iterations=8)  # one planner for all tests: it compiles once
+
+
+def small_toy(seed=0):
+    return _TOY, LoopConfig(trials=3, max_steps=30, seed=seed, info_keys=("tracking_error",))
+
+
+def test_loop_logs_and_samples_follow_algorithm_1():
+    toy, cfg = small_toy()
+    seen = []
+    res = learn(toy.env, toy.state, toy.planner, toy.space, cfg, fit=lstsq_fit,
+                on_trial_end=lambda i, log, model: seen.append((i, log, model)))
+    assert [i for i, _, _ in seen] == [0, 1, 2]
+    assert seen[0][2] is None and seen[1][2] is not None  # trial 0 explores, no model
+    assert len(res.dataset) == 90 and list(np.bincount(res.dataset.trials)) == [30, 30, 30]
+    log = res.trials[2]
+    assert not log.exploration and res.trials[0].exploration
+    # the samples are (x_t, u_t) -> x_{t+1}, consecutive in time
+    X, Y = res.dataset.inputs[60:], res.dataset.targets[60:]
+    np.testing.assert_array_equal(X[:, :6], log.states)
+    np.testing.assert_array_equal(X[:, 6:], log.controls)
+    np.testing.assert_array_equal(Y, log.next_states)
+    np.testing.assert_array_equal(log.states[1:], log.next_states[:-1])
+    # every applied control lies in the bounds logged for it
+    assert np.all(log.controls >= log.lo - 1e-9) and np.all(log.controls <= log.hi + 1e-9)
+    assert np.all((log.k_s > 0) & (log.k_s <= 1))
+    assert log.extras["tracking_error"].shape == (30,)
+    assert np.all(log.plan_time > 0) and np.all(log.plan_iterations == 8)
+    # the logged prediction is the model's one-step prediction of the outcome
+    m, v = seen[2][2].propagate(log.states[3], np.zeros(6), log.controls[3])
+    np.testing.assert_allclose(log.predicted_mean[3], m, rtol=1e-9)
+    assert set(log.as_dict()) >= {"states", "controls", "k_s", "info.tracking_error"}
+
+
+def test_loop_is_deterministic_under_a_seed():
+    def run(seed):
+        toy, cfg = small_toy(seed=seed)
+        res = learn(toy.env, toy.state, toy.planner, toy.space, cfg, fit=lstsq_fit)
+        return np.concatenate([t.controls for t in res.trials])
+
+    a = run(0)
+    np.testing.assert_array_equal(a, run(0))
+    assert not np.array_equal(a, run(1))
+
+
+def test_linear_changing_space_gets_the_sample_count():
+    toy, cfg = small_toy()
+    space = LinearChanging.create(-0.2, 0.2, alpha_s=50.0, alpha_t=50.0,
+                                  velocity_indices=toy.state.velocity_indices)
+    res = learn(toy.env, toy.state, toy.planner, space, cfg, fit=lstsq_fit)
+    ks = [float(np.mean(t.k_s)) for t in res.trials[1:]]
+    np.testing.assert_allclose(ks[0], 0.7 * np.exp(-50.0 / 30) + 0.3)
+    np.testing.assert_allclose(ks[1], 0.7 * np.exp(-50.0 / 60) + 0.3)
+
+
+def test_unknown_config_keys_are_rejected():
+    with pytest.raises(ConfigError, match="tirals"):
+        LoopConfig.from_dict({"tirals": 3})

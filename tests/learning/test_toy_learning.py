@@ -1,0 +1,43 @@
+"""The toy task learns from scratch with LGM-FF + pMPC (< 2 cm mean tracking error).
+
+The default run uses a shortened schedule (1 random trial + 2 learnt trials, one hyper-
+parameter restart); the full 8-trial check is marked slow. Both go through the public API.
+"""
+
+import numpy as np
+import pytest
+
+from trmbrl.learning.loop import LoopConfig, learn
+from trmbrl.models import LGMFF, FitOptions
+from trmbrl.tasks.toy import make_toy
+
+TARGET_M = 0.02
+
+
+def _fit(restarts):
+    def fit(X, Y, key):
+        return LGMFF.fit(X, Y, num_frequencies=32, key=key, options=FitOptions(restarts=restarts))
+    return fit
+
+
+def _run(trials, seed, restarts, iterations):
+    toy = make_toy(seed=seed, trials=trials, iterations=iterations)
+    errors = []
+    res = learn(toy.env, toy.state, toy.planner, toy.space, toy.config, fit=_fit(restarts),
+                on_trial_end=lambda i, log, m: errors.append(log.extras["tracking_error"].mean()),
+                stop=lambda i, log: log.extras["tracking_error"].mean() < TARGET_M)
+    return np.asarray(errors), res
+
+
+def test_toy_task_learns_below_2cm_shortened():
+    errors, res = _run(trials=3, seed=0, restarts=1, iterations=10)
+    assert errors[0] > 0.05, "the random first trial should not already track"
+    assert errors.min() < TARGET_M, errors
+    assert res.model.num_features == 65
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_toy_task_learns_below_2cm_within_8_trials(seed):
+    errors, _ = _run(trials=8, seed=seed, restarts=3, iterations=20)
+    assert errors.min() < TARGET_M, errors
