@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
+from functools import partial
 
 import jax
 import jax.numpy as jnp
@@ -129,8 +130,8 @@ class LGMFF:
             gram = np.zeros((omega.shape[0], m, m))
             phi_y = np.zeros((d, m))
             for g in range(omega.shape[0]):
-                phi = np.asarray(features_normalised(jnp.asarray(xn), jnp.asarray(omega[g]),
-                                                     jnp.asarray(lengthscales[g])))
+                phi = np.asarray(_features(jnp.asarray(xn), jnp.asarray(omega[g]),
+                                           jnp.asarray(lengthscales[g])))
                 gram[g] = phi.T @ phi
                 cols = slice(None) if shared else slice(g, g + 1)
                 phi_y[cols] = (phi.T @ yn[:, cols]).T
@@ -185,9 +186,8 @@ class LGMFF:
         phi_y = np.array(self.phi_y, np.float64, copy=True)
         with jax.enable_x64(True):
             for g in range(gram.shape[0]):
-                phi = np.asarray(features_normalised(
-                    jnp.asarray(xn), jnp.asarray(self.omega[g]),
-                    jnp.asarray(self.lengthscales[g])))
+                phi = np.asarray(_features(jnp.asarray(xn), jnp.asarray(self.omega[g]),
+                                           jnp.asarray(self.lengthscales[g])))
                 gram[g] += phi.T @ phi
                 cols = slice(None) if self.shared else slice(g, g + 1)
                 phi_y[cols] += (phi.T @ yn[:, cols]).T
@@ -226,17 +226,7 @@ class LGMFF:
         if x.ndim not in (1, 2) or x.shape[-1] != self.input_dim:
             raise ShapeError(f"x must have shape ({self.input_dim},) or (B, {self.input_dim}),"
                              f" got {x.shape}")
-        xb = x[None] if x.ndim == 1 else x
-        p = self.predictive
-        phis = jax.vmap(lambda W, b: feature_map(xb, W, b))(p.W, p.b)  # (G, B, M)
-        phis = jnp.broadcast_to(phis, (self.state_dim,) + phis.shape[1:])
-        mean = p.out_mean[None, :] + jnp.einsum("ibm,im->bi", phis, p.weights)
-        var = jnp.einsum("ibm,imk,ibk->bi", phis, p.weight_cov, phis)
-        if include_noise:
-            var = var + p.noise_var[None, :]
-        if self.delta:
-            mean = mean + xb[:, : self.state_dim]
-        var = jnp.maximum(var, 0.0)
+        mean, var = _predict(self.predictive, x[None] if x.ndim == 1 else x, include_noise)
         return (mean[0], var[0]) if x.ndim == 1 else (mean, var)
 
     def propagate(self, mean, var, u, include_noise: bool = False):
@@ -250,7 +240,7 @@ class LGMFF:
             :mod:`trmbrl.models.moments`.
         """
         _check_belief(mean, var, u, self.state_dim, self.control_dim)
-        return moments.propagate(self.predictive, mean, var, u, include_noise)
+        return _propagate(self.predictive, mean, var, u, include_noise)
 
     # ------------------------------------------------------------------ sizes, I/O
     @property
@@ -269,6 +259,27 @@ class LGMFF:
     def load(cls, path) -> LGMFF:
         """Read a model written by :meth:`save`, validating every field."""
         return persistence.load_model(cls, path)
+
+
+_propagate = jax.jit(moments.propagate, static_argnames=("include_noise",))
+
+
+@partial(jax.jit, static_argnames=("include_noise",))
+def _predict(p: moments.Predictive, xb: jax.Array, include_noise: bool):
+    """Eq. (2.6)-(2.7) for a batch xb (B, Din) -> mean, var (B, D)."""
+    d = p.weights.shape[0]
+    phis = jax.vmap(lambda W, b: feature_map(xb, W, b))(p.W, p.b)  # (G, B, M)
+    phis = jnp.broadcast_to(phis, (d,) + phis.shape[1:])
+    mean = p.out_mean[None, :] + jnp.einsum("ibm,im->bi", phis, p.weights)
+    var = jnp.einsum("ibm,imk,ibk->bi", phis, p.weight_cov, phis)
+    if include_noise:
+        var = var + p.noise_var[None, :]
+    if p.delta:
+        mean = mean + xb[:, :d]
+    return mean, jnp.maximum(var, 0.0)
+
+
+_features = jax.jit(features_normalised)
 
 
 def _prepare(X, Y, num_frequencies, key, shared, delta) -> dict:
@@ -330,7 +341,7 @@ def _check_belief(mean, var, u, d, nu):
         v = np.asarray(var)
         if not np.all(np.isfinite(v)) or np.any(v < 0):
             i = int(np.argmax(~np.isfinite(v) | (v < 0)))
-            raise InvalidBeliefError(f"var[{i}] = {v[i]!r}: belief variances must be finite "
+            raise InvalidBeliefError(f"var[{i}] = {float(v[i])}: belief variances must be finite "
                                      f"and ≥ 0")
         check_finite("mean", mean)
         check_finite("u", u)
