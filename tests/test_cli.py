@@ -44,14 +44,16 @@ def test_misspelled_option_lists_valid_keys(capsys):
     assert main(["run", "demo_quadratic", "--n-trails", "3"]) == 2
     err = capsys.readouterr().err
     assert "unknown key 'n-trails'" in err and "Did you mean 'n-trials'" in err
-    assert "Valid keys: dt, explore," in err and "seed" in err
+    valid = err.split("Valid keys: ")[1].strip().split(", ")
+    assert {"n-trials", "explore", "seed", "out", "success-tol"} <= set(valid)
 
 
 def test_unknown_experiment_and_grid_key(capsys):
     assert main(["sweep", "demo_quadratc", "--seeds", "2"]) == 2
     assert "Did you mean 'demo_quadratic'" in capsys.readouterr().err
     assert main(["sweep", "demo_quadratic", "--seeds", "2", "--grid", "gian=0.1"]) == 2
-    assert "Valid keys: dt, explore" in capsys.readouterr().err
+    valid = capsys.readouterr().err.split("Valid keys: ")[1].strip().split(", ")
+    assert {"gain", "explore", "n_trials"} <= set(valid) and "seed" not in valid
     assert main(["sweep", "demo_quadratic", "--seeds", "2", "--grid", "gain=fast"]) == 2
     assert "does not parse as float" in capsys.readouterr().err
 

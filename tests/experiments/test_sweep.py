@@ -77,6 +77,27 @@ def test_failed_run_records_traceback_and_sweep_continues(tmp_path):
     assert ok.results[0].status == "done"
 
 
+def test_crashed_worker_fails_only_its_run(tmp_path):
+    grid = {"crash_at_trial": [-1, 1]}
+    pool = LocalExecutor(2)
+    try:
+        res = S.run_sweep(EXP, FAST, seeds=[0, 1], sweep_dir=tmp_path / "p", executor=pool, grid=grid)
+    finally:
+        pool.close()
+    status = {r.run_id: r.status for r in res.results}
+    assert status == {
+        "crash_at_trial=-1/seed_000": "done", "crash_at_trial=-1/seed_001": "done",
+        "crash_at_trial=1/seed_000": "failed", "crash_at_trial=1/seed_001": "failed",
+    }
+    meta = R.read_json(tmp_path / "p/runs/crash_at_trial=1/seed_000" / R.META)
+    assert "died (exit code 3)" in meta["error"] and meta["status"] == "failed"
+    clean = S.run_sweep(EXP, FAST, seeds=[0, 1], sweep_dir=tmp_path / "c", executor=InlineExecutor(),
+                        grid={"crash_at_trial": [-1]})
+    assert [r.status for r in clean.results] == ["done", "done"]
+    fp = fingerprints(tmp_path / "p")
+    assert {k: v for k, v in fp.items() if "=-1" in k} == fingerprints(tmp_path / "c")
+
+
 def test_resume_skips_finished_and_redoes_unfinished(tmp_path):
     S.run_sweep(EXP, FAST, seeds=[0, 1, 2], sweep_dir=tmp_path, executor=InlineExecutor())
     reference = fingerprints(tmp_path)

@@ -15,6 +15,7 @@ the target, the exploration noise and the observation noise.
 
 from __future__ import annotations
 
+import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -69,6 +70,8 @@ class DemoQuadraticConfig:
     """Sleep per trial [s], to make runs last long enough for kill/resume tests."""
     fail_at_trial: int = -1
     """Raise an error at this trial (-1: never), to test failure recording."""
+    crash_at_trial: int = -1
+    """Hard-exit the process at this trial (-1: never), to test a worker crash."""
 
     def __post_init__(self):
         if self.n_trials < 1 or self.n_steps < 2:
@@ -145,6 +148,8 @@ def run(config: DemoQuadraticConfig, seed: int, rec: Recorder) -> dict:
     for trial in range(config.n_trials):
         if trial == config.fail_at_trial:
             raise RuntimeError(f"demo failure injected at trial {trial}")
+        if trial == config.crash_at_trial:
+            os._exit(3)  # like a segfault: no exception, no cleanup
         x = np.zeros((config.n_steps, 2))
         for t in range(1, config.n_steps):
             noise = rng.normal(0.0, config.explore, 2)

@@ -12,8 +12,8 @@ when it is computed (the Ray test checks this).
   runner and the experiment module once, and each worker is a fork of it. Workers start
   when the executor is built and are reused, so process start is paid once per sweep.
   ``TRMBRL_START_METHOD=spawn`` forces spawned workers.
-  A worker that dies (segfault, out-of-memory kill) marks its run failed; the other
-  runs are resubmitted to a fresh pool.
+  A worker that dies (segfault, out-of-memory kill) marks its run failed; the runs the
+  broken pool took down with it are resubmitted to a fresh pool.
 - ``ray``: one Ray task per run (``pip install 'trmbrl[ray]'``); ``address`` connects
   to a running cluster, whose nodes must see the output directory (a shared filesystem)
   and have trmbrl installed. At most ``workers`` runs are in flight at once.
@@ -24,6 +24,8 @@ from __future__ import annotations
 import multiprocessing as mp
 import os
 import queue as queue_mod
+import signal
+import time
 from collections.abc import Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
@@ -77,6 +79,8 @@ _WORKER_QUEUE: Any = None
 def _init_worker(events: Any) -> None:
     global _WORKER_QUEUE
     _WORKER_QUEUE = events
+    # Events are only progress: never let a worker's exit block on flushing them.
+    events.cancel_join_thread()
 
 
 def _warm(modules: tuple[str, ...]) -> int:
@@ -114,7 +118,6 @@ class LocalExecutor:
             # The server imports these once; each worker is a cheap fork of it. Leaving out
             # __main__ means a worker never re-runs the user's script.
             self._ctx.set_forkserver_preload(list(preload))
-        self._events = self._ctx.Queue()
         self._pool: ProcessPoolExecutor | None = None
         self._fresh_pool()
         # Start the workers now, so that their start overlaps the sweep's planning.
@@ -124,23 +127,56 @@ class LocalExecutor:
     def _fresh_pool(self) -> ProcessPoolExecutor:
         if self._pool is not None:
             self._pool.shutdown(wait=False, cancel_futures=True)
+        # A fresh queue too: a worker killed mid-put may hold the old queue's write lock.
+        self._events = self._ctx.Queue()
         self._pool = ProcessPoolExecutor(
             self.workers, mp_context=self._ctx, initializer=_init_worker,
             initargs=(self._events,),
         )
         return self._pool
 
-    def _drain(self, emit: EventSink) -> None:
+    def _crashed_workers(self) -> dict[int, int]:
+        """``{pid: exit code}`` of workers that died on their own (not terminated by the pool)."""
+        procs = getattr(self._pool, "_processes", None) or {}  # private, but stable since 3.8
+        codes = {pid: p.exitcode for pid, p in dict(procs).items()}
+        return {pid: c for pid, c in codes.items() if c not in (None, 0, -signal.SIGTERM)}
+
+    @staticmethod
+    def _crash_reason(task: RunTask, crashed: dict[int, int]) -> str | None:
+        if R.run_status(task.run_dir) != "running":
+            return None
+        pid = R.read_json(Path(task.run_dir) / R.META).get("pid")
+        if crashed and pid not in crashed:
+            return None
+        code = crashed.get(pid, "unknown")
+        return f"worker process {pid} died (exit code {code}) during this run"
+
+    def _drain(self, emit: EventSink, wait_for: set[str] | None = None, timeout: float = 1.0) -> None:
+        """Forward queued events; with ``wait_for``, wait (up to ``timeout``) for their ends."""
+        deadline = time.monotonic() + timeout
         while True:
             try:
-                emit(self._events.get_nowait())
+                event = self._events.get(timeout=0.02) if wait_for else self._events.get_nowait()
             except queue_mod.Empty:
-                return
+                if not wait_for or time.monotonic() > deadline:
+                    return
+                continue
+            if wait_for and event[0] == "end":
+                wait_for.discard(event[1])
+            emit(event)
 
     def run(self, tasks: Sequence[RunTask], emit: EventSink) -> Iterator[RunResult]:
         """Yield results in completion order; a dead worker fails only its own run."""
         pool = self._pool or self._fresh_pool()
         pending = {pool.submit(_pool_execute, t): t for t in tasks}
+        ended: set[str] = set()
+        outer_emit = emit
+
+        def emit(event):
+            if event[0] == "end":
+                ended.add(event[1])
+            outer_emit(event)
+
         while pending:
             done, _ = wait(pending, timeout=0.05, return_when=FIRST_COMPLETED)
             self._drain(emit)
@@ -153,18 +189,23 @@ class LocalExecutor:
                     broken.append(task)
             if broken:
                 broken += list(pending.values())
+                crashed = self._crashed_workers()
                 pool = self._fresh_pool()
                 pending = {}
                 for task in broken:
-                    if R.run_status(task.run_dir) == "running":  # it was executing: its worker died
-                        yield _died(task, "worker process died (BrokenProcessPool)")
-                    else:
+                    why = self._crash_reason(task, crashed)
+                    if why is not None:
+                        ended.add(task.run_id)  # it never sends its "end" event
+                        yield _died(task, why)
+                    else:  # queued, or killed only because another worker crashed: redo it
                         pending[pool.submit(_pool_execute, task)] = task
-        self._drain(emit)
+        # A worker's events travel apart from its result and may arrive just after it.
+        self._drain(emit, wait_for={t.run_id for t in tasks} - ended)
 
     def close(self) -> None:
         """Shut the pool down (cancelling queued runs)."""
         if self._pool is not None:
+            self._drain(lambda event: None)  # a full pipe would block the workers' exit
             self._pool.shutdown(wait=True, cancel_futures=True)
             self._pool = None
 
