@@ -21,6 +21,9 @@ ARM_XML = """
     <light pos="0 0 3" dir="0 0 -1"/>
     <camera name="top" pos="0 0 2.0" xyaxes="1 0 0 0 1 0"/>
     <geom type="plane" size="1 1 .1" rgba=".5 .5 .5 1"/>
+    <body name="marker" mocap="true" pos="0 -.5 .1">
+      <geom type="sphere" size=".06" rgba="0 0 1 1" contype="0" conaffinity="0"/>
+    </body>
     <body pos="0 0 .1">
       <joint name="j1" type="hinge" axis="0 0 1"/>
       <geom type="capsule" fromto="0 0 0 .3 0 0" size=".04" rgba="1 0 0 1"/>
@@ -56,6 +59,17 @@ def test_frames_follow_the_state(arm):
     assert xs0.mean() > 80 + 10 and np.ptp(xs0) > np.ptp(ys0)
     # Frame 1: arm above centre (image rows grow downwards), spread vertically.
     assert ys1.mean() < 60 - 10 and np.ptp(ys1) > np.ptp(xs1)
+
+
+def test_mocap_marker_follows_mocap_pos(arm):
+    mocap = np.array([[[-0.5, -0.5, 0.1]], [[0.5, -0.5, 0.1]]])
+    frames = video.render_frames(arm, np.zeros((2, 2)), width=160, height=120,
+                                 camera=video.Camera("top"), mocap_pos=mocap)
+    blue = [(f[..., 2] > 120) & (f[..., 0] < 80) & (f[..., 1] < 80) for f in frames]
+    xs = [np.nonzero(b)[1].mean() for b in blue]
+    assert xs[0] < 80 - 10 and xs[1] > 80 + 10
+    with pytest.raises(ShapeError, match="nmocap=1"):
+        video.render_frames(arm, np.zeros((2, 2)), mocap_pos=np.zeros((2, 2, 3)))
 
 
 def test_mp4_round_trip(arm, tmp_path):

@@ -213,7 +213,7 @@ def video(run_dir: Path, trial: int | None, out: Path | None, fps: float | None,
     path = Path(out or Path(run_dir) / "videos" / f"{R.trial_name(trial)}.mp4")
     render_states_to_mp4(
         model, arrays["qpos"], arrays.get("qvel"), path=path, fps=fps, width=width,
-        height=height, camera=Camera(name=camera),
+        height=height, camera=Camera(name=camera), mocap_pos=arrays.get("mocap_pos"),
     )
     _say(f"video: {path}")
     return path

@@ -69,8 +69,8 @@ class Experiment:
         module: Module that registers the experiment (imported again in worker processes).
         env_id: Gymnasium id of the environment it runs on, if any.
         mujoco_model: ``mujoco_model(config, seed) -> mujoco.MjModel`` for ``trmbrl video``; the
-            run must then save ``qpos`` (T, nq), optionally ``qvel`` (T, nv), and ``dt`` [s]
-            in each trial's arrays.
+            run must then save ``qpos`` (T, nq), optionally ``qvel`` (T, nv) and
+            ``mocap_pos`` (T, nmocap, 3), and ``dt`` [s] in each trial's arrays.
         plot: What ``trmbrl plot`` draws.
     """
 

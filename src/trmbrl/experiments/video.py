@@ -67,6 +67,17 @@ def gl_backend() -> str:
     return os.environ.get("MUJOCO_GL", "")
 
 
+def _check_mocap(model: mujoco.MjModel, mocap_pos, t: int) -> np.ndarray | None:
+    if mocap_pos is None:
+        return None
+    mocap_pos = np.asarray(mocap_pos, dtype=np.float64)
+    if mocap_pos.shape != (t, model.nmocap, 3):
+        raise ShapeError(
+            f"mocap_pos must have shape (T={t}, nmocap={model.nmocap}, 3), got {mocap_pos.shape}"
+        )
+    return mocap_pos
+
+
 def _check_states(model: mujoco.MjModel, qpos, qvel) -> tuple[np.ndarray, np.ndarray | None]:
     qpos = np.asarray(qpos, dtype=np.float64)
     if qpos.ndim != 2 or qpos.shape[1] != model.nq:
@@ -106,6 +117,7 @@ def render_frames(
     width: int = 640,
     height: int = 480,
     camera: Camera = Camera(),
+    mocap_pos=None,
 ) -> np.ndarray:
     """Render one RGB frame per state in this process.
 
@@ -117,6 +129,8 @@ def render_frames(
         width: Frame width [px].
         height: Frame height [px].
         camera: The viewpoint.
+        mocap_pos: Optional mocap body positions, shape (T, nmocap, 3) [m] (e.g. a
+            moving reference marker).
 
     Returns:
         Frames, shape (T, height, width, 3), dtype uint8.
@@ -126,6 +140,7 @@ def render_frames(
         RenderError: The offscreen renderer could not start.
     """
     qpos, qvel = _check_states(model, qpos, qvel)
+    mocap_pos = _check_mocap(model, mocap_pos, qpos.shape[0])
     if model.vis.global_.offwidth < width or model.vis.global_.offheight < height:
         model = _copy_model(model)
         model.vis.global_.offwidth = max(width, model.vis.global_.offwidth)
@@ -145,6 +160,8 @@ def render_frames(
             data.qpos[:] = qpos[t]
             if qvel is not None:
                 data.qvel[:] = qvel[t]
+            if mocap_pos is not None:
+                data.mocap_pos[:] = mocap_pos[t]
             mujoco.mj_forward(model, data)
             renderer.update_scene(data, camera=cam)
             frames[t] = renderer.render()
@@ -207,6 +224,7 @@ def render_states_to_mp4(
     width: int = 640,
     height: int = 480,
     camera: Camera = Camera(),
+    mocap_pos=None,
 ) -> Path:
     """Render a state sequence to an MP4 (see :func:`render_frames` for the arguments).
 
@@ -216,21 +234,25 @@ def render_states_to_mp4(
         The path of the written video.
     """
     qpos, qvel = _check_states(model, qpos, qvel)
+    mocap_pos = _check_mocap(model, mocap_pos, qpos.shape[0])
     try:
-        frames = render_frames(model, qpos, qvel, width=width, height=height, camera=camera)
+        frames = render_frames(model, qpos, qvel, width=width, height=height, camera=camera,
+                               mocap_pos=mocap_pos)
     except RenderError:
         if gl_backend() != "egl" or os.environ.get("_TRMBRL_VIDEO_CHILD"):
             raise
-        return _render_in_child(model, qpos, qvel, Path(path), fps, width, height, camera)
+        return _render_in_child(model, qpos, qvel, Path(path), fps, width, height, camera,
+                                mocap_pos)
     return write_mp4(frames, path, fps)
 
 
-def _render_in_child(model, qpos, qvel, path, fps, width, height, camera) -> Path:
+def _render_in_child(model, qpos, qvel, path, fps, width, height, camera, mocap_pos=None) -> Path:
     with tempfile.TemporaryDirectory() as tmp:
         buf = np.empty(mujoco.mj_sizeModel(model), dtype=np.uint8)
         mujoco.mj_saveModel(model, None, buf)
         (Path(tmp) / "model.mjb").write_bytes(buf.tobytes())
-        arrays = {"qpos": qpos} if qvel is None else {"qpos": qpos, "qvel": qvel}
+        arrays = {"qpos": qpos}
+        arrays.update({k: v for k, v in (("qvel", qvel), ("mocap_pos", mocap_pos)) if v is not None})
         np.savez(Path(tmp) / "states.npz", **arrays)
         args = [tmp, str(path), str(fps), str(width), str(height), json.dumps(asdict(camera))]
         env = dict(os.environ, MUJOCO_GL="osmesa", PYOPENGL_PLATFORM="osmesa", _TRMBRL_VIDEO_CHILD="1")
@@ -248,9 +270,10 @@ def _child_main(argv: list[str]) -> None:
     model = mujoco.MjModel.from_binary_path(str(Path(tmp) / "model.mjb"))
     states = np.load(Path(tmp) / "states.npz")
     qvel = states["qvel"] if "qvel" in states else None
+    mocap_pos = states["mocap_pos"] if "mocap_pos" in states else None
     render_states_to_mp4(
         model, states["qpos"], qvel, path=path, fps=float(fps), width=int(width),
-        height=int(height), camera=_camera_from_json(camera),
+        height=int(height), camera=_camera_from_json(camera), mocap_pos=mocap_pos,
     )
 
 
