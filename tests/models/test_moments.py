@@ -1,5 +1,5 @@
-"""Exact moment matching (Eq. 2.10-2.14, A.1-A.7) against Monte Carlo and a literal
-NumPy transcription of Appendix A.1."""
+"""Exact moment matching (Eq. 2.10-2.14, A.1-A.7) against Monte Carlo and the literal
+NumPy transcription of Appendix A.1 in trmbrl.models.reference."""
 
 import importlib.util
 import pathlib
@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from trmbrl.models import propagate, rollout
+from trmbrl.models.reference import propagate_reference
 
 _helpers = importlib.util.spec_from_file_location(
     "model_helpers", pathlib.Path(__file__).with_name("helpers.py"))
@@ -57,43 +58,13 @@ def test_zero_variance_belief_equals_prediction():
     np.testing.assert_allclose(v, pv, rtol=1e-8, atol=1e-14)
 
 
-def _numpy_reference(model, mean, var, u):
-    """Literal transcription of Eq. (A.1)-(A.7) and (2.10)-(2.11), full Q matrix."""
-    p = model.predictive
-    mu = np.concatenate([mean, u])
-    sig = np.concatenate([var, np.zeros_like(u)])
-    out_m, out_v = [], []
-    for i in range(mean.shape[0]):
-        g = 0 if model.shared else i
-        V, b = np.asarray(p.W[g]), np.asarray(p.b[g])
-        n = V.shape[0]
-        a = V @ mu + b
-        quad = np.einsum("kj,j,kj->k", V, sig, V)
-        q = np.concatenate([[1.0], n**-0.5 * np.exp(-0.5 * quad) * np.cos(a),
-                            n**-0.5 * np.exp(-0.5 * quad) * np.sin(a)])
-        dm = (V[:, None, :] - V[None, :, :])
-        dp = (V[:, None, :] + V[None, :, :])
-        G = np.exp(-0.5 * np.einsum("klj,j,klj->kl", dm, sig, dm)) / (2 * n)
-        H = np.exp(-0.5 * np.einsum("klj,j,klj->kl", dp, sig, dp)) / (2 * n)
-        am, ap = a[:, None] - a[None, :], a[:, None] + a[None, :]
-        CC = G * np.cos(am) + H * np.cos(ap)
-        SS = G * np.cos(am) - H * np.cos(ap)
-        CS = H * np.sin(ap) - G * np.sin(am)  # E[cos_k sin_l]
-        Q = np.block([[np.ones((1, 1)), q[None, 1:]],
-                      [q[1:, None], np.block([[CC, CS], [CS.T, SS]])]])
-        w, Ainv = np.asarray(p.weights[i]), np.asarray(p.weight_cov[i])
-        out_m.append(p.out_mean[i] + w @ q)
-        out_v.append(np.trace(Ainv @ Q) + w @ Q @ w - (w @ q) ** 2)
-    return np.array(out_m), np.array(out_v)
-
-
 @pytest.mark.parametrize("shared", [False, True])
 def test_matches_literal_appendix_transcription(shared):
     model = helpers.random_model(6, 2, shared=shared, seed=11)
     rng = np.random.default_rng(5)
     mean, var, u = rng.normal(size=6), rng.uniform(0.01, 0.5, size=6), rng.normal(size=2)
     m, v = model.propagate(jnp.asarray(mean), jnp.asarray(var), jnp.asarray(u))
-    rm, rv = _numpy_reference(model, mean, var, u)
+    rm, rv = propagate_reference(model, mean, var, u)
     np.testing.assert_allclose(m, rm, rtol=1e-9, atol=1e-12)
     np.testing.assert_allclose(v, rv, rtol=1e-7, atol=1e-12)
 

@@ -10,8 +10,9 @@ Strategy, chosen so that N = 20 000 fits in seconds (see benchmarks/bench_moment
 2. The best restart per output (by evidence on that subset) is refined for at most
    ``refine_steps`` L-BFGS-B iterations on all N samples (skipped when N ≤ subset).
 
-Sample counts are zero-padded (with a mask) to a power-of-two capacity, so a learning loop
-whose data grows every trial compiles the objective once per capacity, not once per N.
+Sample counts are zero-padded (with a mask) to one of four capacities per octave, so a
+learning loop whose data grows every trial compiles the objective once per capacity, not
+once per N.
 Shared features couple the outputs through one lengthscale vector, so there each restart
 is one problem over all outputs.
 """
@@ -49,7 +50,7 @@ class FitOptions:
     """
 
     restarts: int = 3
-    subset: int = 1500
+    subset: int = 1000
     max_steps: int = 100
     refine_steps: int = 10
     bounds: HyperBounds = HyperBounds()
@@ -106,9 +107,10 @@ def _lbfgs(raw0: dict, data: tuple, shared: bool, bounds: HyperBounds, max_steps
 
 
 def _padded(xn: np.ndarray, yn: np.ndarray) -> tuple:
-    """Zero-pad to the next power of two ≥ 64 rows, with a 0/1 mask."""
+    """Zero-pad to a capacity with at most 25 % waste (4 sizes per octave), with a mask."""
     n = xn.shape[0]
-    cap = max(64, 1 << (n - 1).bit_length())
+    step = max(16, 1 << max(0, (n - 1).bit_length() - 2))
+    cap = max(64, -(-n // step) * step)
     mask = np.zeros(cap)
     mask[:n] = 1.0
     pad = ((0, cap - n), (0, 0))
