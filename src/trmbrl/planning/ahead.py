@@ -40,6 +40,11 @@ def predict_ahead(model: Any, belief: Belief, controls: jax.Array) -> Belief:
     return out
 
 
+@jax.jit
+def _propagate(model, belief: Belief, u) -> Belief:
+    return Belief(*model.propagate(belief.mean, belief.var, u))
+
+
 @dataclasses.dataclass(frozen=True, eq=False)
 class AheadPMPC:
     """n-step-ahead wrapper around a :class:`PMPC` (Algorithm 1).
@@ -56,33 +61,30 @@ class AheadPMPC:
         if not (isinstance(self.steps_ahead, int) and self.steps_ahead >= 0):
             raise ConfigError(f"steps_ahead must be an int >= 0, got {self.steps_ahead!r}")
         object.__setattr__(self, "jitted_step", jax.jit(self._step))
-        object.__setattr__(self, "jitted_start", jax.jit(self._start))
 
-    def start(self, key: jax.Array, x0, model, space, t0=0):
-        """Algorithm 1's initial ahead planning; see ``_start``."""
-        return self.jitted_start(key, jnp.asarray(x0), model, space, time_index(t0))
+    def start(self, key: jax.Array, x0, model, space, t0=0) -> tuple["AheadState", list[PlanInfo]]:
+        """Algorithm 1's initial loop: plan u_{t0}..u_{t0+n-1} from x_{t0} and its predictions.
+
+        Runs n jitted plans (nothing is planned when n = 0).
+
+        Returns:
+            The ahead state and the n PlanInfos, one per pending control, in order.
+        """
+        ps = self.pmpc.init(key)
+        belief = Belief.observed(jnp.asarray(x0))
+        pending, infos = [], []
+        for i in range(self.steps_ahead):
+            u, ps, info = self.pmpc.plan(ps, belief, model, space, float(t0) + i)
+            pending.append(u)
+            infos.append(info)
+            belief = _propagate(model, belief, u)
+        shape = (self.steps_ahead, self.pmpc.control_dim)
+        pend = jnp.stack(pending) if pending else jnp.zeros(shape, belief.mean.dtype)
+        return AheadState(ps, pend), infos
 
     def step(self, state: "AheadState", x_t, model, space, t):
         """One control step; see ``_step``. Never recompiles across steps."""
         return self.jitted_step(state, jnp.asarray(x_t), model, space, time_index(t))
-
-    def _start(self, key: jax.Array, x0: jax.Array, model, space, t0) -> tuple[AheadState, PlanInfo]:
-        """Algorithm 1's initial loop: plan u_{t0}..u_{t0+n-1} from x_{t0} and its predictions.
-
-        Returns the ahead state and the info of the last initial plan (of the first step's
-        plan when n = 0, where nothing is planned ahead and the info is a dry run).
-        """
-        ps = self.pmpc.init(key)
-        belief = Belief.observed(x0)
-        pending = []
-        _, _, info = self.pmpc.jitted_plan(ps, belief, model, space, t0)
-        for i in range(self.steps_ahead):
-            u, ps, info = self.pmpc.jitted_plan(ps, belief, model, space, t0 + i)
-            pending.append(u)
-            belief = Belief(*model.propagate(belief.mean, belief.var, u))
-        shape = (self.steps_ahead, self.pmpc.control_dim)
-        pend = jnp.stack(pending) if pending else jnp.zeros(shape, belief.mean.dtype)
-        return AheadState(ps, pend), info
 
     def _step(self, state: AheadState, x_t: jax.Array, model, space, t):
         """One control step at time t, given the observation x_t (D,).

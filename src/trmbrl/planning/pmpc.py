@@ -118,7 +118,8 @@ def predict(model: Any, space: ControlSpace, belief: Belief, z: jax.Array):
         nxt = Belief(mean, var)
         return nxt, (to_state(nxt), u, lo, hi)
 
-    _, (states, controls, lo, hi) = jax.lax.scan(step, belief, z)
+    # H is small: unrolling lets XLA fuse across steps (a rolled loop costs per-op overhead)
+    _, (states, controls, lo, hi) = jax.lax.scan(step, belief, z, unroll=True)
     states = jnp.concatenate([to_state(belief)[None, :], states], axis=0)
     return states, controls, lo, hi
 

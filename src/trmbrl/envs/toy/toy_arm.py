@@ -55,9 +55,9 @@ class ToyArmEnv(gym.Env):
             raise ConfigError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         self.model = mujoco.MjModel.from_xml_path(str(ASSET))
         self.data = mujoco.MjData(self.model)
-        self.substeps = int(round(dt / self.model.opt.timestep))
-        if abs(self.substeps * self.model.opt.timestep - dt) > 1e-9:
-            raise ConfigError(f"dt={dt} is not a multiple of the timestep {self.model.opt.timestep}")
+        # ~2 ms physics steps that divide the control period exactly (dt = 25 ms works too)
+        self.substeps = max(1, int(round(dt / self.model.opt.timestep)))
+        self.model.opt.timestep = dt / self.substeps
         self.max_steps, self.dt, self.u_max, self.v_max = int(max_steps), dt, u_max, v_max
         self.init_noise = float(init_noise)
         self.render_mode = render_mode
