@@ -21,6 +21,8 @@ from dataclasses import dataclass
 
 import jax
 import jax.numpy as jnp
+import numpy as np
+from threadpoolctl import threadpool_limits
 
 LOG_2PI = float(jnp.log(2.0 * jnp.pi))
 
@@ -64,16 +66,47 @@ def unconstrain(values: dict, bounds: HyperBounds) -> dict:
     }
 
 
+def _spd_inverse_host(S: np.ndarray):
+    """log|S| and S⁻¹ for a batch of SPD matrices via LAPACK; NaN where not SPD."""
+    S = np.asarray(S)
+    flat = S.reshape((-1,) + S.shape[-2:])
+    # one BLAS thread: on a few cores shared with XLA's pool, threading is 20x slower
+    with threadpool_limits(1):
+        try:
+            chol = np.linalg.cholesky(flat)
+        except np.linalg.LinAlgError:
+            chol = np.stack([_chol_or_nan(mat) for mat in flat])
+        logdet = 2.0 * np.sum(np.log(np.diagonal(chol, axis1=-2, axis2=-1)), axis=-1)
+        chol_inv = np.linalg.inv(chol)
+        inv = np.swapaxes(chol_inv, -1, -2) @ chol_inv
+    return logdet.reshape(S.shape[:-2]), inv.reshape(S.shape)
+
+
+def _chol_or_nan(mat: np.ndarray) -> np.ndarray:
+    try:
+        return np.linalg.cholesky(mat)
+    except np.linalg.LinAlgError:
+        return np.full_like(mat, np.nan)
+
+
+def spd_inverse(S: jax.Array) -> tuple[jax.Array, jax.Array]:
+    """(log|S|, S⁻¹) of an SPD matrix (..., M, M), computed on the host with LAPACK.
+
+    XLA's CPU triangular solves run ~30× slower than LAPACK for batches of 65 × 65
+    matrices, and evidence maximisation is dominated by them, so we call out to NumPy.
+    Non-SPD input gives NaN, which the optimiser treats as a rejected step.
+    """
+    shapes = (jax.ShapeDtypeStruct(S.shape[:-2], S.dtype), jax.ShapeDtypeStruct(S.shape, S.dtype))
+    return jax.pure_callback(_spd_inverse_host, shapes, S, vmap_method="expand_dims")
+
+
 def _nle_parts(gram, phi_y, yty, count, noise, signal):
     m = gram.shape[0]
     var = noise**2
     lam = 1.0 / signal**2
-    chol = jnp.linalg.cholesky(gram + var * lam * jnp.eye(m, dtype=gram.dtype))
-    # S⁻¹ through cho_solve: batched CPU triangular solves are fast on this path.
-    s_inv = jax.scipy.linalg.cho_solve((chol, True), jnp.eye(m, dtype=gram.dtype))
+    logdet, s_inv = spd_inverse(gram + var * lam * jnp.eye(m, dtype=gram.dtype))
     alpha = s_inv @ phi_y
     resid = yty - phi_y @ alpha
-    logdet = 2.0 * jnp.sum(jnp.log(jnp.diagonal(chol)))
     value = 0.5 * (resid / var + (count - m) * jnp.log(var) - m * jnp.log(lam) + logdet
                    + count * LOG_2PI)
     return value, (s_inv, alpha, resid, var, lam)
@@ -93,7 +126,7 @@ def neg_log_evidence(gram: jax.Array, phi_y: jax.Array, yty: jax.Array, count: j
 
     Returns:
         The negative log marginal likelihood, scalar. Its gradient is written by hand
-        (``_nle_bwd``) because autodiff through a batched Cholesky is ~100× slower on CPU.
+        (``_nle_bwd``): it needs only S⁻¹, which the forward pass already has.
     """
     return _nle_parts(gram, phi_y, yty, count, noise, signal)[0]
 
@@ -125,6 +158,44 @@ def features_normalised(xn: jax.Array, omega: jax.Array, lengthscales: jax.Array
                             s * jnp.sin(a)], axis=1)
 
 
+@jax.custom_vjp
+def feature_statistics(lengthscales: jax.Array, xn: jax.Array, y: jax.Array, mask: jax.Array,
+                       omega: jax.Array) -> tuple[jax.Array, jax.Array]:
+    """Sufficient statistics G = ΦᵀΦ and B = ΦᵀY of masked features, differentiable in ℓ.
+
+    Args:
+        lengthscales: ℓ, (Din,). xn: normalised inputs, (N, Din). y: targets, (N, K).
+        mask: 0/1 sample weights, (N,). omega: base draws, (n, Din).
+
+    Returns:
+        G (M, M) and B (M, K). The hand-written VJP reuses Φ for ∂Φ/∂a instead of
+        recomputing the trigonometric terms, which halves the cost of an evidence gradient.
+    """
+    phi = features_normalised(xn, omega, lengthscales) * mask[:, None]
+    return phi.T @ phi, phi.T @ y
+
+
+def _stats_fwd(lengthscales, xn, y, mask, omega):
+    phi = features_normalised(xn, omega, lengthscales) * mask[:, None]
+    return (phi.T @ phi, phi.T @ y), (phi, lengthscales, xn, y, omega)
+
+
+def _stats_bwd(saved, cot):
+    phi, lengthscales, xn, y, omega = saved
+    g_gram, g_b = cot
+    n = omega.shape[0]
+    phi_bar = phi @ (g_gram + g_gram.T) + y @ g_b.T  # (N, M)
+    cos_part, sin_part = phi[:, 1:n + 1], phi[:, n + 1:]
+    # dΦ_cos/da = -Φ_sin, dΦ_sin/da = Φ_cos (the mask is already inside Φ)
+    a_bar = sin_part * (-phi_bar[:, 1:n + 1]) + cos_part * phi_bar[:, n + 1:]
+    # a = xn (Ω/ℓ)ᵀ  =>  ∂a_tk/∂ℓ_j = -xn_tj Ω_kj / ℓ_j²
+    l_bar = -jnp.sum((xn.T @ a_bar) * omega.T, axis=1) / lengthscales**2
+    return l_bar, None, None, None, None
+
+
+feature_statistics.defvjp(_stats_fwd, _stats_bwd)
+
+
 def per_output_objective(raw: dict, xn: jax.Array, y: jax.Array, mask: jax.Array,
                          omega: jax.Array, bounds: HyperBounds) -> jax.Array:
     """-log p(y)/N for one output with its own features.
@@ -137,10 +208,9 @@ def per_output_objective(raw: dict, xn: jax.Array, y: jax.Array, mask: jax.Array
         omega: base draws of this output, (n, Din).
     """
     p = constrain(raw, bounds)
-    phi = features_normalised(xn, omega, p["lengthscales"]) * mask[:, None]
+    gram, phi_y = feature_statistics(p["lengthscales"], xn, y[:, None], mask, omega)
     count = jnp.sum(mask)
-    nle = neg_log_evidence(phi.T @ phi, phi.T @ y, y @ (y * mask), count, p["noise"],
-                           p["signal"])
+    nle = neg_log_evidence(gram, phi_y[:, 0], y @ (y * mask), count, p["noise"], p["signal"])
     return nle / count
 
 
@@ -151,10 +221,9 @@ def shared_objective(raw: dict, xn: jax.Array, Y: jax.Array, mask: jax.Array,
     Shapes as :func:`per_output_objective`, with Y (N, D), noise and signal (D,).
     """
     p = constrain(raw, bounds)
-    phi = features_normalised(xn, omega, p["lengthscales"]) * mask[:, None]
+    gram, phi_y = feature_statistics(p["lengthscales"], xn, Y, mask, omega)
     count = jnp.sum(mask)
-    gram = phi.T @ phi
     nle = jax.vmap(neg_log_evidence, in_axes=(None, 1, 0, None, 0, 0))(
-        gram, phi.T @ Y, jnp.sum(Y * Y * mask[:, None], axis=0), count, p["noise"],
+        gram, phi_y, jnp.sum(Y * Y * mask[:, None], axis=0), count, p["noise"],
         p["signal"])
     return jnp.sum(nle) / count
