@@ -95,7 +95,7 @@ class MixingEnv(gym.Env):
         self._ee = self.model.site("ee").id
         self._tip = self.model.site("stick_tip").id
         self._stick_body = self.model.body("stick").id
-        self._force = self.model.sensor("stick_force").adr[0] + 1  # skip the "found" slot
+        self._force = self.model.sensor("stick_force").adr[0]  # 3 entries: net force, world frame
         self._ref = self.model.body("reference").mocapid[0]
         self._pq, _ = particle_slice(self.model)
         self._v_cmd = np.zeros(2)

@@ -109,6 +109,8 @@ def initial_particle_positions(config: MixingConfig, keep_out_xy) -> np.ndarray:
     Columns within a particle radius plus 1 cm of ``keep_out_xy`` (the stick) are left
     empty so the stick starts clear; a 1 mm jitter (``settle_seed``) breaks the symmetry.
     """
+    if config.num_particles == 0:
+        return np.zeros((0, 3))
     d = config.particle_diameter
     spacing = 1.08 * d
     r_max = 0.5 * config.bowl_diameter - 0.5 * d - 0.002
