@@ -159,14 +159,17 @@ class LGMFF:
         y_std = np.asarray(self.y_std, np.float64)
         w_user = weights * y_std[:, None]
         cov_user = weight_cov * (y_std**2)[:, None, None]
-        second = cov_user + w_user[:, :, None] * w_user[:, None, :]
+        second = (cov_user + w_user[:, :, None] * w_user[:, None, :])[:, 1:, 1:]
+        n = self.omega.shape[1]
+        s_cc, s_cs, s_ss = second[:, :n, :n], second[:, :n, n:], second[:, n:, n:]
         W, b = affine_frequencies(np.asarray(self.omega, np.float64),
                                   np.asarray(self.lengthscales, np.float64),
                                   np.asarray(self.x_mean, np.float64),
                                   np.asarray(self.x_std, np.float64))
         pred = moments.Predictive(
             W=np.asarray(W), b=np.asarray(b), weights=w_user, weight_cov=cov_user,
-            second=second[:, 1:, 1:], out_mean=np.asarray(self.y_mean, np.float64),
+            t_plus=s_cc + s_ss, t_minus=s_cc - s_ss, s_cs=np.ascontiguousarray(s_cs),
+            out_mean=np.asarray(self.y_mean, np.float64),
             noise_var=noise_var * y_std**2, shared=self.shared, delta=self.delta)
         return dataclasses.replace(self, predictive=pred)
 

@@ -47,7 +47,9 @@ class Predictive:
         b: phase offsets, shape (G, n).
         weights: posterior mean weights w_i scaled to output units, shape (D, M).
         weight_cov: A_i⁻¹ scaled to output units², shape (D, M, M).
-        second: (A_i⁻¹ + w_i w_iᵀ) without its bias row/column, shape (D, 2n, 2n).
+        t_plus, t_minus, s_cs: blocks of S_i = A_i⁻¹ + w_i w_iᵀ without its bias row and
+            column, S = [[S_cc, S_cs], [S_csᵀ, S_ss]]: t_plus = S_cc + S_ss,
+            t_minus = S_cc - S_ss and s_cs, each shape (D, n, n).
         out_mean: output normalisation offset m_i, shape (D,).
         noise_var: σ²_{n,i} in output units², shape (D,).
         shared: one feature set for all outputs (static).
@@ -58,7 +60,9 @@ class Predictive:
     b: jax.Array
     weights: jax.Array
     weight_cov: jax.Array
-    second: jax.Array
+    t_plus: jax.Array
+    t_minus: jax.Array
+    s_cs: jax.Array
     out_mean: jax.Array
     noise_var: jax.Array
     shared: bool = field(metadata=dict(static=True), default=False)
@@ -93,13 +97,38 @@ def feature_moments(W: jax.Array, b: jax.Array, mean_in: jax.Array, var_in: jax.
     return q, (cov_cc, cov_cs, cov_ss)
 
 
-def _block_inner(second: jax.Array, blocks) -> jax.Array:
-    """⟨S, Cov⟩ for S (..., 2n, 2n) and three Cov blocks of matching rank -> shape (...)."""
-    n = blocks[0].shape[-1]
-    cc, cs, ss = blocks
-    s_cc, s_cs, s_ss = second[..., :n, :n], second[..., :n, n:], second[..., n:, n:]
-    return (jnp.sum(s_cc * cc, axis=(-2, -1)) + 2.0 * jnp.sum(s_cs * cs, axis=(-2, -1))
-            + jnp.sum(s_ss * ss, axis=(-2, -1)))
+def _shared_second_moment(pred: Predictive, W, b, mean_in, var_in):
+    """q (M,) and ⟨S_i, Cov[Φ]⟩ for every output i of a shared feature set -> (D,)."""
+    q, (cov_cc, cov_cs, cov_ss) = feature_moments(W, b, mean_in, var_in)
+    plus, minus = cov_cc + cov_ss, cov_cc - cov_ss
+    inner = (jnp.einsum("ikl,kl->i", pred.t_plus, plus)
+             + jnp.einsum("ikl,kl->i", pred.t_minus, minus)) * 0.5
+    return q, inner + 2.0 * jnp.einsum("ikl,kl->i", pred.s_cs, cov_cs)
+
+
+def _output_second_moment(W, b, t_plus, t_minus, s_cs, mean_in, var_in):
+    """q (M,) and ⟨S, Cov[Φ]⟩ for one output with its own features, as quadratic forms.
+
+    With c̃ = f∘cos a, s̃ = f∘sin a and E∓ = expm1(±C), the Cov blocks of the module
+    docstring contract with S to (1/2n)[c̃ᵀ(E₋∘T₊)c̃ + s̃ᵀ(E₋∘T₊)s̃ + c̃ᵀ(E₊∘T₋)c̃
+    - s̃ᵀ(E₊∘T₋)s̃ + 2 s̃ᵀ((E₊ - E₋)∘S_cs)c̃ + 2 c̃ᵀ((E₊ + E₋)∘S_cs)s̃], which needs
+    eight n × n element-wise products instead of the ~25 of forming Cov explicitly.
+    """
+    n = W.shape[0]
+    a = W @ mean_in + b
+    C = (W * var_in[None, :]) @ W.T
+    f = jnp.exp(-0.5 * jnp.diagonal(C))
+    ct, st = f * jnp.cos(a), f * jnp.sin(a)
+    inv_sqrt_n = 1.0 / jnp.sqrt(jnp.asarray(n, dtype=a.dtype))
+    q = jnp.concatenate([jnp.ones((1,), a.dtype), inv_sqrt_n * ct, inv_sqrt_n * st])
+    em, ep = jnp.expm1(C), jnp.expm1(-C)
+    m1, m2 = em * t_plus, ep * t_minus
+    m3, m4 = (ep - em) * s_cs, (ep + em) * s_cs
+    z = jnp.stack([ct, st], axis=1)  # (n, 2)
+    r1, r2 = m1 @ z, m2 @ z
+    total = (ct @ r1[:, 0] + st @ r1[:, 1] + ct @ r2[:, 0] - st @ r2[:, 1]
+             + 2.0 * (st @ (m3 @ ct)) + 2.0 * (ct @ (m4 @ st)))
+    return q, (0.5 / n) * total
 
 
 def propagate(pred: Predictive, mean: jax.Array, var: jax.Array, u: jax.Array,
@@ -119,17 +148,13 @@ def propagate(pred: Predictive, mean: jax.Array, var: jax.Array, u: jax.Array,
     mean_in = jnp.concatenate([mean, u])
     var_in = jnp.concatenate([var, jnp.zeros_like(u)])
     if pred.shared:
-        q, blocks = feature_moments(pred.W[0], pred.b[0], mean_in, var_in)
-        out_mean = pred.out_mean + pred.weights @ q
-        out_var = (_block_inner(pred.second, tuple(blk[None] for blk in blocks))
-                   + jnp.einsum("k,ikl,l->i", q, pred.weight_cov, q))
+        q, inner = _shared_second_moment(pred, pred.W[0], pred.b[0], mean_in, var_in)
         qs = jnp.broadcast_to(q, pred.weights.shape)
     else:
-        qs, blocks = jax.vmap(feature_moments, in_axes=(0, 0, None, None))(
-            pred.W, pred.b, mean_in, var_in)
-        out_mean = pred.out_mean + jnp.sum(pred.weights * qs, axis=1)
-        out_var = (jax.vmap(_block_inner)(pred.second, blocks)
-                   + jnp.einsum("ik,ikl,il->i", qs, pred.weight_cov, qs))
+        qs, inner = jax.vmap(_output_second_moment, in_axes=(0, 0, 0, 0, 0, None, None))(
+            pred.W, pred.b, pred.t_plus, pred.t_minus, pred.s_cs, mean_in, var_in)
+    out_mean = pred.out_mean + jnp.sum(pred.weights * qs, axis=1)
+    out_var = inner + jnp.einsum("ik,ikl,il->i", qs, pred.weight_cov, qs)
     if include_noise:
         out_var = out_var + pred.noise_var
     if pred.delta:
