@@ -116,7 +116,7 @@ def test_update_equals_refit_at_fixed_hyperparameters(shared, delta):
     A = r.normal(size=(4, 3)) / np.sqrt(4)
     Ya = np.sin(Xa @ A) + 0.3 * Xa[:, :3] + 0.05 * r.normal(size=(30, 3))
     refit = model.refit_posterior(np.vstack([Xa, X2]), np.vstack([Ya, Y2]))
-    for name in ("weights", "weight_cov", "t_plus", "t_minus", "s_cs"):
+    for name in ("weights", "weight_cov", "s_blocks"):
         np.testing.assert_allclose(getattr(updated.predictive, name),
                                    getattr(refit.predictive, name), rtol=1e-8, atol=1e-10)
     assert float(updated.count) == 55.0

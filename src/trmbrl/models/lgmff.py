@@ -168,7 +168,7 @@ class LGMFF:
                                   np.asarray(self.x_std, np.float64))
         pred = moments.Predictive(
             W=np.asarray(W), b=np.asarray(b), weights=w_user, weight_cov=cov_user,
-            t_plus=s_cc + s_ss, t_minus=s_cc - s_ss, s_cs=np.ascontiguousarray(s_cs),
+            s_blocks=np.stack([0.5 * (s_cc + s_ss), 0.5 * (s_cc - s_ss), 2.0 * s_cs], axis=1),
             out_mean=np.asarray(self.y_mean, np.float64),
             noise_var=noise_var * y_std**2, shared=self.shared, delta=self.delta)
         return dataclasses.replace(self, predictive=pred)

@@ -47,9 +47,9 @@ class Predictive:
         b: phase offsets, shape (G, n).
         weights: posterior mean weights w_i scaled to output units, shape (D, M).
         weight_cov: A_i⁻¹ scaled to output units², shape (D, M, M).
-        t_plus, t_minus, s_cs: blocks of S_i = A_i⁻¹ + w_i w_iᵀ without its bias row and
-            column, S = [[S_cc, S_cs], [S_csᵀ, S_ss]]: t_plus = S_cc + S_ss,
-            t_minus = S_cc - S_ss and s_cs, each shape (D, n, n).
+        s_blocks: blocks of S_i = A_i⁻¹ + w_i w_iᵀ without its bias row and column,
+            S = [[S_cc, S_cs], [S_csᵀ, S_ss]], stored as [½(S_cc + S_ss), ½(S_cc - S_ss),
+            2 S_cs], shape (D, 3, n, n), so that ⟨S, Cov[Φ]⟩ is one contraction.
         out_mean: output normalisation offset m_i, shape (D,).
         noise_var: σ²_{n,i} in output units², shape (D,).
         shared: one feature set for all outputs (static).
@@ -60,9 +60,7 @@ class Predictive:
     b: jax.Array
     weights: jax.Array
     weight_cov: jax.Array
-    t_plus: jax.Array
-    t_minus: jax.Array
-    s_cs: jax.Array
+    s_blocks: jax.Array
     out_mean: jax.Array
     noise_var: jax.Array
     shared: bool = field(metadata=dict(static=True), default=False)
@@ -100,19 +98,18 @@ def feature_moments(W: jax.Array, b: jax.Array, mean_in: jax.Array, var_in: jax.
 def _shared_second_moment(pred: Predictive, W, b, mean_in, var_in):
     """q (M,) and ⟨S_i, Cov[Φ]⟩ for every output i of a shared feature set -> (D,)."""
     q, (cov_cc, cov_cs, cov_ss) = feature_moments(W, b, mean_in, var_in)
-    plus, minus = cov_cc + cov_ss, cov_cc - cov_ss
-    inner = (jnp.einsum("ikl,kl->i", pred.t_plus, plus)
-             + jnp.einsum("ikl,kl->i", pred.t_minus, minus)) * 0.5
-    return q, inner + 2.0 * jnp.einsum("ikl,kl->i", pred.s_cs, cov_cs)
+    stack = jnp.stack([cov_cc + cov_ss, cov_cc - cov_ss, cov_cs]).reshape(-1)
+    d = pred.s_blocks.shape[0]
+    return q, pred.s_blocks.reshape(d, -1) @ stack
 
 
-def _output_second_moment(W, b, t_plus, t_minus, s_cs, mean_in, var_in):
+def _output_second_moment(W, b, s_blocks, mean_in, var_in):
     """q (M,) and ⟨S, Cov[Φ]⟩ for one output with its own features, as quadratic forms.
 
-    With c̃ = f∘cos a, s̃ = f∘sin a and E∓ = expm1(±C), the Cov blocks of the module
-    docstring contract with S to (1/2n)[c̃ᵀ(E₋∘T₊)c̃ + s̃ᵀ(E₋∘T₊)s̃ + c̃ᵀ(E₊∘T₋)c̃
-    - s̃ᵀ(E₊∘T₋)s̃ + 2 s̃ᵀ((E₊ - E₋)∘S_cs)c̃ + 2 c̃ᵀ((E₊ + E₋)∘S_cs)s̃], which needs
-    eight n × n element-wise products instead of the ~25 of forming Cov explicitly.
+    With c̃ = f∘cos a, s̃ = f∘sin a, E∓ = expm1(±C) and s_blocks = [B₀, B₁, B₂], the Cov
+    blocks of the module docstring contract with S to (1/n)[c̃ᵀ(E₋∘B₀)c̃ + s̃ᵀ(E₋∘B₀)s̃
+    + c̃ᵀ(E₊∘B₁)c̃ - s̃ᵀ(E₊∘B₁)s̃] + (1/2n)[s̃ᵀ((E₊ - E₋)∘B₂)c̃ + c̃ᵀ((E₊ + E₋)∘B₂)s̃],
+    which needs eight n × n element-wise products instead of the ~25 of forming Cov.
     """
     n = W.shape[0]
     a = W @ mean_in + b
@@ -122,13 +119,13 @@ def _output_second_moment(W, b, t_plus, t_minus, s_cs, mean_in, var_in):
     inv_sqrt_n = 1.0 / jnp.sqrt(jnp.asarray(n, dtype=a.dtype))
     q = jnp.concatenate([jnp.ones((1,), a.dtype), inv_sqrt_n * ct, inv_sqrt_n * st])
     em, ep = jnp.expm1(C), jnp.expm1(-C)
-    m1, m2 = em * t_plus, ep * t_minus
-    m3, m4 = (ep - em) * s_cs, (ep + em) * s_cs
+    m1, m2 = em * s_blocks[0], ep * s_blocks[1]
+    m3, m4 = (ep - em) * s_blocks[2], (ep + em) * s_blocks[2]
     z = jnp.stack([ct, st], axis=1)  # (n, 2)
     r1, r2 = m1 @ z, m2 @ z
-    total = (ct @ r1[:, 0] + st @ r1[:, 1] + ct @ r2[:, 0] - st @ r2[:, 1]
-             + 2.0 * (st @ (m3 @ ct)) + 2.0 * (ct @ (m4 @ st)))
-    return q, (0.5 / n) * total
+    even = ct @ r1[:, 0] + st @ r1[:, 1] + ct @ r2[:, 0] - st @ r2[:, 1]
+    odd = st @ (m3 @ ct) + ct @ (m4 @ st)
+    return q, even / n + odd / (2 * n)
 
 
 def propagate(pred: Predictive, mean: jax.Array, var: jax.Array, u: jax.Array,
@@ -151,8 +148,8 @@ def propagate(pred: Predictive, mean: jax.Array, var: jax.Array, u: jax.Array,
         q, inner = _shared_second_moment(pred, pred.W[0], pred.b[0], mean_in, var_in)
         qs = jnp.broadcast_to(q, pred.weights.shape)
     else:
-        qs, inner = jax.vmap(_output_second_moment, in_axes=(0, 0, 0, 0, 0, None, None))(
-            pred.W, pred.b, pred.t_plus, pred.t_minus, pred.s_cs, mean_in, var_in)
+        qs, inner = jax.vmap(_output_second_moment, in_axes=(0, 0, 0, None, None))(
+            pred.W, pred.b, pred.s_blocks, mean_in, var_in)
     out_mean = pred.out_mean + jnp.sum(pred.weights * qs, axis=1)
     out_var = inner + jnp.einsum("ik,ikl,il->i", qs, pred.weight_cov, qs)
     if include_noise:

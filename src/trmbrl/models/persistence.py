@@ -24,8 +24,7 @@ VERSION = 1
 _STATIC = ("state_dim", "control_dim", "shared", "delta")
 _ARRAYS = ("omega", "lengthscales", "noise", "signal", "x_mean", "x_std", "y_mean", "y_std",
            "gram", "phi_y", "yty", "count")
-_PRED_ARRAYS = ("W", "b", "weights", "weight_cov", "t_plus", "t_minus", "s_cs", "out_mean",
-                "noise_var")
+_PRED_ARRAYS = ("W", "b", "weights", "weight_cov", "s_blocks", "out_mean", "noise_var")
 
 
 def save_model(model, path) -> None:
@@ -90,7 +89,7 @@ def _check_shapes(model, path) -> None:
             "signal": (d,), "x_mean": (d + nu,), "x_std": (d + nu,), "y_mean": (d,),
             "y_std": (d,), "gram": (g, m, m), "phi_y": (d, m), "yty": (d,), "count": ()}
     pwant = {"W": (g, n, d + nu), "b": (g, n), "weights": (d, m), "weight_cov": (d, m, m),
-             "t_plus": (d, n, n), "t_minus": (d, n, n), "s_cs": (d, n, n), "out_mean": (d,), "noise_var": (d,)}
+             "s_blocks": (d, 3, n, n), "out_mean": (d,), "noise_var": (d,)}
     for name, shape in want.items():
         if np.shape(getattr(model, name)) != shape:
             raise ModelFileError(f"{str(path)!r}: {name} has shape "
