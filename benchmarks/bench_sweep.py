@@ -15,7 +15,8 @@ process start, I/O and progress. Two measures are reported:
 Usage::
 
     python benchmarks/bench_sweep.py                      # 20 seeds, 2 workers, demo_quadratic
-    python benchmarks/bench_sweep.py --experiment toy_tracking --no-calibrate
+    python benchmarks/bench_sweep.py --experiment toy_tracking --baseline none \
+        --set trials=2 iterations=10 fit_restarts=1           # ~5 min on 2 cores
     python benchmarks/bench_sweep.py --json
 
 For ``demo_quadratic`` the per-run work is calibrated so that one run lasts about
@@ -70,8 +71,9 @@ def measure(args) -> dict:
         config = calibrate(exp, config, args.run_s)
     seeds = list(range(args.seeds))
 
-    baseline = [bare_run_s(exp, config, s) for s in (seeds if args.baseline == "all" else seeds[:4])]
-    bare_per_run = sum(baseline) / len(baseline)
+    n_base = {"all": len(seeds), "sample": min(4, len(seeds)), "none": 0}[args.baseline]
+    baseline = [bare_run_s(exp, config, s) for s in seeds[:n_base]]
+    bare_per_run = sum(baseline) / len(baseline) if baseline else float("nan")
 
     first_start: list[float] = []
     with tempfile.TemporaryDirectory() as tmp:
@@ -100,7 +102,7 @@ def measure(args) -> dict:
     bare_total = bare_per_run * len(seeds)
     return {
         "experiment": exp.name, "seeds": len(seeds), "workers": k,
-        "config": dataclasses.asdict(config) if exp.name == "demo_quadratic" else None,
+        "config": dataclasses.asdict(config),
         "bare_run_s_mean": bare_per_run, "baseline_runs": len(baseline),
         "sweep_wall_s": wall, "sum_run_s": run_s, "sum_io_s": io_s,
         "first_run_start_s": first_start[0] if first_start else None,
@@ -140,8 +142,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--run-s", type=float, default=1.5, help="target bare run length [s] (demo)")
     parser.add_argument("--no-calibrate", dest="calibrate", action="store_false")
     parser.add_argument("--set", nargs="*", default=[], help="config overrides KEY=VALUE")
-    parser.add_argument("--baseline", choices=["all", "sample"], default="all",
-                        help="baseline: every seed, or the first 4 (for slow experiments)")
+    parser.add_argument("--baseline", choices=["all", "sample", "none"], default="all",
+                        help="bare baseline over every seed, the first 4, or none (slow experiments)")
     parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
     args = parser.parse_args(argv)
     m = measure(args)

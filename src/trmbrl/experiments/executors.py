@@ -37,6 +37,8 @@ from trmbrl.experiments import results as R
 from trmbrl.experiments.runner import EventSink, RunResult, RunTask, execute
 
 EXECUTORS = ("local", "ray")
+# How often progress events are forwarded [s]; results are picked up as soon as they land.
+POLL_S = 0.2
 
 
 class Executor(Protocol):
@@ -178,7 +180,7 @@ class LocalExecutor:
             outer_emit(event)
 
         while pending:
-            done, _ = wait(pending, timeout=0.05, return_when=FIRST_COMPLETED)
+            done, _ = wait(pending, timeout=POLL_S, return_when=FIRST_COMPLETED)
             self._drain(emit)
             broken: list[RunTask] = []
             for future in done:
@@ -255,7 +257,7 @@ class RayExecutor:
             while todo and len(in_flight) < self.workers:
                 task = todo.pop()
                 in_flight[self._remote.remote(task, self._events)] = task
-            done, _ = ray.wait(list(in_flight), num_returns=1, timeout=0.05)
+            done, _ = ray.wait(list(in_flight), num_returns=1, timeout=POLL_S)
             self._drain(emit)
             for ref in done:
                 task = in_flight.pop(ref)

@@ -49,7 +49,7 @@ class SweepProgress:
         self._progress = Progress(
             TextColumn("{task.description:<28}"), BarColumn(), MofNCompleteColumn(),
             TimeElapsedColumn(), TimeRemainingColumn(), console=self.console,
-            disable=not enabled, transient=False,
+            disable=not enabled, transient=False, refresh_per_second=4,
         )
         self._sweep = self._progress.add_task("sweep (runs)", total=n_runs, completed=n_finished)
         self._trials = self._progress.add_task("trials (all runs)", total=None)

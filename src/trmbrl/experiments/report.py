@@ -108,7 +108,8 @@ def make_report(directory: str | Path, out: str | Path | None = None) -> list[Pa
     if spec.success_column:
         written += _success_figures(trials, spec, out)
     if spec.heatmap:
-        written.append(_heatmap_figure(groups, spec.heatmap, out))
+        heatmap = _heatmap_figure(groups, spec.heatmap, out)
+        written += [heatmap] if heatmap is not None else []
     written.append(_write_markdown(directory, out, name, groups, trials, metas, metrics, spec, written))
     return written
 
@@ -133,12 +134,15 @@ def _success_figures(trials, spec: registry.PlotSpec, out: Path) -> list[Path]:
     return paths
 
 
-def _heatmap_figure(groups: dict[str, list[Path]], cols: tuple[str, str, str], out: Path) -> Path:
+def _heatmap_figure(groups: dict[str, list[Path]], cols: tuple[str, str, str], out: Path) -> Path | None:
     xc, yc, vc = cols
     data = {}
     for setting, runs in groups.items():
-        steps = [R.load_steps(r) for r in runs]
-        data[setting] = tuple(np.concatenate([s[c] for s in steps if c in s]) for c in cols)
+        steps = [s for s in (R.load_steps(r) for r in runs) if all(c in s for c in cols)]
+        if steps:
+            data[setting] = tuple(np.concatenate([s[c] for s in steps]) for c in cols)
+    if not data:
+        return None  # no run recorded the heatmap's step columns
     xs = np.concatenate([d[0] for d in data.values()])
     ys = np.concatenate([d[1] for d in data.values()])
     vs = np.concatenate([d[2] for d in data.values()])

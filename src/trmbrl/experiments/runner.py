@@ -152,8 +152,6 @@ def execute(task: RunTask, emit: EventSink | None = None) -> RunResult:
     emit = emit or (lambda event: None)
     run_dir = Path(task.run_dir)
     _clear(run_dir)
-    exp = registry.get(task.experiment, task.module)
-    config = config_from_dict(exp.config_cls, task.config)
     R.atomic_write_json(run_dir / R.CONFIG, {
         "experiment": task.experiment, "seed": task.seed, "setting": task.setting,
         "overrides": task.overrides, "config": task.config,
@@ -172,7 +170,8 @@ def execute(task: RunTask, emit: EventSink | None = None) -> RunResult:
     error = tb = None
     run_start = time.perf_counter()
     try:
-        summary = exp.run(config, task.seed, rec)
+        exp = registry.get(task.experiment, task.module)
+        summary = exp.run(config_from_dict(exp.config_cls, task.config), task.seed, rec)
     except Exception as exc:  # recorded below; one failed run must not stop a sweep
         summary, tb = None, traceback.format_exc()
         error = f"{type(exc).__name__}: {exc}"
