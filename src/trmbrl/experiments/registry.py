@@ -30,6 +30,7 @@ from trmbrl.experiments.config import check_config_class, undocumented_fields, u
 BUILTIN_MODULES = (
     "trmbrl.experiments.demo_quadratic",
     "trmbrl.experiments.toy_tracking",
+    "trmbrl.experiments.mixing",
 )
 ENTRY_POINT_GROUP = "trmbrl.experiments"
 

@@ -19,7 +19,8 @@ entries (``ee``, ``reference``, ``tracking_error``, ``t``, ``v_cmd``):
   substep of the step, N; ``stick_force_max``: its maximum over the step's substeps, N;
 - ``stick_tip``: tip position (3,), m; ``stick_tip_speed``: its horizontal speed, m/s,
   at the end of the step; ``stick_tip_speed_max``: the maximum over substeps, m/s;
-- ``particles_in_bowl``: False if any particle is outside the bowl by more than 1 cm.
+- ``particles_in_bowl``: False if any particle is outside the bowl by more than 1 cm;
+- ``qpos``: the full MuJoCo state (nq,), only with ``info_qpos=True``.
 """
 
 from __future__ import annotations
@@ -52,6 +53,7 @@ class MixingEnv(gym.Env):
         v_max: commanded-velocity limit, rad/s.
         init_noise: std of the initial joint-angle perturbation around the IK start, rad.
         render_mode: None or "rgb_array".
+        info_qpos: also put the full ``qpos`` (nq,) in ``info`` (to replay trials as video).
         **options: fields of :class:`MixingConfig` (e.g. ``num_particles=100``).
     """
 
@@ -59,7 +61,8 @@ class MixingEnv(gym.Env):
 
     def __init__(self, task: CircleTracking | None = None, config: MixingConfig | None = None,
                  max_steps: int = 100, dt: float = 0.1, u_max: float = 0.2, v_max: float = 3.0,
-                 init_noise: float = 0.0, render_mode: str | None = None, **options):
+                 init_noise: float = 0.0, render_mode: str | None = None,
+                 info_qpos: bool = False, **options):
         config = MixingConfig() if config is None else config
         try:
             config = dataclasses.replace(config, **options)
@@ -85,6 +88,7 @@ class MixingEnv(gym.Env):
         self.substeps = int(round(substeps))
         self.max_steps, self.dt, self.u_max, self.v_max = int(max_steps), dt, u_max, v_max
         self.init_noise = float(init_noise)
+        self.info_qpos = bool(info_qpos)
         self.render_mode = render_mode
         self._q0 = tuple(float(q) for q in task.initial_joint_angles())
         self.model, _ = build_model(config, keep_out_xy=self._stick_xy(self._q0))
@@ -139,12 +143,15 @@ class MixingEnv(gym.Env):
         ee = self.data.site_xpos[self._ee][:2].copy()
         ref = np.asarray(self.task.reference(self._t), dtype=np.float64)
         self.data.mocap_pos[self._ref][:2] = ref
-        return {"ee": ee, "reference": ref, "tracking_error": float(np.linalg.norm(ref - ee)),
+        info = {"ee": ee, "reference": ref, "tracking_error": float(np.linalg.norm(ref - ee)),
                 "t": self._t, "v_cmd": self._v_cmd.copy(),
                 "stick_force": self._stick_force(), "stick_force_max": self._force_max,
                 "stick_tip": self.data.site_xpos[self._tip].copy(),
                 "stick_tip_speed": self._tip_speed(), "stick_tip_speed_max": self._speed_max,
                 "particles_in_bowl": self._particles_in_bowl()}
+        if self.info_qpos:
+            info["qpos"] = self.data.qpos.copy()
+        return info
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         """Restore the settled particles and start at rest on the IK solution for p*(0)."""

@@ -1,0 +1,161 @@
+"""``fig3_6``, ``fig3_7``, ``fig3_8``: contact-safe MBRL on the simulated mixing task.
+
+One run learns the mixing task (:func:`trmbrl.tasks.mixing.make_mixing`: Eq. 3.8 state,
+Eq. 3.9 circle tracking, a §3.3.3 control space, ahead pMPC, Algorithm 1) from scratch
+with one seed and records, per trial (:func:`trmbrl.tasks.mixing_metrics.trial_metrics`):
+mean tracking error [m] and success (< 2 cm), the mean of the top 3/5/10 % stick forces
+[N] (per-step force = maximum over the physics substeps), maximum and mean force, mean K_s
+(Eq. 3.6), and whether all particles stayed in the bowl; per step: tracking error, stick
+force, stick-tip xy and speed, K_s and the bounds (for the Fig. 3.8 maps).
+
+The three experiments share this run function and config; they differ in what
+``trmbrl plot`` draws, and each figure is the sweep over the thesis' settings:
+
+- Fig. 3.6: ``--grid ln_alpha_s=None,6,9 ln_alpha_t=None,6,9`` (None: α = 0);
+- Fig. 3.7: ``--grid space=fixed,linear,uncertainty``;
+- Fig. 3.8: settings (1)-(6) as ``ln_alpha_s``/``ln_alpha_t`` pairs; the force and
+  velocity maps are the maxima per location of the stick tip over all 12 trials.
+
+Defaults are the thesis settings: 12 trials x 100 steps at 0.1 s, 900 particles, M = 65,
+H = 3, ln α_s = ln α_t = 6, β_s = 0.3, γ_t = 0.2.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from trmbrl.errors import ConfigError
+from trmbrl.experiments.recorder import Recorder
+from trmbrl.experiments.registry import PlotSpec, register
+from trmbrl.tasks.mixing_metrics import trial_metrics
+
+ENV_ID = "trmbrl/Mixing-v0"
+
+
+@dataclass(frozen=True)
+class MixingRunConfig:
+    """Settings of one mixing-task learning run (defaults: thesis §3.3.2-3.3.3)."""
+
+    space: Literal["fixed", "linear", "uncertainty"] = "uncertainty"
+    """Control space: fixed (α = 0), linear changing (1/N) or ours (‖Σ_p‖₂)."""
+    ln_alpha_s: float | None = 6.0
+    """ln α_s of Eq. 3.6 (scaling); None disables scaling (α_s = 0)."""
+    ln_alpha_t: float | None = 6.0
+    """ln α_t of Eq. 3.7 (translating); None disables translating (α_t = 0)."""
+    trials: int = 12
+    """Learning trials per run, the first one random exploration (thesis: 12)."""
+    max_steps: int = 100
+    """Control steps per trial at 0.1 s (thesis: 100)."""
+    num_particles: int = 900
+    """Particles in the bowl (thesis: 900)."""
+    particle_diameter: float = 0.03
+    """Particle diameter [m] (thesis: 0.03)."""
+    iterations: int = 20
+    """Gradient pMPC iterations per plan."""
+    fit_restarts: int = 3
+    """Hyperparameter initialisations per LGM-FF fit (evidence maximisation)."""
+    success_error: float = 0.02
+    """A trial has acquired the task if its mean tracking error is below this [m]."""
+    record_qpos: bool = False
+    """Save the full MuJoCo state per step, so ``trmbrl video`` shows the particles."""
+
+    def __post_init__(self):
+        for name in ("trials", "max_steps", "iterations", "fit_restarts"):
+            if getattr(self, name) < 1:
+                raise ConfigError(f"{name} must be >= 1, got {getattr(self, name)}")
+        if self.num_particles < 0:
+            raise ConfigError(f"num_particles must be >= 0, got {self.num_particles}")
+
+
+def mujoco_model(config: MixingRunConfig, seed: int = 0):
+    """The model whose qpos the run saves (no particles unless ``record_qpos``)."""
+    from trmbrl.envs.mixing import MixingEnv
+
+    n = config.num_particles if config.record_qpos else 0
+    return MixingEnv(num_particles=n, particle_diameter=config.particle_diameter).model
+
+
+def _trial_record(log, task, trial: int, config: MixingRunConfig):
+    ex = log.extras
+    err = np.asarray(ex["tracking_error"], dtype=np.float64)
+    force = np.asarray(ex["stick_force_max"], dtype=np.float64)
+    speed = np.asarray(ex["stick_tip_speed_max"], dtype=np.float64)
+    tip = np.asarray(ex["stick_tip"], dtype=np.float64)
+    k_s = np.asarray(log.k_s, dtype=np.float64)
+    metrics = trial_metrics(err, force, k_s, config.success_error)
+    metrics.update({
+        "exploration": bool(log.exploration),
+        "particles_in_bowl": bool(np.all(ex["particles_in_bowl"])),
+        "speed_max": float(speed.max()),
+        "plan_time_p50": float(np.median(log.plan_time)),
+    })
+    steps = {"t": np.arange(len(err)) * task.env.dt, "tracking_error": err,
+             "stick_force": force, "tip_speed": speed, "tip": tip[:, :2], "k_s": k_s,
+             "u": np.asarray(log.controls), "lo": np.asarray(log.lo), "hi": np.asarray(log.hi)}
+    if config.record_qpos:
+        qpos = np.asarray(ex["qpos"])
+    else:
+        qpos = np.asarray(task.state.joint_angles(np.asarray(log.states)))  # Eq. 3.10
+    model = task.env.model
+    ref = model.body("reference")
+    mocap = np.tile(model.body_pos[ref.id], (len(err), model.nmocap, 1))
+    mocap[:, ref.mocapid[0], :2] = np.asarray(task.objective.reference(np.arange(len(err))))
+    arrays = {**{k: v for k, v in log.as_dict().items() if k != "info.qpos"}, "qpos": qpos,
+              "mocap_pos": mocap, "dt": np.asarray(task.env.dt), "trial": np.asarray(trial)}
+    return metrics, steps, arrays
+
+
+def run_mixing(config: MixingRunConfig, seed: int, rec: Recorder) -> dict:
+    """Learn the mixing task from scratch with the given seed, recording every trial."""
+    from trmbrl.learning import learn
+    from trmbrl.models import LGMFF, FitOptions
+    from trmbrl.tasks.mixing import make_mixing
+
+    task = make_mixing(space=config.space, ln_alpha_s=config.ln_alpha_s,
+                       ln_alpha_t=config.ln_alpha_t, trials=config.trials,
+                       max_steps=config.max_steps, seed=seed, iterations=config.iterations,
+                       num_particles=config.num_particles,
+                       particle_diameter=config.particle_diameter,
+                       record_qpos=config.record_qpos)
+    loop = task.config
+
+    def fit(X, Y, key):
+        return LGMFF.fit(X, Y, num_frequencies=loop.num_frequencies, key=key,
+                         shared_features=loop.shared_features, delta_targets=loop.delta_targets,
+                         options=FitOptions(restarts=config.fit_restarts))
+
+    rec.expect_trials(config.trials)
+
+    def on_trial_end(trial, log, model):
+        metrics, steps, arrays = _trial_record(log, task, trial, config)
+        rec.callback(trial, metrics, steps=steps, arrays=arrays, model=model)
+
+    learn(task.env, task.state, task.planner, task.space, loop, fit=fit,
+          on_trial_end=on_trial_end)
+    trials = rec.trials
+    first = next((t["trial"] for t in trials if t["success"]), -1)
+    return {"tracking_error": trials[-1]["tracking_error"], "first_success_trial": first,
+            "force_top5_all": float(np.mean([t["force_top5"] for t in trials])),
+            "k_s_mean_all": float(np.nanmean([t["k_s_mean"] for t in trials])),
+            "success_by_trial_8": any(t["success"] for t in trials[:8])}
+
+
+_COMMON = dict(env_id=ENV_ID, mujoco_model=mujoco_model)
+_CURVES = ("tracking_error", "force_top3", "force_top5", "force_top10", "k_s_mean")
+
+register("fig3_6", MixingRunConfig,
+         description="Mixing: tracking error and top stick forces vs ln α_s, ln α_t (Fig. 3.6).",
+         plot=PlotSpec(metrics=_CURVES, success_column="success", headline="force_top5"),
+         **_COMMON)(run_mixing)
+register("fig3_7", MixingRunConfig,
+         description="Mixing: fixed vs linear changing vs ours, top-5 % force, K_s (Fig. 3.7).",
+         plot=PlotSpec(metrics=("force_top5", "k_s_mean", "tracking_error"),
+                       headline="force_top5"), **_COMMON)(run_mixing)
+register("fig3_8", MixingRunConfig,
+         description="Mixing: max stick force per location over the bowl (Fig. 3.8).",
+         plot=PlotSpec(metrics=("force_max", "speed_max", "tracking_error"),
+                       heatmap=("tip_0", "tip_1", "stick_force"), headline="force_max"),
+         **_COMMON)(run_mixing)
