@@ -29,7 +29,7 @@ def test_json_accepts_numpy_values(tmp_path):
 
 
 def test_recorder_writes_the_layout(tmp_path):
-    rec = Recorder(tmp_path / "run")
+    rec = Recorder(tmp_path / "run", table_every_s=0.0)
     model = QuadraticModel(coef=np.array([1.0, -0.2, 0.4, 0.05]))
     for trial in range(3):
         xy = np.arange(10.0).reshape(5, 2) + trial
@@ -68,8 +68,17 @@ def test_recorder_rejects_bad_metrics(tmp_path):
     assert rec.n_trials == 0 and not (tmp_path / R.TRIALS).exists()
 
 
+def test_trial_table_is_throttled_then_flushed(tmp_path):
+    rec = Recorder(tmp_path, table_every_s=3600.0)
+    for e in (1.0, 2.0, 3.0):
+        rec.log_trial({"e": e})
+    np.testing.assert_array_equal(R.load_trials(tmp_path)["e"], [1.0])  # the first, then none
+    rec.flush()
+    np.testing.assert_array_equal(R.load_trials(tmp_path)["e"], [1.0, 2.0, 3.0])
+
+
 def test_callback_is_a_plain_function_for_learning_loops(tmp_path):
-    rec = Recorder(tmp_path)
+    rec = Recorder(tmp_path, table_every_s=0.0)
     on_trial = rec.callback  # what a learning loop receives
     on_trial(0, {"e": 1.0})
     on_trial(1, {"e": 0.5}, steps={"x": np.zeros(3)})

@@ -13,7 +13,9 @@ A learning loop that should not depend on this package takes ``on_trial=rec.call
 a plain function ``callback(trial, metrics, steps=None, arrays=None, model=None)``.
 
 Every write is atomic (see :mod:`trmbrl.experiments.results`); the time spent writing is
-accumulated in ``rec.io_seconds`` so that sweeps can report their own overhead.
+accumulated in ``rec.io_seconds`` so that sweeps can report their own overhead. The
+per-trial table is rewritten at most once per ``table_every_s`` while a run is going (so a
+live run can be inspected) and always by :meth:`Recorder.flush` at its end.
 """
 
 from __future__ import annotations
@@ -66,12 +68,17 @@ class Recorder:
         run_dir: The run directory (created if missing).
         on_trial: Optional ``hook(trial, n_trials_expected, metrics)`` called after each
             trial is written (used for progress bars).
+        table_every_s: Minimum time between rewrites of ``trials.parquet`` during a run [s]
+            (0 rewrites it after every trial).
     """
 
-    def __init__(self, run_dir: str | Path, *, on_trial: ProgressHook | None = None):
+    def __init__(self, run_dir: str | Path, *, on_trial: ProgressHook | None = None,
+                 table_every_s: float = 1.0):
         self.run_dir = Path(run_dir)
         self.run_dir.mkdir(parents=True, exist_ok=True)
         self.io_seconds = 0.0
+        self.table_every_s = table_every_s
+        self._table_written = -float("inf")
         self.n_trials_expected: int | None = None
         self._on_trial = on_trial
         self._trials: list[dict[str, Any]] = []
@@ -128,12 +135,24 @@ class Recorder:
         if model is not None:
             self._save_model(trial, model)
         self._trials.append(row)
-        # Rewritten whole each trial: tiny, and the file on disk is always a valid table.
-        R.atomic_write_parquet(self.run_dir / R.TRIALS, pa.Table.from_pylist(self._trials))
+        if time.monotonic() - self._table_written >= self.table_every_s:
+            self._write_table()
         self.io_seconds += time.perf_counter() - start
         if self._on_trial is not None:
             self._on_trial(trial, self.n_trials_expected, row)
         return trial
+
+    def _write_table(self) -> None:
+        # Rewritten whole: tiny, and the file on disk is always a valid table.
+        R.atomic_write_parquet(self.run_dir / R.TRIALS, pa.Table.from_pylist(self._trials))
+        self._table_written = time.monotonic()
+
+    def flush(self) -> None:
+        """Write ``trials.parquet`` now (the runner calls this when the run function returns)."""
+        if self._trials:
+            start = time.perf_counter()
+            self._write_table()
+            self.io_seconds += time.perf_counter() - start
 
     def save_model(self, trial: int, model: Any) -> Path:
         """Save ``model`` (anything with ``save(path)``) as the model after ``trial``."""
@@ -203,6 +222,9 @@ class NullRecorder(Recorder):
     def save_model(self, trial, model) -> Path:
         """Do nothing."""
         return Path("/nonexistent")
+
+    def flush(self) -> None:
+        """Do nothing."""
 
     def save_arrays(self, name, arrays) -> Path:
         """Do nothing."""

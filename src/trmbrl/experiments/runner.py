@@ -176,6 +176,7 @@ def execute(task: RunTask, emit: EventSink | None = None) -> RunResult:
         summary, tb = None, traceback.format_exc()
         error = f"{type(exc).__name__}: {exc}"
     run_s = time.perf_counter() - run_start - rec.io_seconds
+    rec.flush()  # before "done": a finished run always has its complete trial table
     if summary is None:
         summary = {k: v for k, v in (rec.trials[-1] if rec.trials else {}).items() if k != "trial"}
     status = "failed" if error else "done"
