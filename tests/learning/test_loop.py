@@ -36,10 +36,15 @@ def small_toy(seed=0):
 
 def test_loop_logs_and_samples_follow_algorithm_1():
     toy, cfg = small_toy()
-    seen = []
-    res = learn(toy.env, toy.state, toy.planner, toy.space, cfg, fit=lstsq_fit,
-                on_trial_end=lambda i, log, model: seen.append((i, log, model)))
+    seen, cache = [], []
+
+    def on_end(i, log, model):
+        seen.append((i, log, model))
+        cache.append(toy.planner.jitted_step._cache_size())
+
+    res = learn(toy.env, toy.state, toy.planner, toy.space, cfg, fit=lstsq_fit, on_trial_end=on_end)
     assert [i for i, _, _ in seen] == [0, 1, 2]
+    assert cache[1] == cache[2], "a retrained model must not recompile the planner"
     assert seen[0][2] is None and seen[1][2] is not None  # trial 0 explores, no model
     assert len(res.dataset) == 90 and list(np.bincount(res.dataset.trials)) == [30, 30, 30]
     log = res.trials[2]

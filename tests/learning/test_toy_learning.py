@@ -20,17 +20,23 @@ def _fit(restarts):
     return fit
 
 
-def _run(trials, seed, restarts, iterations):
+def _run(trials, seed, restarts, iterations, stop_early=True):
     toy = make_toy(seed=seed, trials=trials, iterations=iterations)
-    errors = []
+    errors, cache = [], []
+
+    def on_end(i, log, m):
+        errors.append(log.extras["tracking_error"].mean())
+        cache.append(toy.planner.jitted_step._cache_size())
+
     res = learn(toy.env, toy.state, toy.planner, toy.space, toy.config, fit=_fit(restarts),
-                on_trial_end=lambda i, log, m: errors.append(log.extras["tracking_error"].mean()),
-                stop=lambda i, log: log.extras["tracking_error"].mean() < TARGET_M)
-    return np.asarray(errors), res
+                on_trial_end=on_end,
+                stop=(lambda i, log: log.extras["tracking_error"].mean() < TARGET_M)
+                if stop_early else None)
+    return np.asarray(errors), res, cache
 
 
 def test_toy_task_learns_below_2cm_shortened():
-    errors, res = _run(trials=3, seed=0, restarts=1, iterations=10)
+    errors, res, _ = _run(trials=3, seed=0, restarts=1, iterations=10)
     assert errors[0] > 0.05, "the random first trial should not already track"
     assert errors.min() < TARGET_M, errors
     assert res.model.num_features == 65
@@ -39,5 +45,6 @@ def test_toy_task_learns_below_2cm_shortened():
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_toy_task_learns_below_2cm_within_8_trials(seed):
-    errors, _ = _run(trials=8, seed=seed, restarts=3, iterations=20)
+    errors, _, cache = _run(trials=8, seed=seed, restarts=3, iterations=20, stop_early=False)
     assert errors.min() < TARGET_M, errors
+    assert len(set(cache[1:])) == 1, f"plan recompiled after an LGM-FF refit: {cache}"

@@ -37,6 +37,7 @@ def test_circle_has_the_thesis_diameter_and_period():
     np.testing.assert_allclose(np.linalg.norm(p - np.array(c.center)[None, :], axis=1), 0.05)
     np.testing.assert_allclose(p[0], p[-1], atol=1e-12)  # one lap in 5 s
     np.testing.assert_allclose(c.position(1.25), [c.center[0], c.center[1] + 0.05], atol=1e-12)
+    np.testing.assert_allclose(c.position_np(np.asarray(ts)), p, atol=1e-14)
 
 
 def test_loss_is_the_end_effector_distance():

@@ -13,6 +13,10 @@ commanded velocity, do not accelerate". Pass a callable ``safe_control(x_t) -> u
 task-specific one (e.g. braking). While the worker is still busy at a tick, no new job is
 queued for that tick (its control will be a fallback too), so work never piles up.
 
+The tick thread must not run JAX computations (``env.step``, ``state_fn`` and the fallback
+should be NumPy): XLA executes a device's computations in order, so a tick-side JAX op
+would wait behind the plan running on the worker and stall the tick.
+
 Reported per tick: the scheduled and actual tick times (jitter = actual - scheduled), the
 control, whether it was a fallback, and the plan latency of each finished job.
 """

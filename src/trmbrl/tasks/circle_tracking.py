@@ -84,11 +84,17 @@ class Circle:
             raise ConfigError(f"diameter and period must be > 0, got {self.diameter}, {self.period}")
 
     def position(self, time):
-        """Reference xy (..., 2) in m at ``time`` (...,) in s."""
-        a = self.phase + 2.0 * jnp.pi * jnp.asarray(time) / self.period
+        """Reference xy (..., 2) in m at ``time`` (...,) in s (JAX; jit/grad-able)."""
+        return self._position(jnp, time)
+
+    def position_np(self, time) -> np.ndarray:
+        """:meth:`position` in NumPy, for env code that must not queue work on XLA's stream."""
+        return self._position(np, time)
+
+    def _position(self, xp, time):
+        a = self.phase + 2.0 * xp.pi * xp.asarray(time) / self.period
         r = 0.5 * self.diameter
-        return jnp.stack([self.center[0] + r * jnp.cos(a), self.center[1] + r * jnp.sin(a)],
-                         axis=-1)
+        return xp.stack([self.center[0] + r * xp.cos(a), self.center[1] + r * xp.sin(a)], axis=-1)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -134,6 +140,10 @@ class CircleTracking:
         e = self.reference(t) - self.end_effector(s[: self.state.dim])
         return self.k_p * jnp.sqrt(e @ e + _EPS_M**2)
 
+    def reference_np(self, t) -> np.ndarray:
+        """:meth:`reference` in NumPy (for envs and real-time code)."""
+        return self.circle.position_np(np.asarray(t, dtype=np.float64) * self.dt)
+
     def initial_joint_angles(self, elbow: float = 1.0) -> np.ndarray:
         """Joint angles (k,) that put the end effector on p*(0)."""
-        return self.arm.inverse(np.asarray(self.reference(0.0)), elbow)
+        return self.arm.inverse(self.reference_np(0.0), elbow)

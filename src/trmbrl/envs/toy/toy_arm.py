@@ -74,7 +74,9 @@ class ToyArmEnv(gym.Env):
 
     def _info(self) -> dict:
         ee = self.data.site_xpos[self._ee][:2].copy()
-        ref = np.asarray(self.task.reference(self._t), dtype=np.float64)
+        # NumPy, not JAX: a JAX op here would queue behind a running plan on XLA's stream
+        # and stall the real-time tick until that plan finishes.
+        ref = self.task.reference_np(self._t)
         self.data.mocap_pos[self._ref][:2] = ref
         return {"ee": ee, "reference": ref, "tracking_error": float(np.linalg.norm(ref - ee)),
                 "t": self._t, "v_cmd": self._v_cmd.copy()}
