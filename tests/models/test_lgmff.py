@@ -212,3 +212,26 @@ def test_ill_conditioned_data_fits_without_nan(case):
     assert np.all(np.isfinite(mean)) and np.all(np.isfinite(var)) and np.all(var >= 0)
     if case == "constant_output":
         np.testing.assert_allclose(model.predict(X[:5])[0][:, 0], 2.5, atol=1e-6)
+
+
+def test_fit_in_float32_default_process_stays_float64():
+    """Users run without jax_enable_x64; fitting must still be float64 end to end."""
+    import subprocess
+    import sys
+    import textwrap
+
+    code = textwrap.dedent("""
+        import jax, numpy as np
+        from trmbrl.models import LGMFF, FitOptions
+        assert not jax.config.jax_enable_x64
+        rng = np.random.default_rng(0)
+        X = rng.normal(size=(300, 5)); Y = np.sin(X[:, :3])
+        m = LGMFF.fit(X, Y, num_frequencies=8, options=FitOptions(restarts=2, max_steps=20))
+        assert m.gram.dtype == np.float64 and m.predictive.weights.dtype == np.float64
+        mean, var = m.propagate(X[0, :3], np.full(3, 0.01), X[0, 3:])
+        assert mean.dtype == np.float32 and np.all(np.isfinite(var))
+        print("ok")
+    """)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=300)
+    assert out.returncode == 0 and out.stdout.strip().endswith("ok"), out.stderr[-2000:]

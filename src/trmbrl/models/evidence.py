@@ -21,8 +21,6 @@ from dataclasses import dataclass
 
 import jax
 import jax.numpy as jnp
-import numpy as np
-from threadpoolctl import threadpool_limits
 
 LOG_2PI = float(jnp.log(2.0 * jnp.pi))
 
@@ -66,38 +64,16 @@ def unconstrain(values: dict, bounds: HyperBounds) -> dict:
     }
 
 
-def _spd_inverse_host(S: np.ndarray):
-    """log|S| and S⁻¹ for a batch of SPD matrices via LAPACK; NaN where not SPD."""
-    S = np.asarray(S)
-    flat = S.reshape((-1,) + S.shape[-2:])
-    # one BLAS thread: on a few cores shared with XLA's pool, threading is 20x slower
-    with threadpool_limits(1):
-        try:
-            chol = np.linalg.cholesky(flat)
-        except np.linalg.LinAlgError:
-            chol = np.stack([_chol_or_nan(mat) for mat in flat])
-        logdet = 2.0 * np.sum(np.log(np.diagonal(chol, axis1=-2, axis2=-1)), axis=-1)
-        chol_inv = np.linalg.inv(chol)
-        inv = np.swapaxes(chol_inv, -1, -2) @ chol_inv
-    return logdet.reshape(S.shape[:-2]), inv.reshape(S.shape)
-
-
-def _chol_or_nan(mat: np.ndarray) -> np.ndarray:
-    try:
-        return np.linalg.cholesky(mat)
-    except np.linalg.LinAlgError:
-        return np.full_like(mat, np.nan)
-
-
 def spd_inverse(S: jax.Array) -> tuple[jax.Array, jax.Array]:
-    """(log|S|, S⁻¹) of an SPD matrix (..., M, M), computed on the host with LAPACK.
+    """(log|S|, S⁻¹) of SPD matrices (..., M, M) through one Cholesky factorisation.
 
-    XLA's CPU triangular solves run ~30× slower than LAPACK for batches of 65 × 65
-    matrices, and evidence maximisation is dominated by them, so we call out to NumPy.
-    Non-SPD input gives NaN, which the optimiser treats as a rejected step.
+    Used only in the forward pass: the evidence gradient is written by hand from S⁻¹, as
+    autodiff through a batched Cholesky costs ~10× more on CPU.
     """
-    shapes = (jax.ShapeDtypeStruct(S.shape[:-2], S.dtype), jax.ShapeDtypeStruct(S.shape, S.dtype))
-    return jax.pure_callback(_spd_inverse_host, shapes, S, vmap_method="expand_dims")
+    chol = jnp.linalg.cholesky(S)
+    eye = jnp.broadcast_to(jnp.eye(S.shape[-1], dtype=S.dtype), S.shape)
+    inv = jax.scipy.linalg.cho_solve((chol, True), eye)
+    return 2.0 * jnp.sum(jnp.log(jnp.diagonal(chol, axis1=-2, axis2=-1)), axis=-1), inv
 
 
 def _nle_parts(gram, phi_y, yty, count, noise, signal):

@@ -191,5 +191,8 @@ def rollout(model, mean: jax.Array, var: jax.Array, controls: jax.Array,
         m, v = propagate(pred, carry[0], carry[1], u, include_noise)
         return (m, v), (m, v)
 
-    _, (means, variances) = jax.lax.scan(step, (mean, var), controls)
+    horizon = controls.shape[0]
+    # MPC horizons are short: unrolling removes the CPU loop overhead of scan
+    _, (means, variances) = jax.lax.scan(step, (mean, var), controls,
+                                         unroll=horizon if horizon <= 16 else 1)
     return means, variances
