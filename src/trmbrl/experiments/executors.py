@@ -11,7 +11,9 @@ when it is computed (the Ray test checks this).
   plain fork is unsafe once JAX has started threads): a clean server process imports the
   runner and the experiment module once, and each worker is a fork of it. Workers start
   when the executor is built and are reused, so process start is paid once per sweep.
-  ``TRMBRL_START_METHOD=spawn`` forces spawned workers.
+  ``TRMBRL_START_METHOD=spawn`` forces spawned workers. Workers start with
+  ``OMP/OPENBLAS/MKL_NUM_THREADS = cores // workers`` unless those are set already, so
+  that K workers do not each run a full BLAS thread pool on the same cores.
   A worker that dies (segfault, out-of-memory kill) marks its run failed; the runs the
   broken pool took down with it are resubmitted to a fresh pool.
 - ``ray``: one Ray task per run (``pip install 'trmbrl[ray]'``); ``address`` connects
@@ -21,6 +23,7 @@ when it is computed (the Ray test checks this).
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing as mp
 import os
 import queue as queue_mod
@@ -75,6 +78,24 @@ class InlineExecutor:
         """Nothing to release."""
 
 
+THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+@contextlib.contextmanager
+def _temporary_env(values: dict[str, str]) -> Iterator[None]:
+    """Set environment variables while worker processes start, then restore them."""
+    old = {k: os.environ.get(k) for k in values}
+    os.environ.update(values)
+    try:
+        yield
+    finally:
+        for k, v in old.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
 _WORKER_QUEUE: Any = None
 
 
@@ -121,10 +142,13 @@ class LocalExecutor:
             # __main__ means a worker never re-runs the user's script.
             self._ctx.set_forkserver_preload(list(preload))
         self._pool: ProcessPoolExecutor | None = None
-        self._fresh_pool()
-        # Start the workers now, so that their start overlaps the sweep's planning.
-        for _ in range(workers):
-            self._pool.submit(_warm, preload)
+        # K workers with a full BLAS thread pool each would oversubscribe the cores.
+        threads = str(max(1, (os.cpu_count() or 1) // workers))
+        with _temporary_env({k: threads for k in THREAD_VARS if k not in os.environ}):
+            self._fresh_pool()
+            # Start the workers now, so that their start overlaps the sweep's planning.
+            for _ in range(workers):
+                self._pool.submit(_warm, preload)
 
     def _fresh_pool(self) -> ProcessPoolExecutor:
         if self._pool is not None:

@@ -13,9 +13,16 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy import stats as sps
 
 from trmbrl.errors import ShapeError, check_ndim
+
+
+def _sps():
+    # scipy.stats takes ~1 s to import; sweep workers re-import the CLI's modules, so it
+    # is imported only where a statistic is computed.
+    from scipy import stats
+
+    return stats
 
 
 def mean_ci(values, axis: int = 0, level: float = 0.95) -> tuple[np.ndarray, np.ndarray]:
@@ -40,7 +47,7 @@ def mean_ci(values, axis: int = 0, level: float = 0.95) -> tuple[np.ndarray, np.
         mean = np.where(n > 0, total / np.maximum(n, 1), np.nan)
         dev = np.where(finite, y - np.expand_dims(mean, axis), 0.0)
         var = (dev**2).sum(axis=axis) / (n - 1)
-        t = sps.t.ppf(0.5 + level / 2.0, np.maximum(n - 1, 1))
+        t = _sps().t.ppf(0.5 + level / 2.0, np.maximum(n - 1, 1))
         half = np.where(n > 1, t * np.sqrt(var / n), np.nan)
     return mean, half
 
@@ -80,7 +87,7 @@ def wilson_interval(successes: int, n: int, level: float = 0.95) -> tuple[float,
         return (np.nan, np.nan)
     if not 0 <= successes <= n:
         raise ValueError(f"successes must be in [0, n={n}], got {successes}")
-    z = sps.norm.ppf(0.5 + level / 2.0)
+    z = _sps().norm.ppf(0.5 + level / 2.0)
     p = successes / n
     denom = 1.0 + z**2 / n
     centre = (p + z**2 / (2 * n)) / denom
