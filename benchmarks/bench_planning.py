@@ -164,6 +164,22 @@ def bench_optimisers(reps=40) -> dict:
     return {"rows": rows}
 
 
+def _bare_loop_jitter(ticks, rate) -> dict:
+    """Baseline: the same sleep-then-spin tick loop with no env, worker or JAX."""
+    period, lat = 1.0 / rate, []
+    start = time.perf_counter()
+    for t in range(ticks):
+        due = start + t * period
+        while (now := time.perf_counter()) < due - 0.0005:
+            time.sleep(max(0.0, due - now - 0.0005))
+        while time.perf_counter() < due:
+            pass
+        lat.append(time.perf_counter() - due)
+    lat = 1e3 * np.asarray(lat)
+    return {"bare_jitter_p99_ms": float(np.percentile(lat, 99)), "bare_jitter_max_ms": float(lat.max()),
+            "bare_late_ticks": int(np.sum(lat > 1e3 * period))}
+
+
 def bench_realtime(ticks=2000, rate=40.0) -> dict:
     dt = 1.0 / rate
     toy = make_toy(dt=dt, max_steps=ticks + 10, iterations=20)
@@ -186,6 +202,7 @@ def bench_realtime(ticks=2000, rate=40.0) -> dict:
     runner = RealTimeRunner(toy.env, toy.state, job, control_dim=2, rate_hz=rate)
     log = runner.run(ticks, seed=0)
     s = log.summary()
+    s.update(_bare_loop_jitter(min(ticks, 400), rate))
     console.print(f"real-time {rate:.0f} Hz x {s['ticks']}: misses {s['deadline_misses']}, "
                   f"jitter p99 {s['jitter_p99_ms']:.3f} ms, plan p99 {s['plan_p99_ms']:.2f} ms")
     return s
@@ -250,6 +267,8 @@ def main():
             r["deadline_misses"] == 0)
         row("real-time jitter p99 / max", f"{r['jitter_p99_ms']:.3f} / {r['jitter_max_ms']:.3f} ms",
             "report", True)
+        row("baseline: bare tick loop jitter p99 / max",
+            f"{r['bare_jitter_p99_ms']:.3f} / {r['bare_jitter_max_ms']:.3f} ms", "report", True)
     console.print(t)
     if "optimisers" in res:
         t2 = Table(title="optimisers on the toy task's learnt model (same states, cold start)")

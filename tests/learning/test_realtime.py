@@ -95,3 +95,9 @@ def test_config_errors():
         RealTimeRunner(WallClockEnv(), lambda o, i: o, None, 1, steps_ahead=0)
     with pytest.raises(ConfigError, match="safe_control"):
         RealTimeRunner(WallClockEnv(), lambda o, i: o, None, 1, safe_control=[0.0, 0.0])
+
+
+def test_priority_must_be_a_valid_fifo_level():
+    with pytest.raises(ConfigError, match="priority"):
+        RealTimeRunner(WallClockEnv(), lambda o, i: o, lambda x, p, t: np.zeros(1), 1,
+                       rate_hz=100.0, priority=0)

@@ -24,6 +24,8 @@ control, whether it was a fallback, and the plan latency of each finished job.
 from __future__ import annotations
 
 import dataclasses
+import os
+import sys
 import threading
 import time
 from typing import Any, Callable
@@ -37,6 +39,7 @@ from trmbrl.planning.ahead import AheadPMPC, AheadState
 
 # Sleep until this close to a tick, then spin: time.sleep overshoots by ~0.1-1 ms.
 _SPIN_S = 0.0005
+_SWITCH_S = 0.0002
 
 # job(x_t (D,), pending (n, U), t) -> u_{t+n} (U,); runs on the worker thread only.
 PlanJob = Callable[[np.ndarray, np.ndarray, int], np.ndarray]
@@ -157,6 +160,9 @@ class RealTimeRunner:
         rate_hz: tick rate (40 Hz in the thesis' biped).
         steps_ahead: n >= 1 (the tick cannot wait for a plan, so n = 0 is not allowed).
         safe_control: fallback for a late plan: an array (U,) or ``x -> u`` (default zeros).
+        priority: if set, run the tick thread under SCHED_FIFO at this priority (1-99,
+            Linux, needs CAP_SYS_NICE) so that other processes cannot delay ticks; the
+            thread's previous policy is restored afterwards. None keeps the OS default.
     """
 
     env: Any
@@ -166,6 +172,7 @@ class RealTimeRunner:
     rate_hz: float = 40.0
     steps_ahead: int = 1
     safe_control: Any = None
+    priority: int | None = None
 
     def __post_init__(self):
         if not self.rate_hz > 0:
@@ -173,6 +180,8 @@ class RealTimeRunner:
         if not (isinstance(self.steps_ahead, int) and self.steps_ahead >= 1):
             raise ConfigError(f"steps_ahead must be an int >= 1 for real-time use, "
                               f"got {self.steps_ahead!r}")
+        if self.priority is not None and not 1 <= int(self.priority) <= 99:
+            raise ConfigError(f"priority must be in [1, 99], got {self.priority!r}")
         # Resolve the fallback once, not in the tick loop.
         sc = self.safe_control
         if sc is None:
@@ -186,6 +195,17 @@ class RealTimeRunner:
                 raise ConfigError(f"safe_control must have shape ({self.control_dim},), "
                                   f"got {arr.shape}")
             self._safe = lambda x: arr
+
+    def _raise_priority(self):
+        """Switch this thread to SCHED_FIFO; returns (policy, param) to restore, or None."""
+        if self.priority is None:
+            return None
+        old = (os.sched_getscheduler(0), os.sched_getparam(0))
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(int(self.priority)))
+        except (PermissionError, AttributeError, OSError) as e:
+            raise ConfigError(f"cannot set SCHED_FIFO priority {self.priority}: {e}") from e
+        return old
 
     def run(self, ticks: int, *, initial_controls: np.ndarray | None = None,
             seed: int | None = None) -> RealTimeLog:
@@ -214,6 +234,10 @@ class RealTimeRunner:
         controls, fallback = np.zeros((ticks, self.control_dim)), np.zeros(ticks, bool)
         states = np.zeros((ticks, x.shape[0]))
         skipped = 0
+        restore = self._raise_priority()
+        # A waking tick waits for the GIL up to one switch interval (5 ms by default).
+        switch = sys.getswitchinterval()
+        sys.setswitchinterval(_SWITCH_S)
         start = time.perf_counter()
         try:
             for t in range(ticks):
@@ -245,6 +269,9 @@ class RealTimeRunner:
                     controls, fallback, states = controls[: t + 1], fallback[: t + 1], states[: t + 1]
                     break
         finally:
+            sys.setswitchinterval(switch)
+            if restore is not None:
+                os.sched_setscheduler(0, *restore)
             with worker.cv:
                 worker.stop = True
                 worker.cv.notify()

@@ -5,11 +5,13 @@
 uncertainty-aware Eq. 3.5-3.7 (α_s = α_t = e⁶, β_s = 0.3, γ_t = 0.2, thesis §3.3.2) or the
 box. The planner is ahead pMPC with M = 65 (n = 32), H = 3, n = 1 step ahead.
 
-Default optimiser: gradient-based (Adam, 20 iterations). On this task both optimisers reach
-the same sub-millimetre tracking error once the model is learnt, and the gradient one does
-it in fewer model evaluations: a 20-iteration gradient plan evaluates 20 H-step predictions
-(plus their gradients), a 5-iteration CEM with 64 samples evaluates 320 (see
-benchmarks/bench_planning.py for the measured comparison).
+Default optimiser: gradient-based (Adam, 20 iterations, warm-started). Measured by
+``benchmarks/bench_planning.py --only optimisers`` on a learnt toy model (cold starts, same
+40 states, shared 2-core CPU): gradient 20 it reaches a mean 3-step loss of 1.43 mm in
+14.6 ms (p50); CEM needs 5 x 64 samples (1.24 mm) at 220 ms or 10 x 64 (0.77 mm) at 379 ms,
+15-25x the time, because with per-output features each batched prediction is expensive.
+In closed loop, warm-started, the gradient default already tracks to 0.2-1 mm mean error
+(5/5 seeds below 2 cm at trial 2), so CEM's lower cold-start loss buys nothing here.
 """
 
 from __future__ import annotations
