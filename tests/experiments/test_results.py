@@ -104,6 +104,8 @@ def test_fingerprint_ignores_meta_times_but_not_data(tmp_path):
         Recorder(run).log_trial({"e": 1.0 if name != "c" else 1.5}, arrays={"q": np.ones(2)})
     assert R.fingerprint(tmp_path / "a") == R.fingerprint(tmp_path / "b")
     assert R.fingerprint(tmp_path / "a") != R.fingerprint(tmp_path / "c")
+    # Wall-clock fields can be left out: then only they may differ.
+    assert R.fingerprint(tmp_path / "a", ignore=("e",)) == R.fingerprint(tmp_path / "c", ignore=("e",))
 
 
 def test_status_and_provenance(tmp_path):

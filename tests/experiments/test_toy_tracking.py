@@ -61,6 +61,7 @@ def test_registered_with_video_model_and_thesis_defaults():
     cfg = exp.config_cls()
     assert (cfg.trials, cfg.max_steps, cfg.dt, cfg.log_alpha) == (12, 100, 0.1, 6.0)
     assert mujoco_model(cfg).nq == 2 and exp.env_id == "trmbrl/ToyArm-v0"
+    assert exp.wall_clock_keys == ("plan_time*",)
 
 
 @pytest.mark.slow
@@ -74,3 +75,9 @@ def test_toy_tracking_learns_in_a_short_run(tmp_path):
     assert trials["tracking_error"][0] > 0.05 and trials["tracking_error"][1] < 0.02
     assert R.model_path(out, 1).exists() and not R.model_path(out, 0).exists()
     assert main(["video", str(out), "--width", "160", "--height", "120"]) == 0
+    # The seed determines the run: a second run matches bit for bit, wall-clock times aside.
+    again = tmp_path / "again"
+    assert main(["run", "toy_tracking", "--trials", "2", "--iterations", "10", "--fit-restarts",
+                 "1", "--out", str(again), "--quiet"]) == 0
+    assert R.fingerprint(out) == R.fingerprint(again)
+    assert R.fingerprint(out, ignore=()) != R.fingerprint(again, ignore=())  # plan times differ

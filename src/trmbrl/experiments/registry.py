@@ -73,6 +73,9 @@ class Experiment:
             run must then save ``qpos`` (T, nq), optionally ``qvel`` (T, nv) and
             ``mocap_pos`` (T, nmocap, 3), and ``dt`` [s] in each trial's arrays.
         plot: What ``trmbrl plot`` draws.
+        wall_clock_keys: Glob patterns of recorded metrics/arrays that measure wall-clock
+            time (e.g. ``plan_time*``): the only values a seed does not determine, so
+            reproducibility fingerprints leave them out.
     """
 
     name: str
@@ -83,6 +86,7 @@ class Experiment:
     env_id: str | None = None
     mujoco_model: Callable[[Any], Any] | None = None
     plot: PlotSpec = field(default_factory=PlotSpec)
+    wall_clock_keys: tuple[str, ...] = ()
 
 
 _REGISTRY: dict[str, Experiment] = {}
@@ -97,6 +101,7 @@ def register(
     env_id: str | None = None,
     mujoco_model: Callable[[Any], Any] | None = None,
     plot: PlotSpec = PlotSpec(),
+    wall_clock_keys: tuple[str, ...] = (),
 ) -> Callable[[Callable], Callable]:
     """Decorator registering ``run(config, seed, rec)`` as experiment ``name``.
 
@@ -116,6 +121,7 @@ def register(
         _REGISTRY[name] = Experiment(
             name=name, config_cls=config_cls, run=run, description=description,
             module=run.__module__, env_id=env_id, mujoco_model=mujoco_model, plot=plot,
+            wall_clock_keys=tuple(wall_clock_keys),
         )
         return run
 

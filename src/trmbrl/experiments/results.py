@@ -24,6 +24,7 @@ file to disk before the rename (durable across power loss, slower). A run counts
 from __future__ import annotations
 
 import contextlib
+import fnmatch
 import hashlib
 import io
 import json
@@ -205,15 +206,28 @@ def load_model(run_dir: str | os.PathLike, trial: int, model_cls: type) -> Any:
     return model_cls.load(path)
 
 
-def fingerprint(run_dir: str | os.PathLike) -> str:
+def fingerprint(run_dir: str | os.PathLike, ignore: tuple[str, ...] | None = None) -> str:
     """SHA-256 over a run's results: config, seed, trial and step tables, arrays and models.
 
-    Times, host and process ids (meta.json) are left out, so two runs with the same config
-    and seed have the same fingerprint wherever and whenever they ran.
+    Times, host and process ids (meta.json) are left out, and so are the columns and
+    arrays matching the glob patterns ``ignore`` (default: the experiment's registered
+    ``wall_clock_keys``), so two runs with the same config and seed have the same
+    fingerprint wherever and whenever they ran.
     """
     run_dir = Path(run_dir)
     digest = hashlib.sha256()
     cfg = read_json(run_dir / CONFIG)
+    if ignore is None:
+        from trmbrl.experiments import registry
+
+        try:
+            ignore = registry.get(cfg["experiment"]).wall_clock_keys
+        except TrmbrlError:
+            ignore = ()
+
+    def keep(name: str) -> bool:
+        return not any(fnmatch.fnmatchcase(name, pattern) for pattern in ignore)
+
     digest.update(json.dumps([cfg["experiment"], cfg["seed"], cfg["config"]], sort_keys=True).encode())
     digest.update(json.dumps(read_json(run_dir / META).get("status")).encode())
     tables = [run_dir / TRIALS] + sorted((run_dir / STEPS_DIR).glob("*.parquet"))
@@ -222,6 +236,8 @@ def fingerprint(run_dir: str | os.PathLike) -> str:
         if path.exists():
             digest.update(path.relative_to(run_dir).as_posix().encode())
             for name, column in pq.read_table(path).to_pydict().items():
+                if not keep(name):
+                    continue
                 arr = np.asarray(column)
                 # Object columns (nulls, strings) would hash memory addresses; use their repr.
                 data = repr(column).encode() if arr.dtype == object else arr.tobytes()
@@ -229,7 +245,7 @@ def fingerprint(run_dir: str | os.PathLike) -> str:
     for path in npzs:
         digest.update(path.relative_to(run_dir).as_posix().encode())
         with np.load(path) as data:
-            for name in sorted(data.files):
+            for name in sorted(n for n in data.files if keep(n)):
                 digest.update(name.encode() + str(data[name].dtype).encode() + data[name].tobytes())
     return digest.hexdigest()
 

@@ -122,6 +122,7 @@ def _trial_record(log, state, objective, env, trial: int, n_samples: int, config
         heatmap=("ee_0", "ee_1", "tracking_error"),
         headline="tracking_error",
     ),
+    wall_clock_keys=("plan_time*",),
 )
 def run(config: ToyTrackingConfig, seed: int, rec: Recorder) -> dict:
     """Learn the toy task from scratch with the given seed, recording every trial."""
