@@ -108,3 +108,19 @@ def test_every_registered_config_is_documented_and_builds_with_defaults():
 def test_unknown_experiment_lists_registered_ones():
     with pytest.raises(ConfigError, match="Did you mean 'demo_quadratic'.*Valid keys: .*demo_quadratic"):
         registry.get("demo_quadratik")
+
+
+def test_a_broken_experiment_module_is_reported_not_hidden(monkeypatch):
+    monkeypatch.setattr(registry, "_loaded", False)
+    monkeypatch.setattr(registry, "LOAD_ERRORS", {})
+    monkeypatch.setattr(registry, "experiment_modules", lambda: ["trmbrl.experiments._no_such_module"])
+    monkeypatch.setattr(registry.importlib.metadata, "entry_points", lambda group: [])
+    with pytest.raises(ConfigError, match="failed to import: trmbrl.experiments._no_such_module"):
+        registry.get("not_registered_anywhere")
+    assert "demo_quadratic" in registry.names()  # the modules that did import still count
+
+
+def test_builtin_experiment_modules_are_discovered():
+    modules = registry.experiment_modules()
+    assert "trmbrl.experiments.demo_quadratic" in modules and "trmbrl.experiments.toy_tracking" in modules
+    assert not any(m.endswith((".sweep", ".video", ".registry")) for m in modules)

@@ -51,6 +51,8 @@ def list_experiments(verbose: bool = False) -> None:
         exp = registry.get(name)
         table.add_row(name, exp.description, exp.config_cls.__name__, exp.env_id or "-")
     console.print(table)
+    for module, error in sorted(registry.LOAD_ERRORS.items()):
+        console.print(f"[red]could not import {module}:[/red] {error}", highlight=False)
     if verbose:
         for name in registry.names():
             cls = registry.get(name).config_cls

@@ -10,16 +10,17 @@ run) and a :class:`~trmbrl.experiments.recorder.Recorder` for the run directory.
 return a dict of summary numbers for the sweep table; by default the last trial's metrics
 are used.
 
-Built-in experiments live in ``trmbrl.experiments.<name>`` modules listed below. Other
-packages add theirs through the ``trmbrl.experiments`` entry-point group (each entry point
-names a module that calls :func:`register` at import).
+Built-in experiments live in the modules of this package other than the tooling ones
+(``trmbrl.experiments.toy_tracking``, ``.mixing``, ...); :func:`load_all` imports them.
+Other packages add theirs through the ``trmbrl.experiments`` entry-point group (each entry
+point names a module that calls :func:`register` at import).
 """
 
 from __future__ import annotations
 
 import importlib
 import importlib.metadata
-import importlib.util
+import pkgutil
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -27,12 +28,13 @@ from typing import Any
 from trmbrl.errors import ConfigError
 from trmbrl.experiments.config import check_config_class, undocumented_fields, unknown_key_error
 
-BUILTIN_MODULES = (
-    "trmbrl.experiments.demo_quadratic",
-    "trmbrl.experiments.toy_tracking",
-    "trmbrl.experiments.mixing",
-)
+# Modules of this package that are tooling; every other module registers experiments.
+TOOLING_MODULES = frozenset({
+    "commands", "config", "executors", "plots", "progress", "recorder", "registry",
+    "report", "results", "runner", "stats", "sweep", "video",
+})
 ENTRY_POINT_GROUP = "trmbrl.experiments"
+LOAD_ERRORS: dict[str, str] = {}  # module -> "ExcType: message" of modules that failed to import
 
 
 @dataclass(frozen=True)
@@ -128,17 +130,34 @@ def register(
     return decorator
 
 
+def experiment_modules() -> list[str]:
+    """The built-in experiment modules: every non-tooling module of this package."""
+    import trmbrl.experiments as package
+
+    return sorted(
+        f"{package.__name__}.{info.name}" for info in pkgutil.iter_modules(package.__path__)
+        if info.name not in TOOLING_MODULES and not info.name.startswith("_")
+    )
+
+
 def load_all() -> None:
-    """Import the built-in experiment modules and the entry points (once per process)."""
+    """Import the built-in experiment modules and the entry points (once per process).
+
+    A module that fails to import does not hide the others: its error is kept in
+    :data:`LOAD_ERRORS`, shown by ``trmbrl list`` and by :func:`get` for unknown names.
+    """
     global _loaded
     if _loaded:
         return
     _loaded = True
-    for module in BUILTIN_MODULES:
-        if importlib.util.find_spec(module) is not None:
-            importlib.import_module(module)
-    for ep in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP):
-        ep.load()
+    loaders = [(m, lambda m=m: importlib.import_module(m)) for m in experiment_modules()]
+    loaders += [(ep.value, ep.load)
+                for ep in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP)]
+    for name, load in loaders:
+        try:
+            load()
+        except Exception as exc:  # noqa: BLE001 (reported, see docstring)
+            LOAD_ERRORS[name] = f"{type(exc).__name__}: {exc}"
 
 
 def names() -> list[str]:
@@ -158,5 +177,9 @@ def get(name: str, module: str | None = None) -> Experiment:
     if name not in _REGISTRY:
         load_all()
     if name not in _REGISTRY:
-        raise unknown_key_error(name, _REGISTRY, "the experiment registry")
+        err = unknown_key_error(name, _REGISTRY, "the experiment registry")
+        if LOAD_ERRORS:
+            failed = "; ".join(f"{m} ({e})" for m, e in sorted(LOAD_ERRORS.items()))
+            err = ConfigError(f"{err} (modules that failed to import: {failed})")
+        raise err
     return _REGISTRY[name]
