@@ -111,6 +111,18 @@ def test_sweep_then_plot(tmp_path, capsys):
         assert (out / "figures" / f"{name}.png").exists()
 
 
+def test_sweep_with_failed_runs_exits_1_and_keeps_going(tmp_path, capsys):
+    out = tmp_path / "sw"
+    args = ["sweep", "demo_quadratic", "--seeds", "2", "--grid", "fail_at_trial=-1,1", "--workers",
+            "1", "--n-trials", "2", "--n-steps", "5", "--quiet", "--out", str(out)]
+    assert main(args) == 1
+    text = capsys.readouterr().out
+    assert "failed runs" in text and "RuntimeError: demo" in text
+    assert [R.run_status(r) for r in R.find_runs(out / "runs")] == ["done", "done", "failed", "failed"]
+    assert main([*args, "--keep-failed"]) == 1  # kept, not redone
+    assert "0 runs executed, 4 skipped" in capsys.readouterr().out
+
+
 def test_bench_discovers_scripts(tmp_path, monkeypatch, capsys):
     bench_dir = tmp_path / "benchmarks"
     bench_dir.mkdir()

@@ -13,6 +13,7 @@
 Every experiment's config fields become ``--field`` options of ``run`` and ``sweep`` (their
 docstrings are the help text, their defaults the thesis settings). An unknown or
 misspelled option is an error that suggests the closest option and lists all valid ones.
+Exit codes: 0 success, 1 a sweep finished with failed runs, 2 a usage or run error.
 """
 
 from __future__ import annotations
@@ -183,11 +184,13 @@ def _dispatch(cmd: object) -> int:
         C.run_one(exp, cmd.experiment, cmd.seed, cmd.out, cmd.overwrite, cmd.quiet)
     else:
         exp = _experiment_of(cmd.experiment)
-        C.sweep(
+        result = C.sweep(
             exp, cmd.experiment, seeds=cmd.seeds, seed_start=cmd.seed_start, grid=cmd.grid,
             workers=cmd.workers, executor=cmd.executor, address=cmd.address, out=cmd.out,
             keep_failed=cmd.keep_failed, quiet=cmd.quiet,
         )
+        # The sweep ran to the end, but a script should notice runs that failed.
+        return 1 if any(r.status == "failed" for r in result.results) else 0
     return 0
 
 
