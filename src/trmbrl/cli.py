@@ -86,7 +86,7 @@ class BenchCmd:
 
 RUN_OPTIONS = [
     ("seed", int, 0, "Seed of the run; with the config it fully determines the run."),
-    ("out", Union[Path, None], None, "Run directory (default: results/EXPERIMENT/run_seedS_TIME)."),
+    ("out", Union[Path, None], None, "Run directory (default: runs/EXPERIMENT/run_seedS_TIME)."),
     ("overwrite", bool, False, "Redo a run whose directory already holds a finished run."),
     ("quiet", bool, False, "No progress bars."),
 ]
@@ -97,7 +97,8 @@ SWEEP_OPTIONS = [
     ("workers", int, 2, "Parallel workers (1: run in this process)."),
     ("executor", Literal["local", "ray"], "local", "local process pool, or Ray (trmbrl[ray])."),
     ("address", Union[str, None], None, "Ray cluster address (default: start a local Ray)."),
-    ("out", Union[Path, None], None, "Sweep directory; an existing sweep there is resumed."),
+    ("out", Union[Path, None], None,
+     "Sweep directory (default: runs/EXPERIMENT/sweep_TIME); an existing sweep there is resumed."),
     ("keep_failed", bool, False, "Keep failed runs of an earlier invocation instead of redoing them."),
     ("quiet", bool, False, "No progress bars."),
 ]

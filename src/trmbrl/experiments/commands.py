@@ -120,11 +120,11 @@ def _field_hint(exp: registry.Experiment, key: str) -> Any:
 
 def run_one(exp: registry.Experiment, config: Any, seed: int, out: Path | None,
             overwrite: bool, quiet: bool) -> Path:
-    """Execute one run into ``out`` (default ``results/<exp>/run_seed<S>_<time>``)."""
+    """Execute one run into ``out`` (default ``runs/<exp>/run_seed<S>_<time>``)."""
     from trmbrl.experiments.progress import SweepProgress, summary_table
     from trmbrl.experiments.runner import execute, make_task
 
-    run_dir = Path(out or f"results/{exp.name}/run_seed{seed}_{_stamp()}")
+    run_dir = Path(out or f"runs/{exp.name}/run_seed{seed}_{_stamp()}")
     if R.run_status(run_dir) == "done" and not overwrite:
         raise R.ResultsError(f"{run_dir} already holds a finished run; pass --overwrite to redo it")
     task = make_task(exp, config, seed, run_dir, run_id=f"seed_{seed}")
@@ -149,7 +149,7 @@ def sweep(exp: registry.Experiment, base: Any, *, seeds: int, seed_start: int,
     if seeds < 1:
         raise ConfigError(f"--seeds must be >= 1, got {seeds}")
     parsed = parse_grid(exp, grid)
-    sweep_dir = Path(out or f"results/{exp.name}/sweep_{_stamp()}")
+    sweep_dir = Path(out or f"runs/{exp.name}/sweep_{_stamp()}")
     seed_list = list(range(seed_start, seed_start + seeds))
     tasks = S.plan(exp, base, parsed, seed_list, sweep_dir, provenance={})  # validates first
     keep = {"done", "failed"} if keep_failed else {"done"}
