@@ -76,16 +76,36 @@ def test_registered_starts_on_the_reference_with_settled_particles():
     assert wall < TOL_M and bottom < TOL_M
 
 
-def test_acceleration_commands_integrate_the_velocity_and_the_arm_follows():
+def test_acceleration_commands_change_the_measured_velocity_and_the_arm_follows():
     env = MixingEnv(num_particles=30)  # a single layer below the stick tip
+    obs, _ = env.reset(seed=0)
+    for _ in range(3):
+        before = obs[2:]
+        obs, *_, info = env.step(np.array([0.1, -0.1]))
+        np.testing.assert_allclose(info["v_cmd"], before + [0.1, -0.1])  # v_cmd = Θ̇ + u
+    np.testing.assert_allclose(obs[2:], [0.3, -0.3], rtol=0.05)  # the actuator tracks v_cmd
+    before = obs[2:]
+    _, *_, info = env.step(np.array([5.0, 0.0]))  # clipped to the ±0.2 rad/s limit
+    np.testing.assert_allclose(info["v_cmd"], before + [0.2, 0.0])
+    np.testing.assert_allclose(info["ee"], PlanarArm().forward(env._obs()[:2]), atol=1e-9)
+
+
+def test_commanded_base_integrates_like_the_toy_arm():
+    env = MixingEnv(num_particles=30, command_base="commanded")
     env.reset(seed=0)
     for _ in range(3):
         obs, *_, info = env.step(np.array([0.1, -0.1]))
     np.testing.assert_allclose(info["v_cmd"], [0.3, -0.3])
     np.testing.assert_allclose(obs[2:], [0.3, -0.3], rtol=0.05)
-    _, *_, info = env.step(np.array([5.0, 0.0]))  # clipped to the ±0.2 rad/s limit
-    np.testing.assert_allclose(info["v_cmd"], [0.5, -0.3])
-    np.testing.assert_allclose(info["ee"], PlanarArm().forward(env._obs()[:2]), atol=1e-9)
+
+
+def test_a_blocked_arm_does_not_wind_up_its_command():
+    env = MixingEnv(num_particles=30)
+    obs, _ = env.reset(seed=0)
+    for _ in range(40):  # full acceleration into the bowl's wall
+        obs, *_, info = env.step(np.array([0.2, 0.2]))
+    assert np.all(np.abs(info["v_cmd"] - obs[2:]) <= 0.21)  # stays one step ahead of Θ̇
+    assert info["stick_force"] > 1.0  # pressed against the wall
 
 
 def test_particles_stay_in_the_bowl_during_aggressive_stirring():
@@ -179,6 +199,8 @@ def test_truncates_after_max_steps_and_rejects_bad_input():
         MixingEnv(num_particles=10, dt=0.015)
     with pytest.raises(ConfigError, match="render_mode"):
         MixingEnv(num_particles=10, render_mode="human")
+    with pytest.raises(ConfigError, match="command_base"):
+        MixingEnv(num_particles=10, command_base="integrated")
 
 
 @pytest.mark.slow

@@ -1,10 +1,17 @@
 """``trmbrl/Mixing-v0``: the toy arm stirring 900 particles in a bowl (thesis §3.3.3).
 
-The arm, its action convention and the observation are the toy task's
-(:mod:`trmbrl.envs.toy`): links of 0.35 m and 0.30 m rotating about vertical axes, each
-action entry u ∈ [-0.2, 0.2] rad/s is the change of the commanded joint velocity over one
-0.1 s step (the discrete acceleration command of §3.3.2), v_cmd ← clip(v_cmd + u, ±v_max),
-and torque-limited MuJoCo velocity actuators track v_cmd. A 0.5 m stick of 0.02 m diameter
+The arm, its action space and the observation are the toy task's (:mod:`trmbrl.envs.toy`):
+links of 0.35 m and 0.30 m rotating about vertical axes, and each action entry
+u ∈ [-0.2, 0.2] rad/s is a velocity change over one 0.1 s step (the discrete acceleration
+command of §3.3.2); torque-limited MuJoCo velocity actuators track the commanded velocity.
+
+One difference from the toy arm: by default the command is relative to the *measured*
+velocity, v_cmd ← clip(Θ̇ + u, ±v_max) (``command_base="measured"``), not integrated,
+v_cmd ← v_cmd + u (``"commanded"``, the toy's convention). In free space the two agree
+(the actuator tracks v_cmd), but when the stick is blocked by the wall or the pile an
+integrated v_cmd winds up while Θ̇ stays near 0, so the next state depends on a hidden
+variable that the Eq. 3.8 state [sin Θ, cos Θ, Θ̇] does not contain and the model cannot
+learn; relative to Θ̇ the dynamics stay Markov in the observed state. A 0.5 m stick of 0.02 m diameter
 hangs from the end effector into a 0.24 m bowl centred under the reference circle; its tip
 stays 5 cm above the bowl's bottom. The particles (900 x 0.03 m, 9 kg by default) are
 settled once per configuration (:func:`~trmbrl.envs.mixing.model.settled_state`) and
@@ -53,6 +60,8 @@ class MixingEnv(gym.Env):
         v_max: commanded-velocity limit, rad/s.
         init_noise: std of the initial joint-angle perturbation around the IK start, rad.
         render_mode: None or "rgb_array".
+        command_base: "measured" (v_cmd ← Θ̇ + u) or "commanded" (v_cmd ← v_cmd + u, the
+            toy arm's integrator); see the module docstring.
         info_qpos: also put the full ``qpos`` (nq,) in ``info`` (to replay trials as video).
         **options: fields of :class:`MixingConfig` (e.g. ``num_particles=100``).
     """
@@ -62,7 +71,7 @@ class MixingEnv(gym.Env):
     def __init__(self, task: CircleTracking | None = None, config: MixingConfig | None = None,
                  max_steps: int = 100, dt: float = 0.1, u_max: float = 0.2, v_max: float = 3.0,
                  init_noise: float = 0.0, render_mode: str | None = None,
-                 info_qpos: bool = False, **options):
+                 info_qpos: bool = False, command_base: str = "measured", **options):
         config = MixingConfig() if config is None else config
         try:
             config = dataclasses.replace(config, **options)
@@ -84,6 +93,9 @@ class MixingEnv(gym.Env):
             raise ConfigError(f"dt={dt} is not a multiple of timestep={config.timestep}")
         if render_mode not in (None, "rgb_array"):
             raise ConfigError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        if command_base not in ("measured", "commanded"):
+            raise ConfigError(f"command_base must be 'measured' or 'commanded', got {command_base!r}")
+        self.command_base = command_base
         self.task, self.config = task, config
         self.substeps = int(round(substeps))
         self.max_steps, self.dt, self.u_max, self.v_max = int(max_steps), dt, u_max, v_max
@@ -177,7 +189,8 @@ class MixingEnv(gym.Env):
         if u.shape != (2,) or not np.all(np.isfinite(u)):
             raise ConfigError(f"action must be 2 finite numbers, got {action!r}")
         u = np.clip(u, -self.u_max, self.u_max)
-        self._v_cmd = np.clip(self._v_cmd + u, -self.v_max, self.v_max)
+        base = self.data.qvel[:2] if self.command_base == "measured" else self._v_cmd
+        self._v_cmd = np.clip(base + u, -self.v_max, self.v_max)
         self.data.ctrl[:] = self._v_cmd
         force_max = speed_max = 0.0
         for _ in range(self.substeps):

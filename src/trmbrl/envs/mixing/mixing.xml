@@ -38,9 +38,9 @@
   </worldbody>
   <actuator>
     <!-- torque limits of a small servo: the arm cannot crush particles through the bowl -->
-    <velocity name="shoulder" joint="shoulder" kv="20" ctrllimited="true" ctrlrange="-3 3"
+    <velocity name="shoulder" joint="shoulder" kv="40" ctrllimited="true" ctrlrange="-3 3"
               forcelimited="true" forcerange="-8 8"/>
-    <velocity name="elbow" joint="elbow" kv="12" ctrllimited="true" ctrlrange="-3 3"
+    <velocity name="elbow" joint="elbow" kv="30" ctrllimited="true" ctrlrange="-3 3"
               forcelimited="true" forcerange="-8 8"/>
   </actuator>
   <sensor>
