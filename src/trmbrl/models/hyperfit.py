@@ -2,11 +2,13 @@
 
 Strategy, chosen so that N = 20 000 fits in seconds (see benchmarks/bench_moments.py):
 
-1. ``restarts`` initialisations (the first is the usual default ℓ = 1, σ_n = 0.1, s_f = 1
-   in normalised units; the others are log-normal perturbations) are optimised on a random
-   subset of at most ``subset`` samples. Every (restart, output) pair is an independent
-   problem; we hand their *sum* to SciPy's L-BFGS-B with an exact JAX gradient, which
-   solves them jointly because the Hessian is block diagonal.
+1. ``candidates`` initialisations (the first is the usual default ℓ = 1, σ_n = 0.1,
+   s_f = 1 in normalised units; the others are log-normal perturbations) are scored by
+   their evidence on a random subset of at most ``subset`` samples, one cheap forward
+   pass. The best ``restarts`` per problem are then optimised on that subset. Every
+   (restart, output) pair is an independent problem; we hand their *sum* to SciPy's
+   L-BFGS-B with an exact JAX gradient, which solves them jointly because the Hessian is
+   block diagonal.
 2. The best restart per output (by evidence on that subset) is refined for at most
    ``refine_steps`` L-BFGS-B iterations on all N samples (skipped when N ≤ subset).
 
@@ -42,17 +44,21 @@ class FitOptions:
     """How hard to search for hyperparameters.
 
     Attributes:
-        restarts: number of initialisations per problem (≥ 1).
-        subset: max samples used by the restart stage.
+        restarts: initialisations optimised per problem (≥ 1).
+        candidates: initialisations screened by evidence to pick the restarts (≥ restarts).
+        subset: max samples used by the screening and restart stages.
         max_steps: L-BFGS-B iterations of the restart stage.
         refine_steps: L-BFGS-B iterations of the full-data refinement (N > subset only).
+        tolerance: relative objective decrease at which L-BFGS-B stops (``ftol``).
         bounds: hyperparameter boxes in normalised units.
     """
 
-    restarts: int = 3
+    restarts: int = 2
+    candidates: int = 16
     subset: int = 1000
     max_steps: int = 100
-    refine_steps: int = 10
+    refine_steps: int = 6
+    tolerance: float = 1e-7
     bounds: HyperBounds = HyperBounds()
 
 
@@ -87,7 +93,8 @@ def _total_and_grad(raw, xn, yn, mask, omega, shared, bounds):
                                                         bounds)))(raw)
 
 
-def _lbfgs(raw0: dict, data: tuple, shared: bool, bounds: HyperBounds, max_steps: int):
+def _lbfgs(raw0: dict, data: tuple, shared: bool, bounds: HyperBounds, max_steps: int,
+           tolerance: float):
     """Minimise the summed objective with SciPy L-BFGS-B; returns (raw, per-problem values)."""
     flat0, unravel = ravel_pytree(raw0)
 
@@ -100,10 +107,20 @@ def _lbfgs(raw0: dict, data: tuple, shared: bool, bounds: HyperBounds, max_steps
         return value, grad
 
     res = scipy.optimize.minimize(fun, np.asarray(flat0, np.float64), jac=True,
-                                  method="L-BFGS-B", options={"maxiter": max_steps})
+                                  method="L-BFGS-B",
+                                  options={"maxiter": max_steps, "ftol": tolerance,
+                                           "gtol": 1e-6})
     raw = unravel(jnp.asarray(res.x))
     values = np.asarray(_values(raw, *data, shared, bounds))
     return raw, np.where(np.isfinite(values), values, np.inf)
+
+
+def _take_best(x: jax.Array, order: np.ndarray, shared: bool) -> jax.Array:
+    """Rows of ``x`` (leading axis: candidates) chosen per problem by ``order``."""
+    if shared:
+        return x[order]
+    cols = np.arange(order.shape[1])
+    return x[order, cols[None, :]]
 
 
 def _padded(xn: np.ndarray, yn: np.ndarray) -> tuple:
@@ -138,16 +155,21 @@ def fit_hyperparameters(xn: np.ndarray, yn: np.ndarray, omega: np.ndarray, share
     k_init, k_sub = jax.random.split(key)
     bounds = options.bounds
     restarts = max(1, int(options.restarts))
+    candidates = max(restarts, int(options.candidates))
     lead = () if shared else (num_outputs,)
-    raw0 = unconstrain(_initial_values(k_init, restarts, lead, input_dim, num_outputs, shared),
-                       bounds)
+    raw0 = unconstrain(_initial_values(k_init, candidates, lead, input_dim, num_outputs,
+                                       shared), bounds)
     subsampled = n_samples > options.subset
     if subsampled:
         idx = np.sort(np.asarray(jax.random.permutation(k_sub, n_samples))[: options.subset])
         data = (*_padded(xn[idx], yn[idx]), jnp.asarray(omega))
     else:
         data = (*_padded(xn, yn), jnp.asarray(omega))
-    raw, values = _lbfgs(raw0, data, shared, bounds, options.max_steps)
+    if candidates > restarts:  # keep the best-scoring initialisations of each problem
+        scores = np.asarray(_values(raw0, *data, shared, bounds))
+        order = np.argsort(np.where(np.isfinite(scores), scores, np.inf), axis=0)[:restarts]
+        raw0 = jax.tree.map(lambda x: _take_best(x, order, shared), raw0)
+    raw, values = _lbfgs(raw0, data, shared, bounds, options.max_steps, options.tolerance)
     best = np.argmin(values, axis=0)
     if shared:
         raw = jax.tree.map(lambda x: x[best][None], raw)
@@ -158,7 +180,7 @@ def fit_hyperparameters(xn: np.ndarray, yn: np.ndarray, omega: np.ndarray, share
         values = values[best, cols][None]
     if subsampled and options.refine_steps > 0:
         raw, values = _lbfgs(raw, (*_padded(xn, yn), jnp.asarray(omega)), shared, bounds,
-                             options.refine_steps)
+                             options.refine_steps, options.tolerance)
     out = constrain(jax.tree.map(lambda x: x[0], raw), bounds)
     ls = np.asarray(out["lengthscales"], dtype=np.float64)
     return {
