@@ -119,3 +119,21 @@ def test_gradient_is_finite_at_zero_variance():
     f = lambda v: jnp.sum(model.propagate(jnp.ones(2), v, jnp.zeros(1))[1])  # noqa: E731
     g = jax.grad(f)(jnp.zeros(2))
     assert np.all(np.isfinite(np.asarray(g)))
+
+
+@pytest.mark.parametrize("shared", [False, True])
+def test_very_wide_belief_stays_exact(shared):
+    """Beliefs far wider than the lengthscales push C past expm1's overflow switch."""
+    model = helpers.random_model(3, 1, shared=shared, seed=21)
+    rng = np.random.default_rng(2)
+    mean, var, u = rng.normal(size=3), np.full(3, 400.0), np.array([0.2])
+    lengthscale_raw = np.asarray(model.lengthscales).min() * np.asarray(model.x_std).min()
+    assert np.sqrt(var[0]) > 10 * lengthscale_raw
+    mm_mean, mm_var = model.propagate(jnp.asarray(mean), jnp.asarray(var), jnp.asarray(u))
+    assert np.all(np.isfinite(mm_mean)) and np.all(np.isfinite(mm_var))
+    mc_mean, se_mean, mc_var, se_var = _mc_moments(model, mean, var, u, rng)
+    assert np.max(np.abs(np.asarray(mm_mean) - mc_mean) / (se_mean + 1e-12)) < 5.0
+    assert np.max(np.abs(np.asarray(mm_var) - mc_var) / (se_var + 1e-12)) < 5.0
+    grad = jax.grad(lambda v: jnp.sum(model.propagate(jnp.asarray(mean), v, jnp.asarray(u))[1]))(
+        jnp.asarray(var))
+    assert np.all(np.isfinite(np.asarray(grad)))

@@ -84,8 +84,8 @@ def feature_moments(W: jax.Array, b: jax.Array, mean_in: jax.Array, var_in: jax.
     c, s = jnp.cos(a), jnp.sin(a)
     inv_sqrt_n = 1.0 / jnp.sqrt(jnp.asarray(n, dtype=a.dtype))
     q = jnp.concatenate([jnp.ones((1,), a.dtype), inv_sqrt_n * f * c, inv_sqrt_n * f * s])
-    em, ep = jnp.expm1(C), jnp.expm1(-C)
-    P = (0.5 / n) * jnp.outer(f, f)
+    em, ep = _damped_expm1(C)
+    P = 0.5 / n
     cc, ss, sc = jnp.outer(c, c), jnp.outer(s, s), jnp.outer(s, c)
     cos_minus, cos_plus = cc + ss, cc - ss
     sin_plus, sin_minus = sc + sc.T, sc - sc.T
@@ -93,6 +93,28 @@ def feature_moments(W: jax.Array, b: jax.Array, mean_in: jax.Array, var_in: jax.
     cov_ss = P * (em * cos_minus - ep * cos_plus)
     cov_cs = P * (ep * sin_plus - em * sin_minus)
     return q, (cov_cc, cov_cs, cov_ss)
+
+
+_EXPM1_SWITCH = 30.0  # above this, ffᵀ∘expm1(C) is computed as a difference of exps
+
+
+def _damped_expm1(C: jax.Array) -> tuple[jax.Array, jax.Array]:
+    """(ffᵀ∘expm1(C), ffᵀ∘expm1(-C)) without overflow, with f = exp(-½ diag C).
+
+    expm1 keeps full relative precision as σ² → 0. For |C_kl| beyond the switch expm1
+    would overflow, but there ffᵀ ≤ exp(-|C_kl|) (Cauchy-Schwarz), so the exact difference
+    exp(±C_kl - ½(d_k + d_l)) - f_k f_l, whose first exponent is ≤ 0, is used instead.
+    """
+    d = jnp.diagonal(C)
+    half_d = 0.5 * (d[:, None] + d[None, :])
+    F = jnp.exp(-half_d)
+    out = []
+    for sign in (1.0, -1.0):
+        x = sign * C
+        small = F * jnp.expm1(jnp.minimum(x, _EXPM1_SWITCH))
+        large = jnp.exp(jnp.minimum(x - half_d, 0.0)) - F
+        out.append(jnp.where(x < _EXPM1_SWITCH, small, large))
+    return out[0], out[1]
 
 
 def _shared_second_moment(pred: Predictive, W, b, mean_in, var_in):
@@ -106,19 +128,19 @@ def _shared_second_moment(pred: Predictive, W, b, mean_in, var_in):
 def _output_second_moment(W, b, s_blocks, mean_in, var_in):
     """q (M,) and ⟨S, Cov[Φ]⟩ for one output with its own features, as quadratic forms.
 
-    With c̃ = f∘cos a, s̃ = f∘sin a, E∓ = expm1(±C) and s_blocks = [B₀, B₁, B₂], the Cov
-    blocks of the module docstring contract with S to (1/n)[c̃ᵀ(E₋∘B₀)c̃ + s̃ᵀ(E₋∘B₀)s̃
-    + c̃ᵀ(E₊∘B₁)c̃ - s̃ᵀ(E₊∘B₁)s̃] + (1/2n)[s̃ᵀ((E₊ - E₋)∘B₂)c̃ + c̃ᵀ((E₊ + E₋)∘B₂)s̃],
-    which needs eight n × n element-wise products instead of the ~25 of forming Cov.
+    With c = cos a, s = sin a, E∓ = ffᵀ∘expm1(±C) and s_blocks = [B₀, B₁, B₂], the Cov
+    blocks of the module docstring contract with S to (1/n)[cᵀ(E₋∘B₀)c + sᵀ(E₋∘B₀)s
+    + cᵀ(E₊∘B₁)c - sᵀ(E₊∘B₁)s] + (1/2n)[sᵀ((E₊ - E₋)∘B₂)c + cᵀ((E₊ + E₋)∘B₂)s],
+    which needs about ten n × n element-wise products instead of the ~25 of forming Cov.
     """
     n = W.shape[0]
     a = W @ mean_in + b
     C = (W * var_in[None, :]) @ W.T
     f = jnp.exp(-0.5 * jnp.diagonal(C))
-    ct, st = f * jnp.cos(a), f * jnp.sin(a)
+    ct, st = jnp.cos(a), jnp.sin(a)
     inv_sqrt_n = 1.0 / jnp.sqrt(jnp.asarray(n, dtype=a.dtype))
-    q = jnp.concatenate([jnp.ones((1,), a.dtype), inv_sqrt_n * ct, inv_sqrt_n * st])
-    em, ep = jnp.expm1(C), jnp.expm1(-C)
+    q = jnp.concatenate([jnp.ones((1,), a.dtype), inv_sqrt_n * f * ct, inv_sqrt_n * f * st])
+    em, ep = _damped_expm1(C)
     m1, m2 = em * s_blocks[0], ep * s_blocks[1]
     m3, m4 = (ep - em) * s_blocks[2], (ep + em) * s_blocks[2]
     z = jnp.stack([ct, st], axis=1)  # (n, 2)
