@@ -63,7 +63,7 @@ def _maps(sweep_dir: Path, center, radius: float, reference_radius: float) -> Pa
 def main(argv=None) -> dict:
     from trmbrl.experiments import commands, registry
     from trmbrl.experiments import results as R
-    from trmbrl.experiments.mixing import MixingRunConfig
+    from trmbrl.experiments.mixing import Fig37Config
     from trmbrl.envs.mixing import MixingConfig
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
@@ -73,7 +73,7 @@ def main(argv=None) -> dict:
     ap.add_argument("--out", type=Path, default=Path("out/mixing_demo"))
     args = ap.parse_args(argv)
     exp = registry.get("fig3_7")
-    base = MixingRunConfig(trials=args.trials, num_particles=args.particles, record_qpos=True,
+    base = Fig37Config(trials=args.trials, num_particles=args.particles, record_qpos=True,
                            fit_restarts=1)
     sweep_dir = args.out.resolve()
     commands.sweep(exp, base, seeds=1, seed_start=0, grid=(f"space={','.join(SETTINGS)}",),

@@ -12,9 +12,12 @@ from trmbrl.tasks.mixing import make_mixing
 
 
 def test_registered_with_env_and_plots():
+    classes = set()
     for name in ("fig3_6", "fig3_7", "fig3_8"):
         exp = registry.get(name)
-        assert exp.env_id == "trmbrl/Mixing-v0" and exp.config_cls is MixingRunConfig
+        assert exp.env_id == "trmbrl/Mixing-v0" and issubclass(exp.config_cls, MixingRunConfig)
+        classes.add(exp.config_cls)
+    assert len(classes) == 3  # the CLI maps a config back to its experiment by class
     assert registry.get("fig3_8").plot.heatmap == ("tip_0", "tip_1", "stick_force")
     assert mujoco_model(MixingRunConfig()).nq == 2  # no particles unless record_qpos
     assert mujoco_model(MixingRunConfig(num_particles=5, record_qpos=True)).nq == 2 + 35

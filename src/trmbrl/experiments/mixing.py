@@ -143,18 +143,33 @@ def run_mixing(config: MixingRunConfig, seed: int, rec: Recorder) -> dict:
             "success_by_trial_8": any(t["success"] for t in trials[:8])}
 
 
+@dataclass(frozen=True)
+class Fig36Config(MixingRunConfig):
+    """``fig3_6`` settings (the CLI maps a config back to its experiment by class)."""
+
+
+@dataclass(frozen=True)
+class Fig37Config(MixingRunConfig):
+    """``fig3_7`` settings."""
+
+
+@dataclass(frozen=True)
+class Fig38Config(MixingRunConfig):
+    """``fig3_8`` settings."""
+
+
 _COMMON = dict(env_id=ENV_ID, mujoco_model=mujoco_model)
 _CURVES = ("tracking_error", "force_top3", "force_top5", "force_top10", "k_s_mean")
 
-register("fig3_6", MixingRunConfig,
+register("fig3_6", Fig36Config,
          description="Mixing: tracking error and top stick forces vs ln α_s, ln α_t (Fig. 3.6).",
          plot=PlotSpec(metrics=_CURVES, success_column="success", headline="force_top5"),
          **_COMMON)(run_mixing)
-register("fig3_7", MixingRunConfig,
+register("fig3_7", Fig37Config,
          description="Mixing: fixed vs linear changing vs ours, top-5 % force, K_s (Fig. 3.7).",
          plot=PlotSpec(metrics=("force_top5", "k_s_mean", "tracking_error"),
                        headline="force_top5"), **_COMMON)(run_mixing)
-register("fig3_8", MixingRunConfig,
+register("fig3_8", Fig38Config,
          description="Mixing: max stick force per location over the bowl (Fig. 3.8).",
          plot=PlotSpec(metrics=("force_max", "speed_max", "tracking_error"),
                        heatmap=("tip_0", "tip_1", "stick_force"), headline="force_max"),
