@@ -108,6 +108,11 @@ def _trial_record(log, task, trial: int, config: MixingRunConfig):
     return metrics, steps, arrays
 
 
+def _finite_mean(values) -> float:
+    v = np.asarray(values, dtype=np.float64)
+    return float(v[np.isfinite(v)].mean()) if np.isfinite(v).any() else float("nan")
+
+
 def run_mixing(config: MixingRunConfig, seed: int, rec: Recorder) -> dict:
     """Learn the mixing task from scratch with the given seed, recording every trial."""
     from trmbrl.learning import learn
@@ -139,7 +144,7 @@ def run_mixing(config: MixingRunConfig, seed: int, rec: Recorder) -> dict:
     first = next((t["trial"] for t in trials if t["success"]), -1)
     return {"tracking_error": trials[-1]["tracking_error"], "first_success_trial": first,
             "force_top5_all": float(np.mean([t["force_top5"] for t in trials])),
-            "k_s_mean_all": float(np.nanmean([t["k_s_mean"] for t in trials])),
+            "k_s_mean_all": _finite_mean([t["k_s_mean"] for t in trials]),
             "success_by_trial_8": any(t["success"] for t in trials[:8])}
 
 
