@@ -7,7 +7,8 @@ Every piece is a public object, following the thesis' §5.2 recipe:
 4. a reference and objective on that state - Eq. 3.9 circle tracking (``CircleTracking``);
 5. a task-relevant control space - uncertainty-aware, Eq. 3.5-3.7 (``UncertaintyAware``).
 
-Run:  python examples/toy_tracking.py --trials 8 --seed 0   (about 2-3 minutes on 2 cores)
+Run:  python examples/toy_tracking.py --trials 8 --seed 0
+(minutes on 2 cores; the per-trial LGM-FF hyperparameter fit dominates the run time)
 """
 
 from __future__ import annotations
