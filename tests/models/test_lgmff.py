@@ -235,3 +235,18 @@ def test_fit_in_float32_default_process_stays_float64():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          timeout=300)
     assert out.returncode == 0 and out.stdout.strip().endswith("ok"), out.stderr[-2000:]
+
+
+def test_warm_start_from_previous_model():
+    X, Y = _toy_data(200)
+    first = LGMFF.fit(X, Y, num_frequencies=16, options=FAST)
+    X2, Y2 = _toy_data(260, seed=5)
+    warm = LGMFF.fit(X2, Y2, num_frequencies=16, options=FitOptions(restarts=1, candidates=1,
+                                                                     max_steps=5), init=first)
+    cold = LGMFF.fit(X2, Y2, num_frequencies=16, options=FitOptions(restarts=1, candidates=1,
+                                                                     max_steps=5))
+    Xt, Yt = _toy_data(200, seed=6, noise=0.0)
+    err = lambda m: np.sqrt(np.mean((np.asarray(m.predict(Xt)[0]) - Yt) ** 2))  # noqa: E731
+    assert err(warm) < err(cold)  # five steps from a good start beat five from the default
+    with pytest.raises(ShapeError, match="init model"):
+        LGMFF.fit(X2, Y2, num_frequencies=16, shared_features=True, init=first)

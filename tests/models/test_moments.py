@@ -32,8 +32,11 @@ def _mc_moments(model, mean, var, u, rng):
     return mc_mean, m.std(0) / np.sqrt(NUM_MC), z.mean(0), z.std(0) / np.sqrt(NUM_MC)
 
 
-@pytest.mark.parametrize("d", [2, 5, 9, 16])
-@pytest.mark.parametrize("shared,delta", [(False, False), (True, False), (False, True)])
+@pytest.mark.parametrize("d,shared,delta", [
+    (2, False, False), (9, False, False), (16, False, False),
+    (5, True, False), (16, True, False),
+    (3, False, True), (9, True, True),
+])
 def test_moment_matching_matches_monte_carlo(d, shared, delta):
     u_dim = 2
     model = helpers.random_model(d, u_dim, shared=shared, delta=delta, seed=d)

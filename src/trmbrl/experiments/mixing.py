@@ -55,7 +55,7 @@ class MixingRunConfig:
     """Particle diameter [m] (thesis: 0.03)."""
     iterations: int = 20
     """Gradient pMPC iterations per plan."""
-    fit_restarts: int = 3
+    fit_restarts: int = 2
     """Hyperparameter initialisations per LGM-FF fit (evidence maximisation)."""
     success_error: float = 0.02
     """A trial has acquired the task if its mean tracking error is below this [m]."""
@@ -127,10 +127,14 @@ def run_mixing(config: MixingRunConfig, seed: int, rec: Recorder) -> dict:
                        record_qpos=config.record_qpos)
     loop = task.config
 
-    def fit(X, Y, key):
-        return LGMFF.fit(X, Y, num_frequencies=loop.num_frequencies, key=key,
+    last = None
+
+    def fit(X, Y, key):  # warm-started from the previous trial's hyperparameters
+        nonlocal last
+        last = LGMFF.fit(X, Y, num_frequencies=loop.num_frequencies, key=key,
                          shared_features=loop.shared_features, delta_targets=loop.delta_targets,
-                         options=FitOptions(restarts=config.fit_restarts))
+                         options=FitOptions(restarts=config.fit_restarts), init=last)
+        return last
 
     rec.expect_trials(config.trials)
 

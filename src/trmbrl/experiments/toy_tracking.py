@@ -55,7 +55,7 @@ class ToyTrackingConfig:
     """n of the ahead pMPC: plan u_{t+n} while u_t executes (Alg. 1)."""
     shared_features: bool = False
     """Share one Fourier feature set across output dimensions."""
-    fit_restarts: int = 3
+    fit_restarts: int = 2
     """Hyperparameter initialisations per LGM-FF fit (evidence maximisation)."""
     success_error: float = SUCCESS_ERROR_M
     """A trial succeeds if its mean tracking error is below this [m] (thesis: 2 cm)."""
@@ -138,10 +138,14 @@ def run(config: ToyTrackingConfig, seed: int, rec: Recorder) -> dict:
     )
     loop = toy.config
 
-    def fit(X, Y, key):
-        return LGMFF.fit(X, Y, num_frequencies=loop.num_frequencies, key=key,
+    last = None
+
+    def fit(X, Y, key):  # warm-started from the previous trial's hyperparameters
+        nonlocal last
+        last = LGMFF.fit(X, Y, num_frequencies=loop.num_frequencies, key=key,
                          shared_features=loop.shared_features, delta_targets=loop.delta_targets,
-                         options=FitOptions(restarts=config.fit_restarts))
+                         options=FitOptions(restarts=config.fit_restarts), init=last)
+        return last
 
     rec.expect_trials(config.trials)
     n_samples = 0

@@ -131,13 +131,20 @@ class LearningResult:
 
 
 def default_fit(config: LoopConfig) -> Callable[[np.ndarray, np.ndarray, jax.Array], Any]:
-    """``fit(X, Y, key) -> LGMFF`` with the config's feature settings."""
+    """``fit(X, Y, key) -> LGMFF`` with the config's feature settings.
+
+    Each refit is warm-started from the previous trial's hyperparameters.
+    """
     from trmbrl.models import LGMFF
 
+    last = None
+
     def fit(X, Y, key):
-        return LGMFF.fit(X, Y, num_frequencies=config.num_frequencies, key=key,
+        nonlocal last
+        last = LGMFF.fit(X, Y, num_frequencies=config.num_frequencies, key=key,
                          shared_features=config.shared_features,
-                         delta_targets=config.delta_targets)
+                         delta_targets=config.delta_targets, init=last)
+        return last
 
     return fit
 

@@ -56,7 +56,7 @@ class FitOptions:
     restarts: int = 2
     candidates: int = 16
     subset: int = 1000
-    max_steps: int = 100
+    max_steps: int = 80
     refine_steps: int = 6
     tolerance: float = 1e-7
     bounds: HyperBounds = HyperBounds()
@@ -135,7 +135,7 @@ def _padded(xn: np.ndarray, yn: np.ndarray) -> tuple:
 
 
 def fit_hyperparameters(xn: np.ndarray, yn: np.ndarray, omega: np.ndarray, shared: bool,
-                        key: jax.Array, options: FitOptions) -> dict:
+                        key: jax.Array, options: FitOptions, init: dict | None = None) -> dict:
     """Maximise the evidence for normalised data (call inside ``jax.enable_x64``).
 
     Args:
@@ -144,6 +144,9 @@ def fit_hyperparameters(xn: np.ndarray, yn: np.ndarray, omega: np.ndarray, share
         shared: whether one feature set serves all outputs.
         key: PRNG key for the restarts and the subset.
         options: search settings.
+        init: optional warm start {"lengthscales": (G, Din), "noise": (D,), "signal": (D,)}
+            in normalised units (e.g. the previous trial's model); it replaces the default
+            candidate, so a learning loop's refits converge in a few steps.
 
     Returns:
         {"lengthscales": (G, Din), "noise": (D,), "signal": (D,)} as float64 NumPy arrays
@@ -157,8 +160,15 @@ def fit_hyperparameters(xn: np.ndarray, yn: np.ndarray, omega: np.ndarray, share
     restarts = max(1, int(options.restarts))
     candidates = max(restarts, int(options.candidates))
     lead = () if shared else (num_outputs,)
-    raw0 = unconstrain(_initial_values(k_init, candidates, lead, input_dim, num_outputs,
-                                       shared), bounds)
+    values0 = _initial_values(k_init, candidates, lead, input_dim, num_outputs, shared)
+    if init is not None:
+        ls0 = np.asarray(init["lengthscales"])
+        values0 = {
+            "lengthscales": values0["lengthscales"].at[0].set(ls0[0] if shared else ls0),
+            "noise": values0["noise"].at[0].set(np.asarray(init["noise"])),
+            "signal": values0["signal"].at[0].set(np.asarray(init["signal"])),
+        }
+    raw0 = unconstrain(values0, bounds)
     subsampled = n_samples > options.subset
     if subsampled:
         idx = np.sort(np.asarray(jax.random.permutation(k_sub, n_samples))[: options.subset])

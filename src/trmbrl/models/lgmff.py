@@ -74,7 +74,7 @@ class LGMFF:
     @classmethod
     def fit(cls, X, Y, *, num_frequencies: int = 32, key: jax.Array | None = None,
             shared_features: bool = False, delta_targets: bool = False,
-            options: FitOptions = FitOptions()) -> LGMFF:
+            options: FitOptions = FitOptions(), init: LGMFF | None = None) -> LGMFF:
         """Fit hyperparameters by maximum evidence, then the posterior.
 
         Args:
@@ -87,14 +87,25 @@ class LGMFF:
                 instead of the thesis' per-output Φ_i.
             delta_targets: learn x' - x instead of x'; propagated exactly.
             options: hyperparameter search settings.
+            init: a previous model of the same sizes whose hyperparameters seed the search
+                (warm start between MBRL trials); None searches from scratch.
         """
         X, Y = _validate_data(X, Y, num_frequencies)
+        warm = None
+        if init is not None:
+            g = 1 if shared_features else Y.shape[1]
+            if (init.shared, init.lengthscales.shape) != (shared_features, (g, X.shape[1])):
+                raise ShapeError(f"init model has lengthscales {init.lengthscales.shape} "
+                                 f"(shared={init.shared}); this fit needs {(g, X.shape[1])} "
+                                 f"(shared={shared_features})")
+            warm = {k: np.asarray(getattr(init, k)) for k in ("lengthscales", "noise",
+                                                             "signal")}
         key = jax.random.key(0) if key is None else key
         k_omega, k_fit = jax.random.split(key)
         prep = _prepare(X, Y, num_frequencies, k_omega, shared_features, delta_targets)
         with jax.enable_x64(True):
             hyp = fit_hyperparameters(prep["xn"], prep["yn"], prep["omega"], shared_features,
-                                      k_fit, options)
+                                      k_fit, options, init=warm)
         return cls._from_hyperparameters(
             lengthscales=hyp["lengthscales"], noise=hyp["noise"], signal=hyp["signal"],
             **prep, state_dim=Y.shape[1], shared=shared_features, delta=delta_targets)
