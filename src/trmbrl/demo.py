@@ -1,10 +1,27 @@
-"""``make run``: the short demo of the current main job.
+"""``make run``: the short demo of the main job, a few minutes on 2 cores.
 
-For now it runs the model demo (:mod:`trmbrl.model_demo`): fit an LGM-FF, propagate a
-belief by exact moment matching, and plot it against the true system.
+1. :mod:`trmbrl.model_demo` — fit an LGM-FF to a pendulum and propagate a belief by exact
+   moment matching against the true system (``out/model_demo.png``).
+2. :mod:`trmbrl.mixing_demo` — contact-safe MBRL on the mixing task at a reduced size:
+   fixed vs uncertainty-aware control space, plots, force/speed maps over the bowl, a video
+   of the last trial and the key numbers (``out/mixing_demo/``).
 """
 
-from trmbrl.model_demo import main
+from __future__ import annotations
+
+import os
+import sys
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+
+def main(argv=None) -> None:
+    from trmbrl import mixing_demo, model_demo
+
+    argv = sys.argv[1:] if argv is None else argv
+    model_demo.main([])
+    mixing_demo.main(argv)
+
 
 if __name__ == "__main__":
     main()
