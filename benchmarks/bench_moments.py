@@ -9,7 +9,7 @@ Measures, in one run and on this machine:
 
 Rollouts run in JAX's default float32 unless --x64 is given; fitting always uses float64.
 
-    python benchmarks/bench_moments.py [--json] [--quick] [--x64]
+    python benchmarks/bench_moments.py [--json] [--quick] [--x64] [--pin CORE] [--skip-fit]
 """
 
 from __future__ import annotations
@@ -22,14 +22,17 @@ import statistics
 import sys
 import time
 
-import jax
-import jax.numpy as jnp
-import numpy as np
-from rich.console import Console
-from rich.table import Table
+if "--pin" in sys.argv:  # before JAX is imported, so every thread it starts inherits it
+    os.sched_setaffinity(0, {int(sys.argv[sys.argv.index("--pin") + 1])})
 
-from trmbrl.models import LGMFF, rollout
-from trmbrl.models.reference import rollout_reference
+import jax  # noqa: E402
+import jax.numpy as jnp  # noqa: E402
+import numpy as np  # noqa: E402
+from rich.console import Console  # noqa: E402
+from rich.table import Table  # noqa: E402
+
+from trmbrl.models import LGMFF, rollout  # noqa: E402
+from trmbrl.models.reference import rollout_reference  # noqa: E402
 
 U, N_FREQ, H = 2, 32, 3
 
@@ -78,7 +81,10 @@ def make_loss(model, d):
 
 
 def bench_rollouts(dims, reps):
-    rows = []
+    """Single evaluations first for every size, then the batched and NumPy passes: a large
+    batched computation leaves XLA's worker threads spinning, which would slow the
+    single-evaluation timings that follow it on a small machine."""
+    cases = []
     for d in dims:
         X, Y = synthetic(400, d, seed=d)
         for shared in (False, True):
@@ -86,27 +92,30 @@ def bench_rollouts(dims, reps):
                 X, Y, lengthscales=1.5, noise=0.05, signal=1.0, num_frequencies=N_FREQ,
                 shared_features=shared)
             loss = make_loss(model, d)
-            mean0 = jnp.asarray(X[0, :d])
-            var0 = jnp.zeros(d)
-            controls = jnp.asarray(np.random.default_rng(0).uniform(-1, 1, (H, U)))
-            f = jax.jit(loss)
-            vg = jax.jit(jax.value_and_grad(loss, argnums=2))
-            t_eval = timed(lambda: f(mean0, var0, controls).block_until_ready(), reps)
-            t_grad = timed(lambda: vg(mean0, var0, controls)[0].block_until_ready(), reps)
-            batch = jnp.asarray(np.random.default_rng(1).uniform(-1, 1, (256, H, U)))
-            fb = jax.jit(jax.vmap(loss, in_axes=(None, None, 0)))
-            t_batch = timed(lambda: fb(mean0, var0, batch).block_until_ready(),
-                            max(5, reps // 50))
-            row = {"D": d, "features": "shared" if shared else "per-output",
-                   "eval_us": 1e6 * statistics.median(t_eval),
-                   "value_grad_us": 1e6 * statistics.median(t_grad),
-                   "batch256_eval_per_s": 256 / statistics.median(t_batch)}
-            if not shared:
-                ref = timed(lambda: rollout_reference(model, np.asarray(X[0, :d]), np.zeros(d),
-                                                      np.asarray(controls)), 5)
-                row["numpy_reference_us"] = 1e6 * statistics.median(ref)
-                row["speedup_vs_numpy"] = row["numpy_reference_us"] / row["eval_us"]
-            rows.append(row)
+            args = (jnp.asarray(X[0, :d]), jnp.zeros(d),
+                    jnp.asarray(np.random.default_rng(0).uniform(-1, 1, (H, U))))
+            cases.append((d, shared, model, loss, args, X))
+    rows = []
+    for d, shared, model, loss, args, X in cases:
+        f = jax.jit(loss)
+        vg = jax.jit(jax.value_and_grad(loss, argnums=2))
+        t_eval = timed(lambda: f(*args).block_until_ready(), reps)
+        t_grad = timed(lambda: vg(*args)[0].block_until_ready(), reps)
+        rows.append({"D": d, "features": "shared" if shared else "per-output",
+                     "eval_us": 1e6 * statistics.median(t_eval),
+                     "eval_p99_us": 1e6 * float(np.percentile(t_eval, 99)),
+                     "value_grad_us": 1e6 * statistics.median(t_grad)})
+    for row, (d, shared, model, loss, args, X) in zip(rows, cases):
+        batch = jnp.asarray(np.random.default_rng(1).uniform(-1, 1, (256, H, U)))
+        fb = jax.jit(jax.vmap(loss, in_axes=(None, None, 0)))
+        t_batch = timed(lambda: fb(args[0], args[1], batch).block_until_ready(),
+                        max(5, reps // 50))
+        row["batch256_eval_per_s"] = 256 / statistics.median(t_batch)
+        if not shared:
+            ref = timed(lambda: rollout_reference(model, np.asarray(X[0, :d]), np.zeros(d),
+                                                  np.asarray(args[2])), 5)
+            row["numpy_reference_us"] = 1e6 * statistics.median(ref)
+            row["speedup_vs_numpy"] = row["numpy_reference_us"] / row["eval_us"]
     return rows
 
 
@@ -115,6 +124,9 @@ def main(argv=None) -> int:
     ap.add_argument("--json", action="store_true", help="print JSON instead of tables")
     ap.add_argument("--quick", action="store_true", help="smaller sizes, fewer repetitions")
     ap.add_argument("--x64", action="store_true", help="run rollouts in float64")
+    ap.add_argument("--pin", type=int, default=None, metavar="CORE",
+                    help="pin the process to one core (steadier latency on small VMs)")
+    ap.add_argument("--skip-fit", action="store_true", help="only the rollout benchmarks")
     args = ap.parse_args(argv)
     if args.x64:
         jax.config.update("jax_enable_x64", True)
@@ -124,14 +136,16 @@ def main(argv=None) -> int:
         "host": platform.node(), "cpus": os.cpu_count(), "jax": jax.__version__,
         "dtype": "float64" if args.x64 else "float32",
         "rollouts": bench_rollouts((6, 9, 13, 16), reps),
-        "fit": bench_fit(sizes),
+        "fit": [] if args.skip_fit else bench_fit(sizes),
+        "pinned_core": args.pin,
     }
     if args.json:
         print(json.dumps(result, indent=2))
         return 0
     con = Console()
+    pin = "all cores" if args.pin is None else f"pinned to core {args.pin}"
     t = Table(title=f"H={H} rollout + quadratic loss ({result['dtype']}, M={2 * N_FREQ + 1}, "
-                    f"U={U}), median")
+                    f"U={U}, {pin}), median")
     for col in ("D", "features", "eval µs", "value+grad µs", "256-batch evals/s",
                 "NumPy ref µs", "speed-up"):
         t.add_column(col, justify="right")
