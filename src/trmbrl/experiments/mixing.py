@@ -116,7 +116,8 @@ def _finite_mean(values) -> float:
 def run_mixing(config: MixingRunConfig, seed: int, rec: Recorder) -> dict:
     """Learn the mixing task from scratch with the given seed, recording every trial."""
     from trmbrl.learning import learn
-    from trmbrl.models import LGMFF, FitOptions
+    from trmbrl.learning.loop import default_fit
+    from trmbrl.models import FitOptions
     from trmbrl.tasks.mixing import make_mixing
 
     task = make_mixing(space=config.space, ln_alpha_s=config.ln_alpha_s,
@@ -127,14 +128,7 @@ def run_mixing(config: MixingRunConfig, seed: int, rec: Recorder) -> dict:
                        record_qpos=config.record_qpos)
     loop = task.config
 
-    last = None
-
-    def fit(X, Y, key):  # warm-started from the previous trial's hyperparameters
-        nonlocal last
-        last = LGMFF.fit(X, Y, num_frequencies=loop.num_frequencies, key=key,
-                         shared_features=loop.shared_features, delta_targets=loop.delta_targets,
-                         options=FitOptions(restarts=config.fit_restarts), init=last)
-        return last
+    fit = default_fit(loop, FitOptions(restarts=config.fit_restarts))  # warm-started refits
 
     rec.expect_trials(config.trials)
 

@@ -127,7 +127,8 @@ def _trial_record(log, state, objective, env, trial: int, n_samples: int, config
 def run(config: ToyTrackingConfig, seed: int, rec: Recorder) -> dict:
     """Learn the toy task from scratch with the given seed, recording every trial."""
     from trmbrl.learning import learn
-    from trmbrl.models import LGMFF, FitOptions
+    from trmbrl.learning.loop import default_fit
+    from trmbrl.models import FitOptions
     from trmbrl.tasks.toy import make_toy
 
     toy = make_toy(
@@ -138,14 +139,7 @@ def run(config: ToyTrackingConfig, seed: int, rec: Recorder) -> dict:
     )
     loop = toy.config
 
-    last = None
-
-    def fit(X, Y, key):  # warm-started from the previous trial's hyperparameters
-        nonlocal last
-        last = LGMFF.fit(X, Y, num_frequencies=loop.num_frequencies, key=key,
-                         shared_features=loop.shared_features, delta_targets=loop.delta_targets,
-                         options=FitOptions(restarts=config.fit_restarts), init=last)
-        return last
+    fit = default_fit(loop, FitOptions(restarts=config.fit_restarts))  # warm-started refits
 
     rec.expect_trials(config.trials)
     n_samples = 0

@@ -130,12 +130,16 @@ class LearningResult:
     dataset: Dataset
 
 
-def default_fit(config: LoopConfig) -> Callable[[np.ndarray, np.ndarray, jax.Array], Any]:
+def default_fit(config: LoopConfig, options=None) -> Callable[[np.ndarray, np.ndarray, jax.Array],
+                                                               Any]:
     """``fit(X, Y, key) -> LGMFF`` with the config's feature settings.
 
-    Each refit is warm-started from the previous trial's hyperparameters.
+    Each refit is warm-started from the previous trial's hyperparameters. ``options`` is a
+    :class:`trmbrl.models.FitOptions` (default settings when None).
     """
-    from trmbrl.models import LGMFF
+    from trmbrl.models import LGMFF, FitOptions
+
+    options = FitOptions() if options is None else options
 
     last = None
 
@@ -143,7 +147,7 @@ def default_fit(config: LoopConfig) -> Callable[[np.ndarray, np.ndarray, jax.Arr
         nonlocal last
         last = LGMFF.fit(X, Y, num_frequencies=config.num_frequencies, key=key,
                          shared_features=config.shared_features,
-                         delta_targets=config.delta_targets, init=last)
+                         delta_targets=config.delta_targets, options=options, init=last)
         return last
 
     return fit
