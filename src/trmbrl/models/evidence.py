@@ -68,7 +68,7 @@ def spd_inverse(S: jax.Array) -> tuple[jax.Array, jax.Array]:
     """(log|S|, S⁻¹) of SPD matrices (..., M, M) through one Cholesky factorisation.
 
     Used only in the forward pass: the evidence gradient is written by hand from S⁻¹, as
-    autodiff through a batched Cholesky costs ~10× more on CPU.
+    autodiff through a batched Cholesky costs several times more on CPU.
     """
     chol = jnp.linalg.cholesky(S)
     eye = jnp.broadcast_to(jnp.eye(S.shape[-1], dtype=S.dtype), S.shape)

@@ -74,11 +74,3 @@ def feature_map(x: jax.Array, W: jax.Array, b: jax.Array) -> jax.Array:
     ones = jnp.ones((x.shape[0], 1), dtype=a.dtype)
     return jnp.concatenate([ones, scale * jnp.cos(a), scale * jnp.sin(a)], axis=1)
 
-
-def se_kernel(x1: jax.Array, x2: jax.Array, lengthscales: jax.Array) -> jax.Array:
-    """Exact unit-amplitude ARD SE kernel exp(-½‖(x1 - x2)/ℓ‖²), shape (N1, N2).
-
-    Used as the reference the random features approximate (tests, diagnostics).
-    """
-    d = (x1[:, None, :] - x2[None, :, :]) / lengthscales
-    return jnp.exp(-0.5 * jnp.sum(d * d, axis=-1))

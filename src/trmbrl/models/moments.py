@@ -67,6 +67,18 @@ class Predictive:
     delta: bool = field(metadata=dict(static=True), default=False)
 
 
+def _mean_features(W, b, mean_in, var_in):
+    """q = E[Φ] of Eq. (A.1), C = W Σ̃ Wᵀ, cos a and sin a at the mean."""
+    n = W.shape[0]
+    a = W @ mean_in + b
+    C = (W * var_in[None, :]) @ W.T
+    f = jnp.exp(-0.5 * jnp.diagonal(C))
+    c, s = jnp.cos(a), jnp.sin(a)
+    inv_sqrt_n = 1.0 / jnp.sqrt(jnp.asarray(n, dtype=a.dtype))
+    q = jnp.concatenate([jnp.ones((1,), a.dtype), inv_sqrt_n * f * c, inv_sqrt_n * f * s])
+    return q, C, c, s
+
+
 def feature_moments(W: jax.Array, b: jax.Array, mean_in: jax.Array, var_in: jax.Array):
     """E[Φ] and the blocks of Cov[Φ] for x̃ ~ N(mean_in, diag var_in).
 
@@ -78,12 +90,7 @@ def feature_moments(W: jax.Array, b: jax.Array, mean_in: jax.Array, var_in: jax.
         Cov[cos_k, sin_l].
     """
     n = W.shape[0]
-    a = W @ mean_in + b
-    C = (W * var_in[None, :]) @ W.T
-    f = jnp.exp(-0.5 * jnp.diagonal(C))
-    c, s = jnp.cos(a), jnp.sin(a)
-    inv_sqrt_n = 1.0 / jnp.sqrt(jnp.asarray(n, dtype=a.dtype))
-    q = jnp.concatenate([jnp.ones((1,), a.dtype), inv_sqrt_n * f * c, inv_sqrt_n * f * s])
+    q, C, c, s = _mean_features(W, b, mean_in, var_in)
     em, ep = _damped_expm1(C)
     P = 0.5 / n
     cc, ss, sc = jnp.outer(c, c), jnp.outer(s, s), jnp.outer(s, c)
@@ -134,12 +141,7 @@ def _output_second_moment(W, b, s_blocks, mean_in, var_in):
     which needs about ten n × n element-wise products instead of the ~25 of forming Cov.
     """
     n = W.shape[0]
-    a = W @ mean_in + b
-    C = (W * var_in[None, :]) @ W.T
-    f = jnp.exp(-0.5 * jnp.diagonal(C))
-    ct, st = jnp.cos(a), jnp.sin(a)
-    inv_sqrt_n = 1.0 / jnp.sqrt(jnp.asarray(n, dtype=a.dtype))
-    q = jnp.concatenate([jnp.ones((1,), a.dtype), inv_sqrt_n * f * ct, inv_sqrt_n * f * st])
+    q, C, ct, st = _mean_features(W, b, mean_in, var_in)
     em, ep = _damped_expm1(C)
     m1, m2 = em * s_blocks[0], ep * s_blocks[1]
     m3, m4 = (ep - em) * s_blocks[2], (ep + em) * s_blocks[2]
