@@ -7,8 +7,9 @@ learning trial (uniform in [-0.2, 0.2] rad/s per step, so the stick also hits th
 It is reported both against wall time and against the process's CPU time: on a shared
 machine the wall-time RTF is inflated by contention, the CPU-time one much less.
 
-Baseline, measured in the same run: the same 900 particles with conservative solver
-settings (5 ms timestep, 100 CG iterations), i.e. what one would pick without tuning.
+Baselines, measured in the same run: the same 900 particles on free joints (the previous
+default), and on free joints with conservative solver settings (5 ms timestep, 100 CG
+iterations), i.e. what one would pick without tuning.
 Each row also reports the physics health over the run: the deepest particle penetration
 into the bowl's wall and bottom, and the fastest particle.
 
@@ -34,7 +35,7 @@ from rich.console import Console
 from rich.table import Table
 
 from trmbrl.envs.mixing import MixingConfig, MixingEnv
-from trmbrl.envs.mixing.model import BOTTOM_Z
+from trmbrl.envs.mixing.model import BOTTOM_Z, particle_velocities
 
 SPEED_TARGET = 1.0
 
@@ -55,7 +56,7 @@ def _health(env: MixingEnv) -> tuple[float, float, float]:
     r = np.hypot(p[:, 0] - env.config.bowl_center[0], p[:, 1] - env.config.bowl_center[1])
     wall = float((r + rad - 0.5 * env.config.bowl_diameter).max())
     bottom = float((BOTTOM_Z - p[:, 2] + rad).max())
-    speed = float(np.linalg.norm(env.data.qvel[2:].reshape(-1, 6)[:, :3], axis=1).max())
+    speed = float(np.linalg.norm(particle_velocities(env.config, env.data.qvel), axis=1).max())
     return wall, bottom, speed
 
 
@@ -100,8 +101,11 @@ def main(argv=None) -> dict:
     rows = [measure(f"default, {n} particles", MixingConfig(num_particles=n), args.sim_s)
             for n in args.counts]
     if not args.no_baseline:
-        rows.append(measure("baseline: 5 ms, 100 CG iterations, 900",
-                            MixingConfig(timestep=0.005, iterations=100), args.sim_s))
+        rows.append(measure("baseline: free joints, 40 CG iterations, 900",
+                            MixingConfig(particle_dofs=6, iterations=40), args.sim_s))
+        rows.append(measure("baseline: free joints, 5 ms, 100 CG iterations, 900",
+                            MixingConfig(timestep=0.005, iterations=100, particle_dofs=6),
+                            args.sim_s))
     for r in rows:
         r["meets_target"] = r["rtf_cpu"] >= SPEED_TARGET if r["num_particles"] == 900 else None
     out = {"cpu": pin, "mujoco": mujoco.__version__, "speed_target_rtf": SPEED_TARGET,

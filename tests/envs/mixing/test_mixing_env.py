@@ -9,8 +9,8 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import trmbrl.envs  # noqa: F401  (registers the ids)
-from trmbrl.envs.mixing import MixingEnv
-from trmbrl.envs.mixing.model import BOTTOM_Z
+from trmbrl.envs.mixing import MixingConfig, MixingEnv
+from trmbrl.envs.mixing.model import BOTTOM_Z, particle_velocities
 from trmbrl.errors import ConfigError
 from trmbrl.tasks import PlanarArm
 
@@ -121,7 +121,7 @@ def test_particles_stay_in_the_bowl_during_aggressive_stirring():
         touched += info["stick_force_max"] > 0
     assert worst_wall < TOL_M, f"a particle entered the wall by {worst_wall * 1e3:.1f} mm"
     assert worst_bottom < TOL_M, f"a particle entered the bottom by {worst_bottom * 1e3:.1f} mm"
-    assert np.abs(env.data.qvel[2:].reshape(-1, 6)[:, :3]).max() < 5.0  # no explosion
+    assert np.abs(particle_velocities(env.config, env.data.qvel)).max() < 5.0  # no explosion
     assert touched > 30  # the stick really stirred the pile
 
 
@@ -201,6 +201,23 @@ def test_truncates_after_max_steps_and_rejects_bad_input():
         MixingEnv(num_particles=10, render_mode="human")
     with pytest.raises(ConfigError, match="command_base"):
         MixingEnv(num_particles=10, command_base="integrated")
+    with pytest.raises(ConfigError, match="particle_dofs"):
+        MixingConfig(particle_dofs=4)
+
+
+@pytest.mark.parametrize("dofs", [3, 6])
+def test_both_particle_joint_kinds_settle_in_the_bowl_and_agree_on_centres(dofs):
+    config = MixingConfig(num_particles=60, particle_dofs=dofs)
+    env = MixingEnv(config=config)
+    env.reset(seed=0)
+    assert env.model.nv == 2 + dofs * 60
+    centres = env.particle_positions()
+    # centres read from qpos must be where MuJoCo puts the geoms
+    geoms = np.array([env.data.geom_xpos[env.model.geom(f"particle{i}").id] for i in range(60)])
+    np.testing.assert_allclose(centres, geoms, atol=1e-9)
+    wall, bottom = _containment(env)
+    assert wall < 0.003 and bottom < 0.003
+    assert centres[:, 2].max() < 0.05 + 0.03 * 4  # settled: a few layers, not the stack
 
 
 @pytest.mark.slow
@@ -214,4 +231,4 @@ def test_900_particles_stay_in_the_bowl_during_aggressive_stirring():
         worst_wall, worst_bottom = max(worst_wall, wall), max(worst_bottom, bottom)
     assert np.all(np.isfinite(env.data.qpos))
     assert worst_wall < 0.01 and worst_bottom < 0.01
-    assert np.abs(env.data.qvel[2:].reshape(-1, 6)[:, :3]).max() < 5.0
+    assert np.abs(particle_velocities(env.config, env.data.qvel)).max() < 5.0

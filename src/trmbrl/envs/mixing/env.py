@@ -39,7 +39,8 @@ import mujoco
 import numpy as np
 
 from trmbrl.envs.mixing.model import (
-    BOTTOM_Z, MixingConfig, build_model, disable_settle_walls, particle_slice, settled_state,
+    BOTTOM_Z, MixingConfig, build_model, disable_settle_walls, particle_centres, particle_slice,
+    settled_state,
 )
 from trmbrl.errors import ConfigError
 from trmbrl.tasks.circle_tracking import Circle, CircleTracking
@@ -138,7 +139,7 @@ class MixingEnv(gym.Env):
 
     def particle_positions(self) -> np.ndarray:
         """Particle centres (P, 3) in m."""
-        return self.data.qpos[self._pq].reshape(-1, 7)[:, :3].copy()
+        return particle_centres(self.config, self.data.qpos)
 
     def _particles_in_bowl(self) -> bool:
         p = self.particle_positions()

@@ -7,14 +7,19 @@ and settles the particles (:func:`settled_state`, cached per configuration).
 
 Choices (measured with ``benchmarks/bench_mixing.py``):
 
-- **Solver:** CG, 40 iterations. With 900 free bodies nv = 5 402 and the pile has about
-  4 000 contacts; Newton's nv x nv factorisation is ~30x slower there, and PGS needs more
-  sweeps than CG for the same penetration. Fewer CG iterations (20-25) leave the deep
-  pile's contacts unconverged and particles are squeezed through the bowl.
+- **Solver:** CG, 30 iterations. With 900 particles nv = 2 702 and the pile has about
+  4 000 contacts; Newton's nv x nv factorisation is far slower there, and PGS at 10 sweeps
+  costs the same as CG at 30 (its J M^-1 J^T projection takes a sixth of the step). Fewer
+  CG iterations (25) leave the deep pile's contacts unconverged: 4 mm into the wall.
 - **Timestep 10 ms** (10 substeps per 0.1 s control step), ``implicitfast``: the stick
   moves about 1 cm per substep at 1 m/s, below the particle radius plus the stick radius
   (2.5 cm), and the walls are 8 cm thick, so nothing tunnels. Settling, where particles
   fall onto the pile at ~3 m/s, runs at 5 ms and 50 iterations instead (once, cached).
+- **Particle joints:** three slide joints per particle (translation only) by default,
+  not a free joint: nv drops from 5 402 to 2 702 and each contact row touches 6 instead of
+  12 dofs, which makes the step 1.5-2x faster. Particles then slide but do not roll; with
+  frictionless particle-particle contacts rotation only mattered at the bowl and stick.
+  ``particle_dofs=6`` keeps free joints.
 - **Contacts:** pyramidal cone; particle-particle contacts are frictionless (condim 1, one
   constraint row instead of four), so the pile flows like a dense granular fluid that the
   stick pushes through; particle-bowl and particle-stick contacts keep friction (condim
@@ -67,6 +72,8 @@ class MixingConfig:
             contact island that the moving stick keeps awake).
         settle_time: simulated settling time before the cached initial state, s.
         settle_seed: seed of the initial particle jitter (part of the cache key).
+        particle_dofs: 3 (translation only: three slide joints, qpos = centre) or 6 (free
+            joints, so particles also roll). 3 halves nv and the nonzeros per contact row.
     """
 
     num_particles: int = 900
@@ -75,12 +82,13 @@ class MixingConfig:
     bowl_diameter: float = 0.24
     bowl_center: tuple[float, float] = (0.40, 0.20)
     timestep: float = 0.01
-    iterations: int = 40
+    iterations: int = 30
     particle_condim: int = 1
     friction: float = 0.5
     sleep: bool = False
     settle_time: float = 1.5
     settle_seed: int = 0
+    particle_dofs: int = 3
 
     def __post_init__(self):
         if not (isinstance(self.num_particles, int) and self.num_particles >= 0):
@@ -94,6 +102,8 @@ class MixingConfig:
                               f"bowl of {self.bowl_diameter} m")
         if self.particle_condim not in (1, 3):
             raise ConfigError(f"particle_condim must be 1 or 3, got {self.particle_condim!r}")
+        if self.particle_dofs not in (3, 6):
+            raise ConfigError(f"particle_dofs must be 3 or 6, got {self.particle_dofs!r}")
         if not (isinstance(self.iterations, int) and self.iterations >= 1):
             raise ConfigError(f"iterations must be an int >= 1, got {self.iterations!r}")
 
@@ -182,8 +192,13 @@ def build_model(config: MixingConfig, keep_out_xy=(0.45, 0.20)) -> tuple[mujoco.
     pos = initial_particle_positions(config, keep_out_xy)
     r = 0.5 * config.particle_diameter
     for i, p in enumerate(pos):
-        body = spec.worldbody.add_body(name=f"particle{i}", pos=p.tolist())
-        body.add_freejoint()
+        if config.particle_dofs == 6:
+            body = spec.worldbody.add_body(name=f"particle{i}", pos=p.tolist())
+            body.add_freejoint()
+        else:  # at the origin, so a slide joint's qpos is the absolute coordinate
+            body = spec.worldbody.add_body(name=f"particle{i}", pos=[0, 0, 0])
+            for axis in np.eye(3):
+                body.add_joint(type=mujoco.mjtJoint.mjJNT_SLIDE, axis=axis.tolist())
         body.add_geom(name=f"particle{i}", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[r, 0, 0],
                       mass=config.particle_mass, contype=1, conaffinity=1,
                       condim=config.particle_condim, friction=[config.friction, 0.005, 1e-4],
@@ -193,8 +208,20 @@ def build_model(config: MixingConfig, keep_out_xy=(0.45, 0.20)) -> tuple[mujoco.
 
 
 def particle_slice(model: mujoco.MjModel) -> tuple[slice, slice]:
-    """(qpos, qvel) slices of the particles' free joints (the arm's two hinges come first)."""
+    """(qpos, qvel) slices of the particles' joints (the arm's two hinges come first)."""
     return slice(2, model.nq), slice(2, model.nv)
+
+
+def particle_centres(config: MixingConfig, qpos: np.ndarray) -> np.ndarray:
+    """Particle centres (P, 3), m, from a full qpos of the mixing model."""
+    q = np.asarray(qpos)[2:]
+    return (q.reshape(-1, 3) if config.particle_dofs == 3 else q.reshape(-1, 7)[:, :3]).copy()
+
+
+def particle_velocities(config: MixingConfig, qvel: np.ndarray) -> np.ndarray:
+    """Particle linear velocities (P, 3), m/s, from a full qvel of the mixing model."""
+    v = np.asarray(qvel)[2:]
+    return (v.reshape(-1, 3) if config.particle_dofs == 3 else v.reshape(-1, 6)[:, :3]).copy()
 
 
 def disable_settle_walls(model: mujoco.MjModel) -> None:
@@ -215,10 +242,12 @@ def settled_state(config: MixingConfig, arm_q: tuple[float, float]):
     Returns:
         (qpos (nq,), qvel (nv,), qacc_warmstart (nv,)) after settling, read-only arrays.
     """
-    model, _ = build_model(config, keep_out_xy=_stick_xy(arm_q))
+    model, pos = build_model(config, keep_out_xy=_stick_xy(arm_q))
     model.opt.timestep = min(SETTLE_TIMESTEP, config.timestep)
     model.opt.iterations = max(SETTLE_ITERATIONS, config.iterations)
     data = mujoco.MjData(model)
+    if config.particle_dofs == 3:
+        data.qpos[2:] = pos.ravel()
     data.qpos[:2] = arm_q
     for _ in range(int(round(config.settle_time / model.opt.timestep))):
         mujoco.mj_step(model, data)
