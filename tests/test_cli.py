@@ -143,3 +143,33 @@ def test_bench_discovers_scripts(tmp_path, monkeypatch, capsys):
 def test_console_script_is_installed():
     out = subprocess.run([sys.executable, "-m", "trmbrl.cli", "list"], capture_output=True, text=True)
     assert out.returncode == 0 and "demo_quadratic" in out.stdout
+
+
+def test_sweep_without_grid_uses_the_experiments_default_sweep(tmp_path, capsys, monkeypatch):
+    import dataclasses
+
+    from trmbrl.experiments import registry
+
+    registry.load_all()
+    exp = registry.get("demo_quadratic")
+    monkeypatch.setitem(registry._REGISTRY, "demo_quadratic", dataclasses.replace(
+        exp, default_grid=("gain=0.25,0.6",), default_seeds=2))
+    out = tmp_path / "sw"
+    assert main(["sweep", "demo_quadratic", "--workers", "1", "--n-trials", "2",
+                 "--n-steps", "5", "--out", str(out), "--quiet"]) == 0
+    assert "default grid of demo_quadratic: gain=0.25,0.6" in capsys.readouterr().out
+    for setting in ("gain=0.25", "gain=0.6"):
+        assert len(R.find_runs(out / "runs" / setting)) == 2
+    base = tmp_path / "base"
+    assert main(["sweep", "demo_quadratic", "--grid", "none", "--seeds", "1", "--workers", "1",
+                 "--n-trials", "2", "--n-steps", "5", "--out", str(base), "--quiet"]) == 0
+    assert len(R.find_runs(base)) == 1
+
+
+def test_mixing_figures_default_to_the_thesis_settings():
+    from trmbrl.experiments import registry
+
+    registry.load_all()
+    assert registry.get("fig3_6").default_grid == ("ln_alpha_s=None,6,9", "ln_alpha_t=None,6,9")
+    assert registry.get("fig3_7").default_grid == ("space=fixed,linear,uncertainty",)
+    assert registry.get("fig3_8").default_seeds == 1

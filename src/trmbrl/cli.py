@@ -91,9 +91,12 @@ RUN_OPTIONS = [
     ("quiet", bool, False, "No progress bars."),
 ]
 SWEEP_OPTIONS = [
-    ("seeds", int, 20, "Number of seeds per setting (seeds SEED_START ... SEED_START+N-1)."),
+    ("seeds", Union[int, None], None,
+     "Seeds per setting (SEED_START ... SEED_START+N-1); default: the experiment's, else 20."),
     ("seed_start", int, 0, "First seed."),
-    ("grid", tuple[str, ...], (), "Grid items KEY=V1,V2,... (Cartesian product over items)."),
+    ("grid", tuple[str, ...], (),
+     "Grid items KEY=V1,V2,... (Cartesian product); default: the experiment's figure grid "
+     "(see `trmbrl list --verbose`); `--grid none` runs the base config only."),
     ("workers", int, 2, "Parallel workers (1: run in this process)."),
     ("executor", Literal["local", "ray"], "local", "local process pool, or Ray (trmbrl[ray])."),
     ("address", Union[str, None], None, "Ray cluster address (default: start a local Ray)."),

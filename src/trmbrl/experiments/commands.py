@@ -63,6 +63,10 @@ def list_experiments(verbose: bool = False) -> None:
             for f in cls.__dataclass_fields__:
                 fields.add_row(f, repr(getattr(default, f)), docs.get(f, ""))
             console.print(fields)
+            exp = registry.get(name)
+            if exp.default_grid:
+                console.print(f"  default sweep: --seeds {exp.default_seeds or DEFAULT_SEEDS} "
+                              f"--grid {' '.join(exp.default_grid)}", highlight=False)
     from trmbrl.envs import ENV_IDS
 
     envs = Table(title="environments (gymnasium.make)")
@@ -138,7 +142,10 @@ def run_one(exp: registry.Experiment, config: Any, seed: int, out: Path | None,
     return run_dir
 
 
-def sweep(exp: registry.Experiment, base: Any, *, seeds: int, seed_start: int,
+DEFAULT_SEEDS = 20
+
+
+def sweep(exp: registry.Experiment, base: Any, *, seeds: int | None, seed_start: int,
           grid: Sequence[str], workers: int, executor: str, address: str | None,
           out: Path | None, keep_failed: bool, quiet: bool):
     """Run or resume a sweep; print the summary table and the resume command."""
@@ -146,8 +153,15 @@ def sweep(exp: registry.Experiment, base: Any, *, seeds: int, seed_start: int,
     from trmbrl.experiments.executors import make_executor
     from trmbrl.experiments.progress import SweepProgress, failures_table, summary_table
 
+    if seeds is None:
+        seeds = exp.default_seeds or DEFAULT_SEEDS
     if seeds < 1:
         raise ConfigError(f"--seeds must be >= 1, got {seeds}")
+    if not grid and exp.default_grid:
+        grid = exp.default_grid
+        _say(f"default grid of {exp.name}: {' '.join(grid)}")
+    elif tuple(grid) == ("none",):
+        grid = ()
     parsed = parse_grid(exp, grid)
     sweep_dir = Path(out or f"runs/{exp.name}/sweep_{_stamp()}")
     seed_list = list(range(seed_start, seed_start + seeds))

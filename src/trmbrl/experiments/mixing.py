@@ -11,10 +11,13 @@ force, stick-tip xy and speed, K_s and the bounds (for the Fig. 3.8 maps).
 The three experiments share this run function and config; they differ in what
 ``trmbrl plot`` draws, and each figure is the sweep over the thesis' settings:
 
-- Fig. 3.6: ``--grid ln_alpha_s=None,6,9 ln_alpha_t=None,6,9`` (None: α = 0);
-- Fig. 3.7: ``--grid space=fixed,linear,uncertainty``;
-- Fig. 3.8: settings (1)-(6) as ``ln_alpha_s``/``ln_alpha_t`` pairs; the force and
-  velocity maps are the maxima per location of the stick tip over all 12 trials.
+- Fig. 3.6: ``ln_alpha_s=None,6,9 ln_alpha_t=None,6,9`` (None: α = 0), 20 seeds;
+- Fig. 3.7: ``space=fixed,linear,uncertainty``, 20 seeds;
+- Fig. 3.8: the same 3 x 3 grid, which holds settings (1)-(6), one seed (the thesis shows
+  individual runs); the force and velocity maps are the maxima per location of the stick
+  tip over all 12 trials.
+
+These are the experiments' default sweeps, so ``trmbrl sweep fig3_6`` runs the figure.
 
 Defaults are the thesis settings: 12 trials x 100 steps at 0.1 s, 900 particles, M = 65,
 H = 3, ln α_s = ln α_t = 6, β_s = 0.3, γ_t = 0.2.
@@ -164,16 +167,20 @@ class Fig38Config(MixingRunConfig):
 _COMMON = dict(env_id=ENV_ID, mujoco_model=mujoco_model)
 _CURVES = ("tracking_error", "force_top3", "force_top5", "force_top10", "k_s_mean")
 
+# The thesis' settings: Fig. 3.6 is the 3 x 3 grid (it contains Fig. 3.8's six pairs).
+ALPHA_GRID = ("ln_alpha_s=None,6,9", "ln_alpha_t=None,6,9")
+SPACE_GRID = ("space=fixed,linear,uncertainty",)
+
 register("fig3_6", Fig36Config,
          description="Mixing: tracking error and top stick forces vs ln α_s, ln α_t (Fig. 3.6).",
          plot=PlotSpec(metrics=_CURVES, success_column="success", headline="force_top5"),
-         **_COMMON)(run_mixing)
+         default_grid=ALPHA_GRID, **_COMMON)(run_mixing)
 register("fig3_7", Fig37Config,
          description="Mixing: fixed vs linear changing vs ours, top-5 % force, K_s (Fig. 3.7).",
          plot=PlotSpec(metrics=("force_top5", "k_s_mean", "tracking_error"),
-                       headline="force_top5"), **_COMMON)(run_mixing)
+                       headline="force_top5"), default_grid=SPACE_GRID, **_COMMON)(run_mixing)
 register("fig3_8", Fig38Config,
          description="Mixing: max stick force per location over the bowl (Fig. 3.8).",
          plot=PlotSpec(metrics=("force_max", "speed_max", "tracking_error"),
                        heatmap=("tip_0", "tip_1", "stick_force"), headline="force_max"),
-         **_COMMON)(run_mixing)
+         default_grid=ALPHA_GRID, default_seeds=1, **_COMMON)(run_mixing)

@@ -78,6 +78,9 @@ class Experiment:
         wall_clock_keys: Glob patterns of recorded metrics/arrays that measure wall-clock
             time (e.g. ``plan_time*``): the only values a seed does not determine, so
             reproducibility fingerprints leave them out.
+        default_grid: ``KEY=V1,V2`` items ``trmbrl sweep`` uses when no ``--grid`` is given
+            (the settings of the reproduced figure).
+        default_seeds: seeds per setting when ``--seeds`` is not given (None: the CLI's).
     """
 
     name: str
@@ -89,6 +92,8 @@ class Experiment:
     mujoco_model: Callable[[Any], Any] | None = None
     plot: PlotSpec = field(default_factory=PlotSpec)
     wall_clock_keys: tuple[str, ...] = ()
+    default_grid: tuple[str, ...] = ()
+    default_seeds: int | None = None
 
 
 _REGISTRY: dict[str, Experiment] = {}
@@ -104,6 +109,8 @@ def register(
     mujoco_model: Callable[[Any], Any] | None = None,
     plot: PlotSpec = PlotSpec(),
     wall_clock_keys: tuple[str, ...] = (),
+    default_grid: tuple[str, ...] = (),
+    default_seeds: int | None = None,
 ) -> Callable[[Callable], Callable]:
     """Decorator registering ``run(config, seed, rec)`` as experiment ``name``.
 
@@ -123,7 +130,8 @@ def register(
         _REGISTRY[name] = Experiment(
             name=name, config_cls=config_cls, run=run, description=description,
             module=run.__module__, env_id=env_id, mujoco_model=mujoco_model, plot=plot,
-            wall_clock_keys=tuple(wall_clock_keys),
+            wall_clock_keys=tuple(wall_clock_keys), default_grid=tuple(default_grid),
+            default_seeds=default_seeds,
         )
         return run
 
