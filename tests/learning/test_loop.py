@@ -87,6 +87,23 @@ def test_linear_changing_space_gets_the_sample_count():
     np.testing.assert_allclose(ks[1], 0.7 * np.exp(-50.0 / 60) + 0.3)
 
 
+@pytest.mark.parametrize("explore_in", ["standard", "control_space"])
+def test_exploration_samples_the_standard_space_unless_asked_otherwise(explore_in):
+    toy, cfg = small_toy()
+    cfg = LoopConfig(trials=1, max_steps=30, explore_in=explore_in)
+    # with N = 0 samples the linear-changing space is at its narrowest: K_s = beta_s
+    space = LinearChanging.create(-0.2, 0.2, alpha_s=50.0, alpha_t=0.0, beta_s=0.3,
+                                  velocity_indices=toy.state.velocity_indices)
+    res = learn(toy.env, toy.state, toy.planner, space, cfg, fit=lstsq_fit)
+    u, lo, hi = res.trials[0].controls, res.trials[0].lo, res.trials[0].hi
+    limit = 0.2 if explore_in == "standard" else 0.3 * 0.2
+    np.testing.assert_allclose(hi, limit)
+    np.testing.assert_allclose(lo, -limit)
+    assert np.all(np.abs(u) <= limit) and np.abs(u).max() > 0.7 * limit
+    with pytest.raises(ConfigError, match="explore_in"):
+        LoopConfig(explore_in="box")
+
+
 def test_unknown_config_keys_are_rejected():
     with pytest.raises(ConfigError, match="tirals"):
         LoopConfig.from_dict({"tirals": 3})

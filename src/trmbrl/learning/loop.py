@@ -5,7 +5,10 @@ ahead controls from the initial state (Alg. 1's initial loop), then repeats fixe
 steps until a termination condition: observe x_t, operate the already-planned u_t, plan
 u_{t+n} from the predicted x̂_{t+n}, and store the sample (x̃_t = [x_t, u_t], y_t = x_{t+1}).
 The first ``exploration_trials`` trials have no model yet and apply uniformly random
-controls inside the control space (the robot learns from scratch).
+controls (the robot learns from scratch), by default inside the standard space U, so the
+first trial is the same for every control space under a seed and a comparison of control
+spaces measures what they do with a model (``explore_in="control_space"`` samples inside
+the state-dependent space instead).
 
 Steps are simulated in sequence here (the env advances by one control period per
 ``step``); :mod:`trmbrl.learning.realtime` runs the same planner against wall-clock time.
@@ -42,6 +45,8 @@ class LoopConfig:
         delta_targets: learn x' - x instead of x'.
         seed: seeds env resets, exploration, model fits and the planner.
         info_keys: env ``info`` entries to log per step (e.g. "tracking_error").
+        explore_in: where exploration controls are drawn: "standard" (the space's box U)
+            or "control_space" (its state-dependent bounds at the observed state).
     """
 
     trials: int = 12
@@ -52,8 +57,12 @@ class LoopConfig:
     delta_targets: bool = False
     seed: int = 0
     info_keys: tuple[str, ...] = ()
+    explore_in: str = "standard"
 
     def __post_init__(self):
+        if self.explore_in not in ("standard", "control_space"):
+            raise ConfigError(f"LoopConfig.explore_in must be 'standard' or 'control_space', "
+                              f"got {self.explore_in!r}")
         for name in ("trials", "max_steps", "exploration_trials", "num_frequencies"):
             v = getattr(self, name)
             if not (isinstance(v, int) and v >= 1):
@@ -198,6 +207,7 @@ def run_trial(env, state_fn, planner: AheadPMPC, model, space, dataset: Dataset,
     d, u_dim = x.shape[0], planner.pmpc.control_dim
     rec = collections.defaultdict(list)
     explore = model is None
+    explore_space = getattr(space, "box", space) if config.explore_in == "standard" else space
     if not explore:
         ahead_state, infos = planner.start(key, x, model, space, 0)
         infos = collections.deque(infos)
@@ -205,7 +215,7 @@ def run_trial(env, state_fn, planner: AheadPMPC, model, space, dataset: Dataset,
         s0 = np.concatenate([x, np.zeros(d)])
         tic = time.perf_counter()
         if explore:
-            lo, hi = (np.asarray(b) for b in _bounds(space, jnp.asarray(s0)))
+            lo, hi = (np.asarray(b) for b in _bounds(explore_space, jnp.asarray(s0)))
             u = rng.uniform(lo, hi)
             cost, iters, k_s, k_t = np.nan, 0, np.nan, np.full(u_dim, np.nan)
             pred_m, pred_v = np.full(d, np.nan), np.full(d, np.nan)
