@@ -20,7 +20,7 @@ def test_registered_with_env_and_plots():
     assert len(classes) == 3  # the CLI maps a config back to its experiment by class
     assert registry.get("fig3_8").plot.heatmap == ("tip_0", "tip_1", "stick_force")
     assert mujoco_model(MixingRunConfig()).nq == 2  # no particles unless record_qpos
-    assert mujoco_model(MixingRunConfig(num_particles=5, record_qpos=True)).nq == 2 + 35
+    assert mujoco_model(MixingRunConfig(num_particles=5, record_qpos=True)).nq == 2 + 3 * 5  # slide joints
 
 
 def test_trial_record_matches_independent_computation():

@@ -31,6 +31,7 @@ from typing import Literal
 import numpy as np
 
 from trmbrl.errors import ConfigError
+from trmbrl.experiments.mixing_claims import report_section
 from trmbrl.experiments.recorder import Recorder
 from trmbrl.experiments.registry import PlotSpec, register
 from trmbrl.tasks.mixing_metrics import trial_metrics
@@ -173,14 +174,16 @@ SPACE_GRID = ("space=fixed,linear,uncertainty",)
 
 register("fig3_6", Fig36Config,
          description="Mixing: tracking error and top stick forces vs ln α_s, ln α_t (Fig. 3.6).",
-         plot=PlotSpec(metrics=_CURVES, success_column="success", headline="force_top5"),
+         plot=PlotSpec(metrics=_CURVES, success_column="success", headline="force_top5",
+                       analysis=report_section),
          default_grid=ALPHA_GRID, **_COMMON)(run_mixing)
 register("fig3_7", Fig37Config,
          description="Mixing: fixed vs linear changing vs ours, top-5 % force, K_s (Fig. 3.7).",
          plot=PlotSpec(metrics=("force_top5", "k_s_mean", "tracking_error"),
-                       headline="force_top5"), default_grid=SPACE_GRID, **_COMMON)(run_mixing)
+                       headline="force_top5", analysis=report_section), default_grid=SPACE_GRID, **_COMMON)(run_mixing)
 register("fig3_8", Fig38Config,
          description="Mixing: max stick force per location over the bowl (Fig. 3.8).",
          plot=PlotSpec(metrics=("force_max", "speed_max", "tracking_error"),
-                       heatmap=("tip_0", "tip_1", "stick_force"), headline="force_max"),
+                       heatmap=("tip_0", "tip_1", "stick_force"), headline="force_max",
+                       heatmaps=(("tip_0", "tip_1", "tip_speed"),), analysis=report_section),
          default_grid=ALPHA_GRID, default_seeds=1, **_COMMON)(run_mixing)

@@ -51,6 +51,10 @@ class PlotSpec:
         heatmap: Per-step columns ``(x, y, value)``; drawn as the maximum value per
             workspace cell over all runs of a setting (thesis Fig. 3.8).
         headline: Metric shown in the summary table and the report's key numbers.
+        heatmaps: further ``(x, y, value)`` maps drawn like ``heatmap``.
+        analysis: ``analysis(groups) -> (markdown lines, json-able dict)`` over the
+            setting -> run directories of a sweep; its section is added to report.md and
+            its dict written to ``analysis.json`` (e.g. the thesis' claims, tested).
     """
 
     metrics: tuple[str, ...] = ()
@@ -58,6 +62,8 @@ class PlotSpec:
     success_column: str | None = None
     heatmap: tuple[str, str, str] | None = None
     headline: str | None = None
+    heatmaps: tuple[tuple[str, str, str], ...] = ()
+    analysis: Callable[[dict], tuple[list[str], dict]] | None = None
 
 
 @dataclass(frozen=True)

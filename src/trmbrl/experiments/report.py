@@ -107,10 +107,15 @@ def make_report(directory: str | Path, out: str | Path | None = None) -> list[Pa
             written.append(save_figure(fig, out / f"{metric}_vs_time.png"))
     if spec.success_column:
         written += _success_figures(trials, spec, out)
-    if spec.heatmap:
-        heatmap = _heatmap_figure(groups, spec.heatmap, out)
+    for cols in ([spec.heatmap] if spec.heatmap else []) + list(spec.heatmaps):
+        heatmap = _heatmap_figure(groups, cols, out)
         written += [heatmap] if heatmap is not None else []
-    written.append(_write_markdown(directory, out, name, groups, trials, metas, metrics, spec, written))
+    extra: list[str] = []
+    if spec.analysis is not None:
+        extra, data = spec.analysis(groups)
+        written.append(R.atomic_write_json(out / "analysis.json", data))
+    written.append(_write_markdown(directory, out, name, groups, trials, metas, metrics, spec,
+                                   written, extra))
     return written
 
 
@@ -155,7 +160,8 @@ def _heatmap_figure(groups: dict[str, list[Path]], cols: tuple[str, str, str], o
     return save_figure(fig, out / f"heatmap_{vc}.png")
 
 
-def _write_markdown(directory, out, name, groups, trials, metas, metrics, spec, figures) -> Path:
+def _write_markdown(directory, out, name, groups, trials, metas, metrics, spec, figures,
+                    extra=()) -> Path:
     status = defaultdict(int)
     for meta in metas:
         status[meta.get("status", "running")] += 1
@@ -180,8 +186,8 @@ def _write_markdown(directory, out, name, groups, trials, metas, metrics, spec, 
             cells.append(f"{float(m):.4g} ± {float(h):.2g}" if np.isfinite(h) else f"{float(m):.4g}")
         n_trials = max(len(t["trial"]) for t in ts)
         lines.append(f"| {setting} | {len(ts)} | {n_trials} | " + " | ".join(cells) + " |")
-    lines += ["", "## Figures", ""]
-    lines += [f"![{p.stem}]({p.relative_to(out)})" for p in figures if p.parent == out]
+    lines += ["", *extra, "## Figures", ""]
+    lines += [f"![{p.stem}]({p.relative_to(out)})" for p in figures if p.parent == out and p.suffix == ".png"]
     path = out / "report.md"
     R.atomic_write_bytes(path, ("\n".join(lines) + "\n").encode())
     return path
