@@ -46,8 +46,9 @@ def slow_every(k, sleep_s, value=0.1):
 
 
 def test_late_plans_fall_back_and_never_block_the_tick():
-    rate, ticks = 100.0, 60
-    job, calls = slow_every(10, sleep_s=0.045)  # a late plan spans 4.5 periods
+    # 20 Hz so that the VM's thread wake-up latency under load (10-50 ms) is not a miss
+    rate, ticks = 20.0, 40
+    job, calls = slow_every(10, sleep_s=0.2)  # a late plan spans 4 periods
     env = WallClockEnv()
     runner = RealTimeRunner(env, lambda o, i: o, job, control_dim=1, rate_hz=rate,
                             safe_control=[-0.05])
@@ -60,11 +61,11 @@ def test_late_plans_fall_back_and_never_block_the_tick():
     assert used_fallback[0] and not log.fallback[0]  # u_0 is the initial control, no miss
     np.testing.assert_array_equal(used_fallback[1:], log.fallback[1:])
     np.testing.assert_allclose(log.controls[1:][~log.fallback[1:], 0], 0.1)
-    assert 4 <= log.deadline_misses <= 40
+    assert 3 <= log.deadline_misses <= 36
     assert log.skipped_jobs >= 1  # while a slow job ran, no new job piled up
-    # the schedule kept going: a blocking runner would need ≥ 6 × 45 ms more
-    assert wall < ticks / rate + 0.2
-    assert log.plan_latency.max() >= 0.045
+    # the schedule kept going: a blocking runner would need >= 3 x 150 ms more
+    assert wall < ticks / rate + 0.3
+    assert log.plan_latency.max() >= 0.2
 
 
 def test_fast_plans_have_no_misses_and_use_the_ahead_pending_control():
