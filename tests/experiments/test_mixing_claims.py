@@ -67,6 +67,10 @@ def test_force_comparison_matches_an_exact_sign_flip_test_and_direct_statistics(
     np.testing.assert_allclose(res["cohen_dz"], d.mean() / d.std(ddof=1))
     np.testing.assert_allclose(res["relative"], d.mean() / fixed.mean())
     np.testing.assert_allclose(res["wilcoxon_p_one_sided"], _exact_wilcoxon_less(d))
+    per_trial = np.mean([R.load_trials(a)["force_top5"] - R.load_trials(b)["force_top5"]
+                         for a, b in zip(runs["ours(6,6)"], runs["fixed"])], axis=0)
+    np.testing.assert_allclose(res["diff_by_trial"], per_trial)
+    np.testing.assert_allclose(np.mean(res["diff_by_trial"]), d.mean())
     assert res["wilcoxon_p_one_sided"] < 0.05  # a 2 N shift against 1 N noise is found
     # no effect: the p-value is not small
     null = _sweep(tmp_path / "null", shift=0.0, seed=3)

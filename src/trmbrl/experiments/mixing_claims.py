@@ -108,7 +108,12 @@ def force_comparison(ours: list[Run], fixed: list[Run], metric: str = "force_top
     wil = st.wilcoxon(d, alternative="less", method="exact" if len(d) <= 25 else "approx")
     half = st.t.ppf(0.975, len(d) - 1) * d.std(ddof=1) / math.sqrt(len(d))
     sd = d.std(ddof=1)
-    return {"pairs": len(d), "seeds": seeds, "ours_mean": float(v[:, 0].mean()),
+    by_seed = {r.seed: r for r in fixed}
+    per_trial = [np.asarray(r.trials[metric], float) - np.asarray(by_seed[r.seed].trials[metric], float)
+                 for r in ours if r.seed in by_seed]
+    n_t = min(len(x) for x in per_trial)
+    return {"pairs": len(d), "seeds": seeds,
+            "diff_by_trial": [float(np.mean([x[t] for x in per_trial])) for t in range(n_t)], "ours_mean": float(v[:, 0].mean()),
             "fixed_mean": float(v[:, 1].mean()), "diff_mean": float(d.mean()),
             "diff_ci95": [float(d.mean() - half), float(d.mean() + half)],
             "relative": float(d.mean() / v[:, 1].mean()),
@@ -188,7 +193,9 @@ def markdown(result: dict) -> list[str]:
                   f"{f['ours_mean']:.2f} N vs {f['fixed_mean']:.2f} N; difference {f['diff_mean']:+.2f} N "
                   f"(95 % CI {f['diff_ci95'][0]:+.2f} to {f['diff_ci95'][1]:+.2f}; {100 * f['relative']:+.1f} %), "
                   f"d_z = {f['cohen_dz']:.2f}, one-sided Wilcoxon p = {f['wilcoxon_p_one_sided']:.3g} "
-                  f"(paired t p = {f['paired_t_p_one_sided']:.3g}), n = {f['pairs']}."]
+                  f"(paired t p = {f['paired_t_p_one_sided']:.3g}), n = {f['pairs']}.",
+                  "", "Mean paired difference per trial (1 = exploration) [N]: "
+                  + ", ".join(f"{t + 1}: {v:+.1f}" for t, v in enumerate(f["diff_by_trial"])) + "."]
     s = result.get("spread_ours66_vs_linear66")
     if s:
         lines += ["", "Across-seed SD of the top-5 % force in late trials [N]:", "",
