@@ -62,4 +62,4 @@ def test_end_to_end_short_run_learns_something():
     trials = rec.trials
     assert len(trials) == 3 and all(t["particles_in_bowl"] for t in trials)
     assert trials[-1]["tracking_error"] < trials[0]["tracking_error"]
-    assert np.isfinite(out["force_top5_all"])
+    assert np.isfinite(out["force_top5"])

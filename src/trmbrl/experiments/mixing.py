@@ -144,8 +144,9 @@ def run_mixing(config: MixingRunConfig, seed: int, rec: Recorder) -> dict:
           on_trial_end=on_trial_end)
     trials = rec.trials
     first = next((t["trial"] for t in trials if t["success"]), -1)
+    # force_top5: the mean over all trials, Fig. 3.6's headline (the sweep table shows it)
     return {"tracking_error": trials[-1]["tracking_error"], "first_success_trial": first,
-            "force_top5_all": float(np.mean([t["force_top5"] for t in trials])),
+            "force_top5": float(np.mean([t["force_top5"] for t in trials])),
             "k_s_mean_all": _finite_mean([t["k_s_mean"] for t in trials]),
             "success_by_trial_8": any(t["success"] for t in trials[:8])}
 
