@@ -147,6 +147,7 @@ def run_mixing(config: MixingRunConfig, seed: int, rec: Recorder) -> dict:
     # force_top5: the mean over all trials, Fig. 3.6's headline (the sweep table shows it)
     return {"tracking_error": trials[-1]["tracking_error"], "first_success_trial": first,
             "force_top5": float(np.mean([t["force_top5"] for t in trials])),
+            "force_max": float(np.max([t["force_max"] for t in trials])),  # Fig. 3.8's
             "k_s_mean_all": _finite_mean([t["k_s_mean"] for t in trials]),
             "success_by_trial_8": any(t["success"] for t in trials[:8])}
 
