@@ -27,11 +27,17 @@ from trmbrl.experiments.results import atomic_path
 from trmbrl.experiments.stats import mean_ci, step_resample, wilson_interval
 
 
-def new_figure(ncols: int = 1, *, width: float = 5.0, height: float = 3.5) -> tuple[Figure, list[Axes]]:
-    """A figure with ``ncols`` axes side by side (each ``width`` x ``height`` inches)."""
-    fig = Figure(figsize=(width * ncols, height), layout="constrained")
-    axes = fig.subplots(1, ncols, squeeze=False)[0]
-    return fig, list(axes)
+def new_figure(ncols: int = 1, *, width: float = 5.0, height: float = 3.5,
+               wrap: int | None = None) -> tuple[Figure, list[Axes]]:
+    """A figure with ``ncols`` axes (each ``width`` x ``height`` inches), side by side or,
+    with ``wrap``, in rows of at most ``wrap`` (unused cells of the last row hidden)."""
+    cols = ncols if wrap is None else min(ncols, wrap)
+    rows = -(-ncols // cols)
+    fig = Figure(figsize=(width * cols, height * rows), layout="constrained")
+    axes = fig.subplots(rows, cols, squeeze=False).ravel()
+    for ax in axes[ncols:]:
+        ax.set_visible(False)
+    return fig, list(axes[:ncols])
 
 
 def save_figure(fig: Figure, path: str | Path, dpi: int = 120) -> Path:

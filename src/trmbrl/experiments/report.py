@@ -152,7 +152,7 @@ def _heatmap_figure(groups: dict[str, list[Path]], cols: tuple[str, str, str], o
     ys = np.concatenate([d[1] for d in data.values()])
     vs = np.concatenate([d[2] for d in data.values()])
     extent = (xs.min(), xs.max(), ys.min(), ys.max())
-    fig, axes = new_figure(len(data), width=4.5)
+    fig, axes = new_figure(len(data), width=4.5, wrap=3)
     for ax, (setting, (x, y, v)) in zip(axes, data.items()):
         workspace_heatmap(ax, x, y, v, extent=extent, vmin=vs.min(), vmax=vs.max(),
                           label=f"max {vc}")
