@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shutil
 from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")  # before MuJoCo is first imported (headless video)
@@ -71,11 +72,16 @@ def main(argv=None) -> dict:
     ap.add_argument("--trials", type=int, default=5)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", type=Path, default=Path("out/mixing_demo"))
+    ap.add_argument("--resume", action="store_true",
+                    help="keep finished runs of an earlier demo (default: start afresh, so "
+                         "the demo always shows the installed code)")
     args = ap.parse_args(argv)
     exp = registry.get("fig3_7")
     base = Fig37Config(trials=args.trials, num_particles=args.particles, record_qpos=True,
                            fit_restarts=1)
     sweep_dir = args.out.resolve()
+    if not args.resume and R.is_sweep_dir(sweep_dir):
+        shutil.rmtree(sweep_dir)  # only an earlier demo's sweep directory is removed
     commands.sweep(exp, base, seeds=1, seed_start=0, grid=(f"space={','.join(SETTINGS)}",),
                    workers=args.workers, executor="local", address=None, out=sweep_dir,
                    keep_failed=False, quiet=False)
@@ -91,6 +97,8 @@ def main(argv=None) -> dict:
             "last_tracking_error_m": float(trials["tracking_error"][-1]),
             "best_tracking_error_m": float(np.min(trials["tracking_error"])),
             "mean_force_top5_N": float(np.mean(trials["force_top5"])),
+            # the first model-driven trial, where the control spaces differ most
+            "trial2_force_top5_N": float(trials["force_top5"][1]) if args.trials > 1 else None,
             "max_force_N": float(np.max(trials["force_max"])),
             "mean_k_s": float(np.nanmean(trials["k_s_mean"])),
             "particles_stayed_in_bowl": bool(np.all(trials["particles_in_bowl"])),

@@ -81,7 +81,8 @@ def _check_mocap(model: mujoco.MjModel, mocap_pos, t: int) -> np.ndarray | None:
 def _check_states(model: mujoco.MjModel, qpos, qvel) -> tuple[np.ndarray, np.ndarray | None]:
     qpos = np.asarray(qpos, dtype=np.float64)
     if qpos.ndim != 2 or qpos.shape[1] != model.nq:
-        raise ShapeError(f"qpos must have shape (T, nq={model.nq}), got {qpos.shape}")
+        raise ShapeError(f"qpos must have shape (T, nq={model.nq}), got {qpos.shape}; a run "
+                         f"recorded with another model (e.g. by an older trmbrl) must be re-run")
     if qpos.shape[0] == 0:
         raise ShapeError("qpos holds no states (T = 0); a video needs at least one frame")
     if qvel is not None:
