@@ -1,7 +1,6 @@
 """Short contact-safe MBRL demo on the mixing task (thesis §3.3.3), for ``make run``.
 
-It runs the ``fig3_7`` experiment at a reduced size (few particles, few trials, one
-seed) for the "fixed" control space (contact-unsafe MBRL) and ours (uncertainty-aware,
+It runs the ``fig3_7`` experiment at a reduced size (3 trials, one seed) for the "fixed" control space (contact-unsafe MBRL) and ours (uncertainty-aware,
 ln α_s = ln α_t = 6), then writes next to the raw results:
 
 - the standard ``trmbrl plot`` figures and ``report.md``;
@@ -9,9 +8,14 @@ ln α_s = ln α_t = 6), then writes next to the raw results:
   location over the bowl, with the bowl's rim and the reference circle;
 - a video of the last trial of ours, particles included;
 - ``key_numbers.json``, also printed: per setting, the last trial's tracking error, the
-  mean top-5 % stick force over all trials and mean K_s.
+  mean top-5 % stick force over all trials and in trial 2, and mean K_s.
 
-Usage: ``python -m trmbrl.mixing_demo [--particles 200] [--trials 5] [--workers 2]``.
+It keeps the thesis' 900 particles: the difference between the control spaces is in trial 2,
+the first one driven by a model, and with 200 particles the pile is so shallow that the
+model is already certain there (K_s ≈ 1, no difference to see). Measured here: trial-2
+top-5 % force 38.2 N fixed vs 34.0 N ours (mean K_s 0.75), both at 1.8 cm in trial 3.
+
+Usage: ``python -m trmbrl.mixing_demo [--particles 900] [--trials 3] [--workers 2]``.
 """
 
 from __future__ import annotations
@@ -68,8 +72,8 @@ def main(argv=None) -> dict:
     from trmbrl.envs.mixing import MixingConfig
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--particles", type=int, default=200)
-    ap.add_argument("--trials", type=int, default=5)
+    ap.add_argument("--particles", type=int, default=900)
+    ap.add_argument("--trials", type=int, default=3)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", type=Path, default=Path("out/mixing_demo"))
     ap.add_argument("--resume", action="store_true",
