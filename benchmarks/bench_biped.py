@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import statistics
 import time
 
@@ -34,16 +33,10 @@ from rich.table import Table
 from trmbrl.envs.biped import SpringBipedEnv
 from trmbrl.envs.biped.scripted import scripted_action
 
+from _cpu import pin_one_core  # benchmarks/_cpu.py, next to this script
+
 SPEED_TARGET = 20.0
 PENETRATION_TARGET = 0.002
-
-
-def _pin_one_core() -> str:
-    try:
-        os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
-        return "pinned to 1 core"
-    except (AttributeError, OSError):
-        return "not pinned"
 
 
 def _rtf_bare(env: SpringBipedEnv, sim_s: float) -> float:
@@ -99,7 +92,7 @@ def main(argv=None) -> dict:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--json", action="store_true", help="print JSON instead of tables")
     args = ap.parse_args(argv)
-    pin = _pin_one_core()
+    pin = pin_one_core()
     cases = {
         "flat, tendon linkage": {},
         "uneven 0-15 mm, tendon": {"terrain": {"kind": "uneven", "max_height": 0.015}},

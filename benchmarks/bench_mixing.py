@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import time
 
 import mujoco
@@ -37,15 +36,9 @@ from rich.table import Table
 from trmbrl.envs.mixing import MixingConfig, MixingEnv
 from trmbrl.envs.mixing.model import BOTTOM_Z, particle_velocities
 
+from _cpu import pin_one_core  # benchmarks/_cpu.py, next to this script
+
 SPEED_TARGET = 1.0
-
-
-def _pin_one_core() -> str:
-    try:
-        os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
-        return "pinned to 1 core"
-    except (AttributeError, OSError):
-        return "not pinned"
 
 
 def _health(env: MixingEnv) -> tuple[float, float, float]:
@@ -97,7 +90,7 @@ def main(argv=None) -> dict:
     ap.add_argument("--no-baseline", action="store_true", help="skip the conservative baseline")
     ap.add_argument("--json", action="store_true", help="print JSON instead of a table")
     args = ap.parse_args(argv)
-    pin = _pin_one_core()
+    pin = pin_one_core()
     rows = [measure(f"default, {n} particles", MixingConfig(num_particles=n), args.sim_s)
             for n in args.counts]
     if not args.no_baseline:

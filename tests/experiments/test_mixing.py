@@ -18,7 +18,8 @@ def test_registered_with_env_and_plots():
         assert exp.env_id == "trmbrl/Mixing-v0" and issubclass(exp.config_cls, MixingRunConfig)
         classes.add(exp.config_cls)
     assert len(classes) == 3  # the CLI maps a config back to its experiment by class
-    assert registry.get("fig3_8").plot.heatmap == ("tip_0", "tip_1", "stick_force")
+    assert registry.get("fig3_8").plot.heatmaps == (("tip_0", "tip_1", "stick_force"),
+                                                     ("tip_0", "tip_1", "tip_speed"))
     assert mujoco_model(MixingRunConfig()).nq == 2  # no particles unless record_qpos
     assert mujoco_model(MixingRunConfig(num_particles=5, record_qpos=True)).nq == 2 + 3 * 5  # slide joints
 

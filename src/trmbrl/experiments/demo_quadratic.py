@@ -134,7 +134,7 @@ def _target(config: DemoQuadraticConfig, seed: int) -> np.ndarray:
         metrics=("final_error", "model_error"),
         time_column="sample_time",
         success_column="success",
-        heatmap=("pos_0", "pos_1", "cost"),
+        heatmaps=(("pos_0", "pos_1", "cost"),),
         headline="final_error",
     ),
 )

@@ -182,10 +182,12 @@ register("fig3_6", Fig36Config,
 register("fig3_7", Fig37Config,
          description="Mixing: fixed vs linear changing vs ours, top-5 % force, K_s (Fig. 3.7).",
          plot=PlotSpec(metrics=("force_top5", "k_s_mean", "tracking_error"),
-                       headline="force_top5", analysis=report_section), default_grid=SPACE_GRID, **_COMMON)(run_mixing)
+                       headline="force_top5", analysis=report_section),
+         default_grid=SPACE_GRID, **_COMMON)(run_mixing)
 register("fig3_8", Fig38Config,
          description="Mixing: max stick force per location over the bowl (Fig. 3.8).",
          plot=PlotSpec(metrics=("force_max", "speed_max", "tracking_error"),
-                       heatmap=("tip_0", "tip_1", "stick_force"), headline="force_max",
-                       heatmaps=(("tip_0", "tip_1", "tip_speed"),), analysis=report_section),
+                       heatmaps=(("tip_0", "tip_1", "stick_force"),
+                                 ("tip_0", "tip_1", "tip_speed")),
+                       headline="force_max", analysis=report_section),
          default_grid=ALPHA_GRID, default_seeds=1, **_COMMON)(run_mixing)

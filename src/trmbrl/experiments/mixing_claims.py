@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from trmbrl.experiments import results as R
-from trmbrl.experiments.stats import _sps, wilson_interval
+from trmbrl.experiments.stats import wilson_interval
 
 SUCCESS_M = 0.02
 LEARN_BY_TRIAL = 8
@@ -87,14 +87,18 @@ def learning(runs: list[Run]) -> dict:
             "rate_ci": [lo, hi], "error_trial8_mean_m": float(at8.mean()) if len(at8) else None}
 
 
-def _paired(a: list[Run], b: list[Run], metric: str, trials=None):
+def _pairs(a: list[Run], b: list[Run]) -> list[tuple[Run, Run]]:
     by_seed = {r.seed: r for r in b}
-    pairs = [(r, by_seed[r.seed]) for r in a if r.seed in by_seed]
+    return [(r, by_seed[r.seed]) for r in a if r.seed in by_seed]
 
+
+def _paired(a: list[Run], b: list[Run], metric: str, trials=None):
+    """Per-seed means of ``metric`` (over ``trials``, 1-based; all if None), shape (pairs, 2)."""
     def score(run):
         v = np.asarray(run.trials[metric], dtype=np.float64)
         return float(np.mean(v if trials is None else v[[t - 1 for t in trials if t <= len(v)]]))
 
+    pairs = _pairs(a, b)
     return np.array([[score(x), score(y)] for x, y in pairs]), [x.seed for x, _ in pairs]
 
 
@@ -103,18 +107,19 @@ def force_comparison(ours: list[Run], fixed: list[Run], metric: str = "force_top
     v, seeds = _paired(ours, fixed, metric)
     if len(v) < 2:
         return {"pairs": len(v)}
+    from scipy import stats as st  # imported where used: it takes ~1 s
+
     d = v[:, 0] - v[:, 1]
-    st = _sps()
-    wil = st.wilcoxon(d, alternative="less", method="exact" if len(d) <= 25 else "approx")
-    half = st.t.ppf(0.975, len(d) - 1) * d.std(ddof=1) / math.sqrt(len(d))
     sd = d.std(ddof=1)
-    by_seed = {r.seed: r for r in fixed}
-    per_trial = [np.asarray(r.trials[metric], float) - np.asarray(by_seed[r.seed].trials[metric], float)
-                 for r in ours if r.seed in by_seed]
+    wil = st.wilcoxon(d, alternative="less", method="exact" if len(d) <= 25 else "approx")
+    half = st.t.ppf(0.975, len(d) - 1) * sd / math.sqrt(len(d))
+    per_trial = [np.asarray(x.trials[metric], float) - np.asarray(y.trials[metric], float)
+                 for x, y in _pairs(ours, fixed)]
     n_t = min(len(x) for x in per_trial)
     return {"pairs": len(d), "seeds": seeds,
-            "diff_by_trial": [float(np.mean([x[t] for x in per_trial])) for t in range(n_t)], "ours_mean": float(v[:, 0].mean()),
-            "fixed_mean": float(v[:, 1].mean()), "diff_mean": float(d.mean()),
+            "diff_by_trial": np.mean([x[:n_t] for x in per_trial], axis=0).tolist(),
+            "ours_mean": float(v[:, 0].mean()), "fixed_mean": float(v[:, 1].mean()),
+            "diff_mean": float(d.mean()),
             "diff_ci95": [float(d.mean() - half), float(d.mean() + half)],
             "relative": float(d.mean() / v[:, 1].mean()),
             "cohen_dz": float(d.mean() / sd) if sd > 0 else float("nan"),
@@ -133,7 +138,9 @@ def spread_comparison(ours: list[Run], linear: list[Run], metric: str = "force_t
 
     so, sl = sd_per_trial(ours), sd_per_trial(linear)
     v, _ = _paired(ours, linear, metric, LATE_TRIALS)
-    bf = _sps().levene(v[:, 0], v[:, 1], center="median").pvalue if len(v) > 2 else float("nan")
+    from scipy import stats as st
+
+    bf = st.levene(v[:, 0], v[:, 1], center="median").pvalue if len(v) > 2 else float("nan")
     ratio = [so[t] / sl[t] for t in LATE_TRIALS if sl[t] > 0]
     return {"sd_ours": so, "sd_linear": sl, "sd_ratio_mean": float(np.mean(ratio)) if ratio else None,
             "late_mean_sd_ours": float(v[:, 0].std(ddof=1)) if len(v) > 1 else None,

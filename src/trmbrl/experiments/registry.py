@@ -28,10 +28,10 @@ from typing import Any
 from trmbrl.errors import ConfigError
 from trmbrl.experiments.config import check_config_class, undocumented_fields, unknown_key_error
 
-# Modules of this package that are tooling; every other module registers experiments.
+# Modules of this package that are tooling or analysis; every other one registers experiments.
 TOOLING_MODULES = frozenset({
-    "commands", "config", "executors", "plots", "progress", "recorder", "registry",
-    "report", "results", "runner", "stats", "sweep", "video",
+    "commands", "config", "executors", "mixing_claims", "plots", "progress", "recorder",
+    "registry", "report", "results", "runner", "stats", "sweep", "video",
 })
 ENTRY_POINT_GROUP = "trmbrl.experiments"
 LOAD_ERRORS: dict[str, str] = {}  # module -> "ExcType: message" of modules that failed to import
@@ -48,10 +48,9 @@ class PlotSpec:
             when set, metrics are also drawn against it (thesis Figs. 4.7, 4.9).
         success_column: Per-trial boolean metric; drawn as success-rate bars of the last
             trial per setting (thesis Figs. 4.12, 4.13).
-        heatmap: Per-step columns ``(x, y, value)``; drawn as the maximum value per
-            workspace cell over all runs of a setting (thesis Fig. 3.8).
+        heatmaps: Per-step columns ``(x, y, value)``, one triple per map; each is drawn as
+            the maximum value per workspace cell over all runs of a setting (Fig. 3.8).
         headline: Metric shown in the summary table and the report's key numbers.
-        heatmaps: further ``(x, y, value)`` maps drawn like ``heatmap``.
         analysis: ``analysis(groups) -> (markdown lines, json-able dict)`` over the
             setting -> run directories of a sweep; its section is added to report.md and
             its dict written to ``analysis.json`` (e.g. the thesis' claims, tested).
@@ -60,9 +59,8 @@ class PlotSpec:
     metrics: tuple[str, ...] = ()
     time_column: str | None = None
     success_column: str | None = None
-    heatmap: tuple[str, str, str] | None = None
-    headline: str | None = None
     heatmaps: tuple[tuple[str, str, str], ...] = ()
+    headline: str | None = None
     analysis: Callable[[dict], tuple[list[str], dict]] | None = None
 
 

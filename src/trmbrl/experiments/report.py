@@ -107,7 +107,7 @@ def make_report(directory: str | Path, out: str | Path | None = None) -> list[Pa
             written.append(save_figure(fig, out / f"{metric}_vs_time.png"))
     if spec.success_column:
         written += _success_figures(trials, spec, out)
-    for cols in ([spec.heatmap] if spec.heatmap else []) + list(spec.heatmaps):
+    for cols in spec.heatmaps:
         heatmap = _heatmap_figure(groups, cols, out)
         written += [heatmap] if heatmap is not None else []
     extra: list[str] = []

@@ -119,7 +119,7 @@ def _trial_record(log, state, objective, env, trial: int, n_samples: int, config
         metrics=("tracking_error", "max_tracking_error", "k_s_mean"),
         time_column="sample_time",
         success_column="success",
-        heatmap=("ee_0", "ee_1", "tracking_error"),
+        heatmaps=(("ee_0", "ee_1", "tracking_error"),),
         headline="tracking_error",
     ),
     wall_clock_keys=("plan_time*",),

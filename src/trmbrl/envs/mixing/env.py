@@ -39,8 +39,7 @@ import mujoco
 import numpy as np
 
 from trmbrl.envs.mixing.model import (
-    BOTTOM_Z, MixingConfig, build_model, disable_settle_walls, particle_centres, particle_slice,
-    settled_state,
+    BOTTOM_Z, MixingConfig, build_model, disable_settle_walls, particle_centres, settled_state,
 )
 from trmbrl.errors import ConfigError
 from trmbrl.tasks.circle_tracking import Circle, CircleTracking
@@ -114,7 +113,6 @@ class MixingEnv(gym.Env):
         self._stick_body = self.model.body("stick").id
         self._force = self.model.sensor("stick_force").adr[0]  # 3 entries: net force, world frame
         self._ref = self.model.body("reference").mocapid[0]
-        self._pq, _ = particle_slice(self.model)
         self._v_cmd = np.zeros(2)
         self._t = 0
         self._renderer = None

@@ -150,7 +150,10 @@ def build_model(config: MixingConfig, keep_out_xy=(0.45, 0.20)) -> tuple[mujoco.
         keep_out_xy: stick xy (m) at the start pose; particles start clear of it.
 
     Returns:
-        The model (particles at their pre-settling positions) and those positions (P, 3).
+        The model and the pre-settling positions (P, 3). Free-joint particles start there;
+        slide-joint ones have qpos0 = 0 (their qpos is the absolute centre), so set
+        ``qpos[2:] = positions.ravel()`` as :func:`settled_state` does. Their body at the
+        origin keeps qpos bit-identical to the centre, which keeps runs reproducible.
     """
     spec = mujoco.MjSpec.from_file(str(ASSET))
     opt = spec.option
@@ -195,7 +198,8 @@ def build_model(config: MixingConfig, keep_out_xy=(0.45, 0.20)) -> tuple[mujoco.
         if config.particle_dofs == 6:
             body = spec.worldbody.add_body(name=f"particle{i}", pos=p.tolist())
             body.add_freejoint()
-        else:  # at the origin, so a slide joint's qpos is the absolute coordinate
+        else:  # at the origin, so a slide joint's qpos is the absolute coordinate; the
+            # model's qpos0 is then 0 and settled_state places the particles at ``pos``
             body = spec.worldbody.add_body(name=f"particle{i}", pos=[0, 0, 0])
             for axis in np.eye(3):
                 body.add_joint(type=mujoco.mjtJoint.mjJNT_SLIDE, axis=axis.tolist())
@@ -207,21 +211,19 @@ def build_model(config: MixingConfig, keep_out_xy=(0.45, 0.20)) -> tuple[mujoco.
     return model, pos
 
 
-def particle_slice(model: mujoco.MjModel) -> tuple[slice, slice]:
-    """(qpos, qvel) slices of the particles' joints (the arm's two hinges come first)."""
-    return slice(2, model.nq), slice(2, model.nv)
+def _per_particle_xyz(values: np.ndarray, width: int) -> np.ndarray:
+    # the arm's two hinges come first; each particle then has ``width`` entries, xyz first
+    return np.asarray(values)[2:].reshape(-1, width)[:, :3].copy()
 
 
 def particle_centres(config: MixingConfig, qpos: np.ndarray) -> np.ndarray:
     """Particle centres (P, 3), m, from a full qpos of the mixing model."""
-    q = np.asarray(qpos)[2:]
-    return (q.reshape(-1, 3) if config.particle_dofs == 3 else q.reshape(-1, 7)[:, :3]).copy()
+    return _per_particle_xyz(qpos, 3 if config.particle_dofs == 3 else 7)  # free: xyz + quat
 
 
 def particle_velocities(config: MixingConfig, qvel: np.ndarray) -> np.ndarray:
     """Particle linear velocities (P, 3), m/s, from a full qvel of the mixing model."""
-    v = np.asarray(qvel)[2:]
-    return (v.reshape(-1, 3) if config.particle_dofs == 3 else v.reshape(-1, 6)[:, :3]).copy()
+    return _per_particle_xyz(qvel, config.particle_dofs)
 
 
 def disable_settle_walls(model: mujoco.MjModel) -> None:
@@ -247,7 +249,7 @@ def settled_state(config: MixingConfig, arm_q: tuple[float, float]):
     model.opt.iterations = max(SETTLE_ITERATIONS, config.iterations)
     data = mujoco.MjData(model)
     if config.particle_dofs == 3:
-        data.qpos[2:] = pos.ravel()
+        data.qpos[2:] = pos.ravel()  # slide joints' qpos0 is the origin (see build_model)
     data.qpos[:2] = arm_q
     for _ in range(int(round(config.settle_time / model.opt.timestep))):
         mujoco.mj_step(model, data)
