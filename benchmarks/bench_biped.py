@@ -30,8 +30,8 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
-from trmbrl.envs.biped import SpringBipedEnv
-from trmbrl.envs.biped.scripted import scripted_action
+from trmbrl.tasks.biped import SpringBipedEnv
+from trmbrl.tasks.biped.scripted import scripted_action
 
 from _cpu import pin_one_core  # benchmarks/_cpu.py, next to this script
 

@@ -33,8 +33,8 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
-from trmbrl.envs.mixing import MixingConfig, MixingEnv
-from trmbrl.envs.mixing.model import BOTTOM_Z, particle_velocities
+from trmbrl.tasks.mixing.env import MixingConfig, MixingEnv
+from trmbrl.tasks.mixing.scene import BOTTOM_Z, particle_velocities
 
 from _cpu import pin_one_core  # benchmarks/_cpu.py, next to this script
 

@@ -21,11 +21,13 @@ The machine may be shared: timings measured under contention are pessimistic.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import platform
 import subprocess
 import time
+import types
 
 import jax
 import jax.numpy as jnp
@@ -39,7 +41,17 @@ from trmbrl.models import LGMFF, FitOptions
 from trmbrl.planning import (
     PMPC, AheadPMPC, Belief, Box, Budget, CEMOptimizer, GradientOptimizer, QuadraticLoss,
 )
-from trmbrl.tasks.toy import make_toy
+from trmbrl.tasks.toy.task import TOY_LOOP, make_toy
+
+
+def _toy(seed=0, trials=12, max_steps=100, **kw):
+    """The toy task and its parts (task, env, state, planner, space, objective, config)."""
+    loop = dataclasses.replace(TOY_LOOP, seed=seed, trials=trials, max_steps=max_steps)
+    task = make_toy(loop=loop, **kw)
+    phase = task.phases["main"]
+    return types.SimpleNamespace(task=task, env=task.environment, state=task.state,
+                                 planner=phase.planner, space=phase.space,
+                                 objective=phase.loss, config=loop)
 
 console = Console()
 TARGET_M = 0.02
@@ -54,20 +66,20 @@ def _fit(restarts=3):
 def bench_toy(seeds, full_trials=12) -> dict:
     rows = []
     for seed in seeds:
-        toy = make_toy(seed=seed, trials=8)
+        toy = _toy(seed=seed, trials=8)
         errs = []
         tic = time.perf_counter()
-        learn(toy.env, toy.state, toy.planner, toy.space, toy.config, fit=_fit(),
+        learn(toy.task, toy.config, fit=_fit(),
               on_trial_end=lambda i, log, m: errs.append(float(log.extras["tracking_error"].mean())),
               stop=lambda i, log: log.extras["tracking_error"].mean() < TARGET_M)
         hit = next((i + 1 for i, e in enumerate(errs) if e < TARGET_M), None)
         rows.append({"seed": seed, "trials_to_2cm": hit, "errors_m": errs,
                      "wall_s": time.perf_counter() - tic})
         console.print(f"toy seed {seed}: trials to < 2 cm = {hit}, errors {np.round(errs, 4)}")
-    toy = make_toy(seed=seeds[0], trials=full_trials)
+    toy = _toy(seed=seeds[0], trials=full_trials)
     errs = []
     tic = time.perf_counter()
-    learn(toy.env, toy.state, toy.planner, toy.space, toy.config, fit=_fit(),
+    learn(toy.task, toy.config, fit=_fit(),
           on_trial_end=lambda i, log, m: errs.append(float(log.extras["tracking_error"].mean())))
     full = time.perf_counter() - tic
     console.print(f"toy {full_trials}-trial run: {full:.1f} s, errors {np.round(errs, 4)}")
@@ -134,8 +146,8 @@ def bench_latency(dims=(9, 13, 16), iterations=43, reps=200) -> dict:
 
 
 def _learnt_toy_model(seed=0, trials=3):
-    toy = make_toy(seed=seed, trials=trials)
-    res = learn(toy.env, toy.state, toy.planner, toy.space, toy.config, fit=_fit(1))
+    toy = _toy(seed=seed, trials=trials)
+    res = learn(toy.task, toy.config, fit=_fit(1))
     return toy, res
 
 
@@ -182,7 +194,7 @@ def _bare_loop_jitter(ticks, rate) -> dict:
 
 def bench_realtime(ticks=2000, rate=40.0) -> dict:
     dt = 1.0 / rate
-    toy = make_toy(dt=dt, max_steps=ticks + 10, iterations=20)
+    toy = _toy(dt=dt, max_steps=ticks + 10, iterations=20)
     # a model of the 25 ms dynamics from 400 random samples
     rng = np.random.default_rng(0)
     obs, info = toy.env.reset(seed=0)

@@ -38,13 +38,13 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
-from trmbrl.experiments import registry
-from trmbrl.experiments import sweep as S
-from trmbrl.experiments.commands import parse_grid
-from trmbrl.experiments.config import replace_fields
-from trmbrl.experiments.executors import make_executor
-from trmbrl.experiments.progress import SweepProgress
-from trmbrl.experiments.recorder import NullRecorder
+from trmbrl.lab import registry
+from trmbrl.lab import sweep as S
+from trmbrl.lab.commands import parse_grid
+from trmbrl.lab.config import replace_fields
+from trmbrl.lab.executors import make_executor
+from trmbrl.lab.progress import SweepProgress
+from trmbrl.lab.recorder import NullRecorder
 
 TARGET = 0.05
 
@@ -59,8 +59,8 @@ def bare_run_s(exp: registry.Experiment, config, seed: int) -> float:
 def calibrate(exp: registry.Experiment, config, run_s: float):
     """Set demo_quadratic's ``work`` so that one bare run takes about ``run_s`` seconds."""
     probe = dataclasses.replace(config, work=200)
-    per_unit = bare_run_s(exp, probe, 0) / (200 * config.n_trials)
-    return dataclasses.replace(config, work=max(1, int(run_s / (per_unit * config.n_trials))))
+    per_unit = bare_run_s(exp, probe, 0) / (200 * config.trials)
+    return dataclasses.replace(config, work=max(1, int(run_s / (per_unit * config.trials))))
 
 
 def measure(args) -> dict:

@@ -15,7 +15,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from trmbrl.experiments import video  # noqa: I001  (picks a headless GL backend first)
+from trmbrl.lab import video  # noqa: I001  (picks a headless GL backend first)
 
 import matplotlib
 
@@ -23,9 +23,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from trmbrl.envs.biped import SpringBipedEnv  # noqa: E402
-from trmbrl.envs.biped.gait import target_energy  # noqa: E402
-from trmbrl.envs.biped.scripted import ScriptedConfig, run_episode  # noqa: E402
+from trmbrl.tasks.biped import SpringBipedEnv  # noqa: E402
+from trmbrl.tasks.biped.gait import target_energy  # noqa: E402
+from trmbrl.tasks.biped.scripted import ScriptedConfig, run_episode  # noqa: E402
 
 
 def plot_energy(infos: list[dict], e_star: float, path: Path) -> Path:

@@ -20,7 +20,7 @@ import time
 import gymnasium as gym
 import numpy as np
 
-import trmbrl.envs  # noqa: F401  (registers trmbrl/ToyArm-v0)
+import trmbrl  # noqa: F401  (registers the ids)
 from trmbrl.learning import LoopConfig, learn
 from trmbrl.planning import PMPC, AheadPMPC, Budget, GradientOptimizer, UncertaintyAware
 from trmbrl.states.arm import ArmState

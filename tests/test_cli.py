@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from trmbrl.cli import main
-from trmbrl.experiments import results as R
+from trmbrl.lab import results as R
 
 
 def help_text(capsys, *args) -> str:
@@ -27,7 +27,7 @@ def help_text(capsys, *args) -> str:
         ((), ["list", "run", "sweep", "plot", "video", "bench"]),
         (("list",), ["--verbose"]),
         (("run",), ["--seed", "demo_quadratic"]),
-        (("run", "demo_quadratic"), ["--n-trials", "Number of learning trials", "--seed"]),
+        (("run", "demo_quadratic"), ["--trials", "Number of learning trials", "--seed"]),
         (("sweep", "demo_quadratic"), ["--seeds", "--grid", "--workers", "--executor", "--address", "--gain"]),
         (("plot",), ["RUN_OR_SWEEP_DIR", "report.md"]),
         (("video",), ["RUN_DIR", "--trial"]),
@@ -41,11 +41,11 @@ def test_help_at_every_level(capsys, args, expected):
 
 
 def test_misspelled_option_lists_valid_keys(capsys):
-    assert main(["run", "demo_quadratic", "--n-trails", "3"]) == 2
+    assert main(["run", "demo_quadratic", "--trails", "3"]) == 2
     err = capsys.readouterr().err
-    assert "unknown key 'n-trails'" in err and "Did you mean 'n-trials'" in err
+    assert "unknown key 'trails'" in err and "Did you mean 'trials'" in err
     valid = err.split("Valid keys: ")[1].strip().split(", ")
-    assert {"n-trials", "explore", "seed", "out", "success-tol"} <= set(valid)
+    assert {"trials", "explore", "seed", "out", "success-tol"} <= set(valid)
 
 
 def test_unknown_experiment_and_grid_key(capsys):
@@ -53,7 +53,7 @@ def test_unknown_experiment_and_grid_key(capsys):
     assert "Did you mean 'demo_quadratic'" in capsys.readouterr().err
     assert main(["sweep", "demo_quadratic", "--seeds", "2", "--grid", "gian=0.1"]) == 2
     valid = capsys.readouterr().err.split("Valid keys: ")[1].strip().split(", ")
-    assert {"gain", "explore", "n_trials"} <= set(valid) and "seed" not in valid
+    assert {"gain", "explore", "trials"} <= set(valid) and "seed" not in valid
     assert main(["sweep", "demo_quadratic", "--seeds", "2", "--grid", "gain=fast"]) == 2
     assert "does not parse as float" in capsys.readouterr().err
 
@@ -66,10 +66,10 @@ def test_list(capsys):
 
 def test_run_plot_video_end_to_end(tmp_path, capsys):
     run = tmp_path / "run"
-    assert main(["run", "demo_quadratic", "--seed", "3", "--n-trials", "3", "--n-steps", "12",
+    assert main(["run", "demo_quadratic", "--seed", "3", "--trials", "3", "--max-steps", "12",
                  "--out", str(run), "--quiet"]) == 0
     cfg = R.read_json(run / R.CONFIG)
-    assert cfg["seed"] == 3 and cfg["config"]["n_trials"] == 3 and cfg["config"]["gain"] == 0.25
+    assert cfg["seed"] == 3 and cfg["config"]["trials"] == 3 and cfg["config"]["gain"] == 0.25
     meta = R.read_json(run / R.META)
     assert meta["status"] == "done" and len(meta["git_sha"]) == 40 and meta["end"] >= meta["start"]
     assert main(["run", "demo_quadratic", "--out", str(run), "--quiet"]) == 2  # finished: refuse
@@ -98,7 +98,7 @@ def test_run_plot_video_end_to_end(tmp_path, capsys):
 def test_sweep_then_plot(tmp_path, capsys):
     out = tmp_path / "sw"
     assert main(["sweep", "demo_quadratic", "--seeds", "3", "--grid", "gain=0.25,0.6",
-                 "--workers", "1", "--n-trials", "3", "--n-steps", "10", "--out", str(out)]) == 0
+                 "--workers", "1", "--trials", "3", "--max-steps", "10", "--out", str(out)]) == 0
     text = capsys.readouterr().out
     assert "gain=0.25" in text and "6 runs executed" in text
     assert main(["plot", str(out)]) == 0
@@ -114,7 +114,7 @@ def test_sweep_then_plot(tmp_path, capsys):
 def test_sweep_with_failed_runs_exits_1_and_keeps_going(tmp_path, capsys):
     out = tmp_path / "sw"
     args = ["sweep", "demo_quadratic", "--seeds", "2", "--grid", "fail_at_trial=-1,1", "--workers",
-            "1", "--n-trials", "2", "--n-steps", "5", "--quiet", "--out", str(out)]
+            "1", "--trials", "2", "--max-steps", "5", "--quiet", "--out", str(out)]
     assert main(args) == 1
     text = capsys.readouterr().out
     assert "failed runs" in text and "RuntimeError: demo" in text
@@ -148,26 +148,26 @@ def test_console_script_is_installed():
 def test_sweep_without_grid_uses_the_experiments_default_sweep(tmp_path, capsys, monkeypatch):
     import dataclasses
 
-    from trmbrl.experiments import registry
+    from trmbrl.lab import registry
 
     registry.load_all()
     exp = registry.get("demo_quadratic")
     monkeypatch.setitem(registry._REGISTRY, "demo_quadratic", dataclasses.replace(
         exp, default_grid=("gain=0.25,0.6",), default_seeds=2))
     out = tmp_path / "sw"
-    assert main(["sweep", "demo_quadratic", "--workers", "1", "--n-trials", "2",
-                 "--n-steps", "5", "--out", str(out), "--quiet"]) == 0
+    assert main(["sweep", "demo_quadratic", "--workers", "1", "--trials", "2",
+                 "--max-steps", "5", "--out", str(out), "--quiet"]) == 0
     assert "default grid of demo_quadratic: gain=0.25,0.6" in capsys.readouterr().out
     for setting in ("gain=0.25", "gain=0.6"):
         assert len(R.find_runs(out / "runs" / setting)) == 2
     base = tmp_path / "base"
     assert main(["sweep", "demo_quadratic", "--grid", "none", "--seeds", "1", "--workers", "1",
-                 "--n-trials", "2", "--n-steps", "5", "--out", str(base), "--quiet"]) == 0
+                 "--trials", "2", "--max-steps", "5", "--out", str(base), "--quiet"]) == 0
     assert len(R.find_runs(base)) == 1
 
 
 def test_mixing_figures_default_to_the_thesis_settings():
-    from trmbrl.experiments import registry
+    from trmbrl.lab import registry
 
     registry.load_all()
     assert registry.get("fig3_6").default_grid == ("ln_alpha_s=None,6,9", "ln_alpha_t=None,6,9")

@@ -27,7 +27,7 @@ from typing import Annotated, Literal, Union
 import tyro
 
 from trmbrl.errors import TrmbrlError
-from trmbrl.experiments import registry
+from trmbrl.lab import registry
 
 
 @dataclass(frozen=True)
@@ -112,9 +112,9 @@ class _NoExperiment:
     """Hidden placeholder: a Union of one type collapses, and tyro would drop the subcommand."""
 
 
-def _experiment_union() -> object:
+def _experiment_union(names: list[str]) -> object:
     choices = []
-    for name in registry.names():
+    for name in names:
         exp = registry.get(name)
         choices.append(Annotated[exp.config_cls, tyro.conf.subcommand(name, description=exp.description)])
     if len(choices) == 1:
@@ -122,8 +122,8 @@ def _experiment_union() -> object:
     return Union[tuple(choices)]
 
 
-def _command_class(name: str, doc: str, options: list) -> type:
-    fields = [("experiment", Annotated[_experiment_union(), tyro.conf.arg(name="")])]
+def _command_class(name: str, doc: str, options: list, names: list[str]) -> type:
+    fields = [("experiment", Annotated[_experiment_union(names), tyro.conf.arg(name="")])]
     for opt, tp, default, help_ in options:
         fields.append((opt, Annotated[tp, tyro.conf.arg(help=help_)], dataclasses.field(default=default)))
     cls = dataclasses.make_dataclass(name, fields, frozen=True)
@@ -131,11 +131,24 @@ def _command_class(name: str, doc: str, options: list) -> type:
     return cls
 
 
-def build_parser_type() -> object:
-    """The tyro type of the whole command line (built from the experiment registry)."""
-    run_cls = _command_class("RunCmd", "Run one run of an experiment into a run directory.", RUN_OPTIONS)
+def experiment_name(argv: list[str]) -> str | None:
+    """The experiment a ``run``/``sweep`` command line names (its first non-option word)."""
+    if len(argv) < 2 or argv[0] not in ("run", "sweep"):
+        return None
+    words = [t for t in argv[1:] if not t.startswith("-")]
+    known = set(registry.EXPERIMENTS)
+    if not any(w in known for w in words):
+        known = set(registry.names())  # experiments from entry points
+    return next((w for w in words if w in known), words[0] if words else None)
+
+
+def build_parser_type(name: str | None = None) -> object:
+    """The tyro type of the command line; with ``name``, only that experiment is imported."""
+    names = [name] if name is not None else registry.names()
+    run_cls = _command_class("RunCmd", "Run one run of an experiment into a run directory.",
+                             RUN_OPTIONS, names)
     sweep_cls = _command_class(
-        "SweepCmd", "Run (or resume) a seed x grid sweep of an experiment.", SWEEP_OPTIONS
+        "SweepCmd", "Run (or resume) a seed x grid sweep of an experiment.", SWEEP_OPTIONS, names
     )
     commands = {"list": ListCmd, "run": run_cls, "sweep": sweep_cls, "plot": PlotCmd,
                 "video": VideoCmd, "bench": BenchCmd}
@@ -152,13 +165,14 @@ def check_option_names(argv: list[str]) -> None:
     tyro already rejects them, but only suggests similar names; users of a thesis config
     with 30 fields want the full list.
     """
-    from trmbrl.experiments.config import flat_keys, unknown_key_error
+    from trmbrl.lab.config import flat_keys, unknown_key_error
 
-    if len(argv) < 2 or argv[0] not in ("run", "sweep") or argv[1].startswith("-"):
+    name = experiment_name(argv)
+    if name is None:
         return
-    if argv[1] not in registry.names():
-        raise unknown_key_error(argv[1], registry.names(), "the experiment registry")
-    exp = registry.get(argv[1])
+    if name not in registry.EXPERIMENTS and name not in registry.names():
+        raise unknown_key_error(name, registry.names(), "the experiment registry")
+    exp = registry.get(name)
     options = RUN_OPTIONS if argv[0] == "run" else SWEEP_OPTIONS
     valid = [k.replace("_", "-") for k in flat_keys(exp.config_cls)] + [
         o[0].replace("_", "-") for o in options
@@ -168,12 +182,12 @@ def check_option_names(argv: list[str]) -> None:
         if token.startswith("--") and token != "--":
             key = token[2:].split("=", 1)[0].replace("_", "-")
             if key not in accepted:
-                where = f"trmbrl {argv[0]} {argv[1]}"
+                where = f"trmbrl {argv[0]} {name}"
                 raise unknown_key_error(key, valid, where)
 
 
-def _dispatch(cmd: object) -> int:
-    from trmbrl.experiments import commands as C
+def _dispatch(cmd: object, name: str | None) -> int:
+    from trmbrl.lab import commands as C
 
     if isinstance(cmd, ListCmd):
         C.list_experiments(cmd.verbose)
@@ -184,10 +198,10 @@ def _dispatch(cmd: object) -> int:
     elif isinstance(cmd, BenchCmd):
         return C.bench(cmd.pattern, cmd.json, cmd.list, cmd.script_args, cmd.timeout_s)
     elif type(cmd).__name__ == "RunCmd":
-        exp = _experiment_of(cmd.experiment)
+        exp = registry.get(name)
         C.run_one(exp, cmd.experiment, cmd.seed, cmd.out, cmd.overwrite, cmd.quiet)
     else:
-        exp = _experiment_of(cmd.experiment)
+        exp = registry.get(name)
         result = C.sweep(
             exp, cmd.experiment, seeds=cmd.seeds, seed_start=cmd.seed_start, grid=cmd.grid,
             workers=cmd.workers, executor=cmd.executor, address=cmd.address, out=cmd.out,
@@ -198,18 +212,20 @@ def _dispatch(cmd: object) -> int:
     return 0
 
 
-def _experiment_of(config: object) -> registry.Experiment:
-    return next(registry.get(n) for n in registry.names() if type(config) is registry.get(n).config_cls)
-
-
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``trmbrl`` console script; returns the exit code."""
     argv = list(sys.argv[1:] if argv is None else argv)
     try:
+        if argv[:1] == ["list"] and set(argv[1:]) <= {"--verbose", "--no-verbose"}:
+            from trmbrl.lab import commands as C  # fast path: no experiment is imported
+
+            C.list_experiments(argv[1:] == ["--verbose"])
+            return 0
         check_option_names(argv)
-        cmd = tyro.cli(build_parser_type(), args=argv, prog="trmbrl",
+        name = experiment_name(argv)
+        cmd = tyro.cli(build_parser_type(name), args=argv, prog="trmbrl",
                        description="Task-relevant model-based RL: experiments, sweeps, plots, videos.")
-        return _dispatch(cmd)
+        return _dispatch(cmd, name)
     except TrmbrlError as exc:
         print(f"trmbrl: error: {exc}", file=sys.stderr)
         return 2

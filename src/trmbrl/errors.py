@@ -64,3 +64,20 @@ def check_ndim(name: str, array, ndim: int | tuple[int, ...]) -> np.ndarray:
     if arr.ndim not in allowed:
         raise ShapeError(f"{name} must have ndim in {allowed}, got shape {arr.shape}")
     return arr
+
+
+def check_action(action, size: int):
+    """An env action as a finite float64 vector (size,).
+
+    Raises:
+        ConfigError: not numbers; ShapeError: wrong shape; NonFiniteError: NaN or inf.
+    """
+    import numpy as np
+
+    try:
+        u = np.asarray(action, dtype=np.float64)
+    except (TypeError, ValueError) as e:
+        raise ConfigError(f"action must be {size} numbers, got {action!r}") from e
+    if u.shape != (size,):
+        raise ShapeError(f"action must have shape ({size},), got {u.shape}")
+    return check_finite("action", u)

@@ -8,9 +8,11 @@ import numpy as np
 import pytest
 
 from trmbrl.errors import ConfigError
-from trmbrl.learning.loop import LoopConfig, learn
+import dataclasses
+
+from trmbrl.learning import LoopConfig, learn
 from trmbrl.planning import LinearChanging
-from trmbrl.tasks.toy import make_toy
+from trmbrl.tasks.toy.task import make_toy
 
 _spec = importlib.util.spec_from_file_location(
     "linear_gaussian", pathlib.Path(__file__).parents[1] / "planning" / "linear_gaussian.py")
@@ -31,18 +33,23 @@ _TOY = make_toy(iterations=8)  # one planner for all tests: it compiles once
 
 
 def small_toy(seed=0):
-    return _TOY, LoopConfig(trials=3, max_steps=30, seed=seed, info_keys=("tracking_error",))
+    return _TOY, LoopConfig(trials=3, max_steps=30, seed=seed)
+
+
+def with_space(task, space):
+    phase = dataclasses.replace(task.phases["main"], space=space)
+    return dataclasses.replace(task, phases={"main": phase})
 
 
 def test_loop_logs_and_samples_follow_algorithm_1():
     toy, cfg = small_toy()
     seen, cache = [], []
 
-    def on_end(i, log, model):
-        seen.append((i, log, model))
-        cache.append(toy.planner.jitted_step._cache_size())
+    def on_end(i, log, models):
+        seen.append((i, log, models.get("main")))
+        cache.append(toy.phases["main"].planner.jitted_step._cache_size())
 
-    res = learn(toy.env, toy.state, toy.planner, toy.space, cfg, fit=lstsq_fit, on_trial_end=on_end)
+    res = learn(toy, cfg, fit=lstsq_fit, on_trial_end=on_end)
     assert [i for i, _, _ in seen] == [0, 1, 2]
     assert cache[1] == cache[2], "a retrained model must not recompile the planner"
     assert seen[0][2] is None and seen[1][2] is not None  # trial 0 explores, no model
@@ -69,7 +76,7 @@ def test_loop_logs_and_samples_follow_algorithm_1():
 def test_loop_is_deterministic_under_a_seed():
     def run(seed):
         toy, cfg = small_toy(seed=seed)
-        res = learn(toy.env, toy.state, toy.planner, toy.space, cfg, fit=lstsq_fit)
+        res = learn(toy, cfg, fit=lstsq_fit)
         return np.concatenate([t.controls for t in res.trials])
 
     a = run(0)
@@ -81,7 +88,7 @@ def test_linear_changing_space_gets_the_sample_count():
     toy, cfg = small_toy()
     space = LinearChanging.create(-0.2, 0.2, alpha_s=50.0, alpha_t=50.0,
                                   velocity_indices=toy.state.velocity_indices)
-    res = learn(toy.env, toy.state, toy.planner, space, cfg, fit=lstsq_fit)
+    res = learn(with_space(toy, space), cfg, fit=lstsq_fit)
     ks = [float(np.mean(t.k_s)) for t in res.trials[1:]]
     np.testing.assert_allclose(ks[0], 0.7 * np.exp(-50.0 / 30) + 0.3)
     np.testing.assert_allclose(ks[1], 0.7 * np.exp(-50.0 / 60) + 0.3)
@@ -94,7 +101,7 @@ def test_exploration_samples_the_standard_space_unless_asked_otherwise(explore_i
     # with N = 0 samples the linear-changing space is at its narrowest: K_s = beta_s
     space = LinearChanging.create(-0.2, 0.2, alpha_s=50.0, alpha_t=0.0, beta_s=0.3,
                                   velocity_indices=toy.state.velocity_indices)
-    res = learn(toy.env, toy.state, toy.planner, space, cfg, fit=lstsq_fit)
+    res = learn(with_space(toy, space), cfg, fit=lstsq_fit)
     u, lo, hi = res.trials[0].controls, res.trials[0].lo, res.trials[0].hi
     limit = 0.2 if explore_in == "standard" else 0.3 * 0.2
     np.testing.assert_allclose(hi, limit)

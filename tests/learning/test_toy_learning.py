@@ -7,9 +7,9 @@ parameter restart); the full 8-trial check is marked slow. Both go through the p
 import numpy as np
 import pytest
 
-from trmbrl.learning.loop import LoopConfig, learn
+from trmbrl.learning import LoopConfig, learn
 from trmbrl.models import LGMFF, FitOptions
-from trmbrl.tasks.toy import make_toy
+from trmbrl.tasks.toy.task import TOY_LOOP, make_toy
 
 TARGET_M = 0.02
 
@@ -21,14 +21,15 @@ def _fit(restarts):
 
 
 def _run(trials, seed, restarts, iterations, stop_early=True):
-    toy = make_toy(seed=seed, trials=trials, iterations=iterations)
+    loop = LoopConfig(**{**TOY_LOOP.__dict__, "trials": trials, "seed": seed})
+    toy = make_toy(iterations=iterations, loop=loop)
     errors, cache = [], []
 
     def on_end(i, log, m):
         errors.append(log.extras["tracking_error"].mean())
-        cache.append(toy.planner.jitted_step._cache_size())
+        cache.append(toy.phases["main"].planner.jitted_step._cache_size())
 
-    res = learn(toy.env, toy.state, toy.planner, toy.space, toy.config, fit=_fit(restarts),
+    res = learn(toy, fit=_fit(restarts),
                 on_trial_end=on_end,
                 stop=(lambda i, log: log.extras["tracking_error"].mean() < TARGET_M)
                 if stop_early else None)

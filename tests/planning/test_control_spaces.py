@@ -34,23 +34,23 @@ def test_factors_match_eq_3_6_and_3_7_computed_by_hand():
     norm = math.sqrt(4 * 1e-6)  # ‖Σ_p‖₂ of four equal variances
     k_s = 0.7 * math.exp(-math.exp(6) * norm) + 0.3
     k_t = (1 - math.exp(-math.exp(6) * norm)) * 0.2 * np.array([0.5, -1.0])
-    f = ua().factors(s)
+    f = ua().bounds(s)
     np.testing.assert_allclose(f.k_s, k_s, rtol=1e-12)
     np.testing.assert_allclose(f.k_t, k_t, rtol=1e-12)
-    lo, hi = ua().bounds(s)
+    lo, hi, _, _ = ua().bounds(s)
     np.testing.assert_allclose(lo, -0.2 * k_s - k_t, rtol=1e-12)
     np.testing.assert_allclose(hi, 0.2 * k_s - k_t, rtol=1e-12)
 
 
 def test_a1_ks_decreases_with_uncertainty():
-    ks = [float(ua().factors(state(v)).k_s) for v in np.geomspace(1e-6, 1e-1, 12)]
+    ks = [float(ua().bounds(state(v)).k_s) for v in np.geomspace(1e-6, 1e-1, 12)]
     assert all(b < a for a, b in zip(ks, ks[1:]))
 
 
 @pytest.mark.parametrize("beta_s", [0.05, 0.3, 0.9])
 def test_a2_ks_in_zero_one(beta_s):
     for v in [0.0, 1e-4, 1.0, 1e6]:
-        k = float(ua(beta_s=beta_s).factors(state(v)).k_s)
+        k = float(ua(beta_s=beta_s).bounds(state(v)).k_s)
         assert 0.0 < k <= 1.0
         assert k >= beta_s - 1e-15
 
@@ -63,43 +63,43 @@ def test_a2_rejects_beta_s_that_allows_an_empty_space():
 
 
 def test_a3_ks_returns_to_one_at_low_uncertainty():
-    assert float(ua().factors(state(0.0)).k_s) == 1.0
-    assert abs(float(ua().factors(state(1e-12)).k_s) - 1.0) < 1e-8
+    assert float(ua().bounds(state(0.0)).k_s) == 1.0
+    assert abs(float(ua().bounds(state(1e-12)).k_s) - 1.0) < 1e-8
 
 
 def test_a4_alpha_s_adjusts_sensitivity():
     s = state(1e-4)
-    ks = [float(ua(alpha_s=a).factors(s).k_s) for a in (0.0, math.exp(3), math.exp(6), math.exp(9))]
+    ks = [float(ua(alpha_s=a).bounds(s).k_s) for a in (0.0, math.exp(3), math.exp(6), math.exp(9))]
     assert ks[0] == 1.0  # α_s = 0 is the fixed baseline
     assert all(b < a for a, b in zip(ks, ks[1:]))
 
 
 def test_b1_kt_grows_with_velocity_under_high_uncertainty():
     hi_unc = 1e-2
-    kts = [float(ua().factors(state(hi_unc, (v, 0.0))).k_t[0]) for v in (0.0, 0.5, 1.0, 2.0)]
+    kts = [float(ua().bounds(state(hi_unc, (v, 0.0))).k_t[0]) for v in (0.0, 0.5, 1.0, 2.0)]
     assert kts[0] == 0.0 and all(b > a for a, b in zip(kts, kts[1:]))
     # and it opposes the velocity: the space translates towards braking
-    lo, hi = ua().bounds(state(hi_unc, (1.0, -1.0)))
+    lo, hi, _, _ = ua().bounds(state(hi_unc, (1.0, -1.0)))
     assert float(hi[0] + lo[0]) < 0 < float(hi[1] + lo[1])
 
 
 def test_b2_kt_is_zero_at_low_uncertainty_even_at_high_velocity():
-    f = ua().factors(state(0.0, (3.0, -3.0)))
+    f = ua().bounds(state(0.0, (3.0, -3.0)))
     np.testing.assert_array_equal(f.k_t, np.zeros(2))
-    lo, hi = ua().bounds(state(0.0, (3.0, -3.0)))
+    lo, hi, _, _ = ua().bounds(state(0.0, (3.0, -3.0)))
     np.testing.assert_allclose(lo, [-0.2, -0.2])
     np.testing.assert_allclose(hi, [0.2, 0.2])
 
 
 def test_b3_alpha_t_adjusts_uncertainty_sensitivity_of_kt():
     s = state(1e-4, (1.0, 1.0))
-    kts = [float(ua(alpha_t=a).factors(s).k_t[0]) for a in (0.0, math.exp(3), math.exp(6))]
+    kts = [float(ua(alpha_t=a).bounds(s).k_t[0]) for a in (0.0, math.exp(3), math.exp(6))]
     assert kts[0] == 0.0 and kts[0] < kts[1] < kts[2]
 
 
 def test_b4_gamma_t_adjusts_velocity_sensitivity_of_kt():
     s = state(1e-2, (1.0, 1.0))
-    kts = [float(ua(gamma_t=g).factors(s).k_t[0]) for g in (0.0, 0.1, 0.2)]
+    kts = [float(ua(gamma_t=g).bounds(s).k_t[0]) for g in (0.0, 0.1, 0.2)]
     assert kts[0] == 0.0 and kts[0] < kts[1] < kts[2]
     np.testing.assert_allclose(kts[2], 2 * kts[1])
 
@@ -108,7 +108,7 @@ def test_clip_keeps_the_space_inside_u_and_nonempty():
     space = ua(clip=True)
     for v in [0.0, 1e-4, 1e-2, 1.0]:
         for vel in [(-5.0, 5.0), (0.3, 0.0), (10.0, 10.0)]:
-            lo, hi = space.bounds(state(v, vel))
+            lo, hi, _, _ = space.bounds(state(v, vel))
             assert np.all(np.asarray(lo) >= -0.2) and np.all(np.asarray(hi) <= 0.2)
             assert np.all(np.asarray(lo) <= np.asarray(hi))
 
@@ -119,8 +119,8 @@ def test_linear_changing_replaces_uncertainty_by_one_over_n():
     s = state(0.5, (1.0, -1.0))  # position variance must be ignored
     measure = 1.0 / 1000
     k_s = 0.7 * math.exp(-math.exp(6) * measure) + 0.3
-    np.testing.assert_allclose(lc.factors(s).k_s, k_s, rtol=1e-12)
-    np.testing.assert_allclose(lc.factors(state(0.0, (1.0, -1.0))).k_s, k_s, rtol=1e-12)
+    np.testing.assert_allclose(lc.bounds(s).k_s, k_s, rtol=1e-12)
+    np.testing.assert_allclose(lc.bounds(state(0.0, (1.0, -1.0))).k_s, k_s, rtol=1e-12)
     # more samples -> a wider space, approaching U
     widths = [float(lc.with_num_samples(n).bounds(s).hi[0] - lc.with_num_samples(n).bounds(s).lo[0])
               for n in (100, 1000, 10000, 10**7)]
@@ -140,16 +140,16 @@ def test_linear_changing_sample_count_is_a_leaf():
 def test_energy_state_aware_is_u_star_plus_minus_delta_inside_u():
     u_star = lambda s: jnp.stack([s[4] * 2.0, -s[5]])  # any task-supplied u*(s)
     sp = EnergyStateAware.create(-6.0, 6.0, delta=1.2, theoretical=u_star)
-    lo, hi = sp.bounds(state(0.0, (1.0, 0.5)))
+    lo, hi, _, _ = sp.bounds(state(0.0, (1.0, 0.5)))
     np.testing.assert_allclose(lo, [2.0 - 1.2, -0.5 - 1.2])
     np.testing.assert_allclose(hi, [2.0 + 1.2, -0.5 + 1.2])
-    lo, hi = sp.bounds(state(0.0, (5.0, 0.5)))  # u* = 10 is outside U: u* clipped first
+    lo, hi, _, _ = sp.bounds(state(0.0, (5.0, 0.5)))  # u* = 10 is outside U: u* clipped first
     np.testing.assert_allclose([lo[0], hi[0]], [6.0 - 1.2, 6.0])
 
 
 def test_box_is_state_independent():
     b = Box.create([-1.0, -2.0], [1.0, 2.0])
-    lo, hi = b.bounds(state(1.0, (3.0, 3.0)))
+    lo, hi, _, _ = b.bounds(state(1.0, (3.0, 3.0)))
     np.testing.assert_array_equal(lo, [-1.0, -2.0])
     np.testing.assert_array_equal(hi, [1.0, 2.0])
 

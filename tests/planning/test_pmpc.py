@@ -88,7 +88,7 @@ def test_bounds_respected_at_every_horizon_step(opt):
     belief = Belief(jnp.array([0.0, 0.0, 0.8, -0.3]), jnp.array([1e-3, 2e-3, 0.0, 0.0]))
     _, _, info = pmpc.plan(pmpc.init(jax.random.key(0)), belief, model, space, 0)
     for k in range(5):
-        lo, hi = space.bounds(info.states[k])  # recomputed independently from ŝ_k
+        lo, hi, _, _ = space.bounds(info.states[k])  # recomputed independently from ŝ_k
         np.testing.assert_allclose(info.lo[k], lo, rtol=1e-12)
         np.testing.assert_allclose(info.hi[k], hi, rtol=1e-12)
         assert np.all(np.asarray(info.controls[k]) >= np.asarray(lo) - 1e-12)

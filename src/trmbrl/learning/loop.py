@@ -18,76 +18,30 @@ is logged (:class:`TrialLog`, NumPy arrays), so every figure can be redrawn.
 
 from __future__ import annotations
 
-import collections
 import dataclasses
-import time
+from collections.abc import Hashable, Mapping
 from typing import Any, Callable
 
 import jax
-import jax.numpy as jnp
 import numpy as np
 
 from trmbrl.errors import ConfigError
+from trmbrl.learning.config import LoopConfig
 from trmbrl.learning.dataset import Dataset
-from trmbrl.planning.ahead import AheadPMPC
+from trmbrl.learning.step import ControlStep, StepLog
+from trmbrl.learning.task import Task
 
-
-@dataclasses.dataclass(frozen=True)
-class LoopConfig:
-    """Settings of the MBRL loop.
-
-    Attributes:
-        trials: number of trials (the thesis' mixing task: 12).
-        max_steps: step limit per trial (100); the env may end a trial earlier.
-        exploration_trials: initial trials with random controls, before any model (>= 1).
-        num_frequencies: n of the LGM-FF, M = 2n + 1 (32 gives the thesis' M = 65).
-        shared_features: one feature set for all outputs (see ``LGMFF.fit``).
-        delta_targets: learn x' - x instead of x'.
-        seed: seeds env resets, exploration, model fits and the planner.
-        info_keys: env ``info`` entries to log per step (e.g. "tracking_error").
-        explore_in: where exploration controls are drawn: "standard" (the space's box U)
-            or "control_space" (its state-dependent bounds at the observed state).
-    """
-
-    trials: int = 12
-    max_steps: int = 100
-    exploration_trials: int = 1
-    num_frequencies: int = 32
-    shared_features: bool = False
-    delta_targets: bool = False
-    seed: int = 0
-    info_keys: tuple[str, ...] = ()
-    explore_in: str = "standard"
-
-    def __post_init__(self):
-        if self.explore_in not in ("standard", "control_space"):
-            raise ConfigError(f"LoopConfig.explore_in must be 'standard' or 'control_space', "
-                              f"got {self.explore_in!r}")
-        for name in ("trials", "max_steps", "exploration_trials", "num_frequencies"):
-            v = getattr(self, name)
-            if not (isinstance(v, int) and v >= 1):
-                raise ConfigError(f"LoopConfig.{name} must be an int >= 1, got {v!r}")
-
-    @classmethod
-    def from_dict(cls, d: dict) -> "LoopConfig":
-        """Build from a mapping, rejecting unknown keys by name."""
-        valid = {f.name for f in dataclasses.fields(cls)}
-        unknown = sorted(set(d) - valid)
-        if unknown:
-            raise ConfigError(f"unknown LoopConfig keys {unknown}; valid keys: {sorted(valid)}")
-        d = dict(d)
-        if "info_keys" in d:
-            d["info_keys"] = tuple(d["info_keys"])
-        return cls(**d)
+__all__ = ["LearningResult", "LoopConfig", "TrialLog", "default_fit", "learn", "run_trial"]
 
 
 @dataclasses.dataclass(frozen=True)
 class TrialLog:
-    """Per-step record of one trial; T steps, D state entries, U controls.
+    """Per-step record of one trial; T steps, D state entries, U controls, A actions.
 
     Attributes:
         states: observed x_t, (T, D).
-        controls: applied u_t, (T, U).
+        controls: pMPC controls u_t, (T, U); U is the widest phase's, narrower phases'
+            entries are NaN-padded.
         next_states: observed x_{t+1}, (T, D).
         predicted_mean, predicted_var: the model's one-step prediction of x_{t+1} from
             N(x_t, 0) and u_t, (T, D) each (NaN in exploration trials).
@@ -97,8 +51,10 @@ class TrialLog:
         plan_time: wall-clock seconds of the planning call made at step t, (T,).
         plan_cost: its finite-horizon loss, (T,). plan_iterations: its iterations, (T,).
         rewards: env rewards, (T,).
-        extras: the logged env ``info`` entries, each (T, ...).
-        exploration: whether the controls were random (no model yet).
+        actions: the env actions the controls became (``Phase.act``), (T, A).
+        phases: index of each step's phase in ``Task.labels``, (T,).
+        extras: the logged env ``info`` entries (``Task.log_keys``), each (T, ...).
+        exploration: whether all controls were random (no model yet).
     """
 
     states: np.ndarray
@@ -114,6 +70,8 @@ class TrialLog:
     plan_cost: np.ndarray
     plan_iterations: np.ndarray
     rewards: np.ndarray
+    actions: np.ndarray
+    phases: np.ndarray
     extras: dict
     exploration: bool
 
@@ -132,24 +90,38 @@ class TrialLog:
 
 @dataclasses.dataclass
 class LearningResult:
-    """What :func:`learn` returns: one log per trial, the last model and all samples."""
+    """What :func:`learn` returns: one log per trial, the last model and samples per phase."""
 
     trials: list[TrialLog]
-    model: Any
-    dataset: Dataset
+    models: dict[Hashable, Any]
+    datasets: dict[Hashable, Dataset]
+
+    @property
+    def model(self) -> Any:
+        """The model of a one-phase task."""
+        return _only(self.models, "models")
+
+    @property
+    def dataset(self) -> Dataset:
+        """The samples of a one-phase task."""
+        return _only(self.datasets, "datasets")
 
 
-def default_fit(config: LoopConfig, options=None) -> Callable[[np.ndarray, np.ndarray, jax.Array],
-                                                               Any]:
-    """``fit(X, Y, key) -> LGMFF`` with the config's feature settings.
+def _only(mapping: dict, what: str):
+    if len(mapping) != 1:
+        raise ConfigError(f"the task has {len(mapping)} phases; use .{what}[label]")
+    return next(iter(mapping.values()))
 
-    Each refit is warm-started from the previous trial's hyperparameters. ``options`` is a
-    :class:`trmbrl.models.FitOptions` (default settings when None).
+
+def default_fit(config: LoopConfig) -> Callable[[np.ndarray, np.ndarray, jax.Array], Any]:
+    """``fit(X, Y, key) -> LGMFF`` with the config's feature and restart settings.
+
+    Each refit is warm-started from the previous fit's hyperparameters (one ``fit`` per
+    phase, so warm starts never mix phases).
     """
     from trmbrl.models import LGMFF, FitOptions
 
-    options = FitOptions() if options is None else options
-
+    options = FitOptions(restarts=config.fit_restarts)
     last = None
 
     def fit(X, Y, key):
@@ -162,135 +134,87 @@ def default_fit(config: LoopConfig, options=None) -> Callable[[np.ndarray, np.nd
     return fit
 
 
-@jax.jit
-def _one_step(model, x, u):
-    return model.propagate(x, jnp.zeros_like(x), u)
-
-
-@jax.jit
-def _bounds(space, s):
-    return space.bounds(s)
-
-
-@jax.jit
-def _factors(space, s):
-    return space.factors(s)
-
-
-def _space_factors(space, s):
-    if hasattr(space, "factors"):
-        k_s, k_t = _factors(space, s)
-        return float(k_s), np.asarray(k_t)
-    return np.nan, np.full(np.shape(_bounds(space, s).lo), np.nan)
-
-
-def run_trial(env, state_fn, planner: AheadPMPC, model, space, dataset: Dataset, *,
-              trial: int, config: LoopConfig, key: jax.Array, rng: np.random.Generator,
-              terminate: Callable[[np.ndarray, dict], bool] | None = None) -> TrialLog:
-    """One trial of Algorithm 1; appends its samples to ``dataset`` and returns its log.
+def run_trial(task: Task, models: Mapping[Hashable, Any], spaces: Mapping[Hashable, Any],
+              datasets: dict[Hashable, Dataset], *, trial: int, config: LoopConfig,
+              key: jax.Array, rng: np.random.Generator) -> TrialLog:
+    """One trial of Algorithm 1; appends its samples to ``datasets`` and returns its log.
 
     Args:
-        env: a Gymnasium env; its ``step`` advances one control period.
-        state_fn: the state reformulation, ``(observation, info) -> x (D,)``.
-        planner: the ahead pMPC (``steps_ahead`` = n).
-        model: the trained dynamics model, or None for a random exploration trial.
-        space: the control space (a pytree with ``bounds``).
-        dataset: the sample set to extend.
+        task: the task (its env's ``step`` advances one control period).
+        models: phase label -> trained model; a missing or None model means random
+            exploration in that phase.
+        spaces: phase label -> control space of this trial.
+        datasets: phase label -> sample set to extend (created on a phase's first sample).
         trial: trial index (stored with the samples).
         config: loop settings.
-        key: PRNG key of the planner.
-        rng: NumPy generator for exploration controls.
-        terminate: optional extra condition ``(x_t, info) -> bool`` (the set X_end).
+        key: PRNG key of the planners.
+        rng: NumPy generator for env reset seeds and exploration controls.
     """
-    obs, info = env.reset(seed=int(rng.integers(2**31)))
-    x = state_fn(obs, info)
-    d, u_dim = x.shape[0], planner.pmpc.control_dim
-    rec = collections.defaultdict(list)
-    explore = model is None
-    explore_space = getattr(space, "box", space) if config.explore_in == "standard" else space
-    if not explore:
-        ahead_state, infos = planner.start(key, x, model, space, 0)
-        infos = collections.deque(infos)
+    env = task.environment
+    ctl = ControlStep(task, models, spaces, key, rng, config.explore_in)
+    log = StepLog(task)
+    ob = ctl.observe(*env.reset(seed=int(rng.integers(2**31))))
     for t in range(config.max_steps):
-        s0 = np.concatenate([x, np.zeros(d)])
-        tic = time.perf_counter()
-        if explore:
-            lo, hi = (np.asarray(b) for b in _bounds(explore_space, jnp.asarray(s0)))
-            u = rng.uniform(lo, hi)
-            cost, iters, k_s, k_t = np.nan, 0, np.nan, np.full(u_dim, np.nan)
-            pred_m, pred_v = np.full(d, np.nan), np.full(d, np.nan)
-        else:
-            u, ahead_state, plan_info, _ = planner.step(ahead_state, x, model, space, t)
-            u = np.asarray(jax.block_until_ready(u))
-            infos.append(plan_info)
-            applied = infos.popleft()  # the plan that produced u_t (n steps ago)
-            lo, hi = np.asarray(applied.lo[0]), np.asarray(applied.hi[0])
-            k_s, k_t = _space_factors(space, applied.states[0])
-            cost, iters = float(plan_info.cost), int(plan_info.iterations)
-            pred_m, pred_v = (np.asarray(a) for a in _one_step(model, jnp.asarray(x),
-                                                                jnp.asarray(u)))
-        plan_time = time.perf_counter() - tic
-        obs, reward, terminated, truncated, info = env.step(u)
-        x_next = state_fn(obs, info)
-        dataset.add(x, u, x_next, trial)
-        for name, val in (("states", x), ("controls", u), ("next_states", x_next),
-                          ("predicted_mean", pred_m), ("predicted_var", pred_v), ("lo", lo),
-                          ("hi", hi), ("k_s", k_s), ("k_t", k_t), ("plan_time", plan_time),
-                          ("plan_cost", cost), ("plan_iterations", iters), ("rewards", reward)):
-            rec[name].append(np.asarray(val, dtype=np.float64))
-        for k in config.info_keys:
-            if k not in info:
-                raise ConfigError(f"info key {k!r} not in the env's info {sorted(info)}")
-            rec[f"info.{k}"].append(np.asarray(info[k]))
-        x = x_next
-        if terminated or truncated or (terminate is not None and terminate(x, info)):
+        plan = ctl.plan(ob, t)
+        action = ctl.act(ob, plan.u)
+        obs, reward, terminated, truncated, info = env.step(action)
+        nxt = ctl.observe(obs, info)
+        target = ctl.target(ob, nxt)
+        if ob.phase not in datasets:
+            datasets[ob.phase] = Dataset(ob.x.shape[0], task.phases[ob.phase].control_dim)
+        datasets[ob.phase].add(ob.x, plan.u, target, trial)
+        log.record(ob, plan, action, target, reward, nxt.info)
+        ob = nxt
+        if terminated or truncated or (task.terminate is not None
+                                       and task.terminate(ob.x, ob.info)):
             break
-    arrays = {k: np.stack(v) for k, v in rec.items()}
-    extras = {k[5:]: arrays.pop(k) for k in list(arrays) if k.startswith("info.")}
-    arrays["plan_iterations"] = arrays["plan_iterations"].astype(np.int64)
-    return TrialLog(**arrays, extras=extras, exploration=explore)
+    return log.finish()
 
 
-def learn(env, state_fn, planner: AheadPMPC, space, config: LoopConfig = LoopConfig(), *,
+def learn(task: Task, config: LoopConfig | None = None, *,
+          on_trial_end: Callable[[int, TrialLog, dict], None] | None = None,
           fit: Callable[[np.ndarray, np.ndarray, jax.Array], Any] | None = None,
-          on_trial_end: Callable[[int, TrialLog, Any], None] | None = None,
-          terminate: Callable[[np.ndarray, dict], bool] | None = None,
           stop: Callable[[int, TrialLog], bool] | None = None) -> LearningResult:
-    """Run Algorithm 1 for ``config.trials`` trials (or until ``stop`` says so).
+    """Run Algorithm 1 on ``task`` for ``config.trials`` trials (or until ``stop`` says so).
+
+    Before each trial every phase's model is refit on that phase's samples (Eq. 4.13) and
+    every phase's control space gets its per-trial update (``for_trial(N)``, N = the
+    phase's sample count; no recompilation).
 
     Args:
-        env: Gymnasium env (reset/step), one control period per step.
-        state_fn: state reformulation ``(observation, info) -> x (D,)``.
-        planner: the ahead pMPC.
-        space: control space; one with ``with_num_samples`` (linear changing) is updated to
-            the current sample count before each trial (no recompilation).
-        config: loop settings.
-        fit: ``(X, Y, key) -> model``; defaults to ``LGMFF.fit`` with the config's settings.
-        on_trial_end: called as ``on_trial_end(trial_index, trial_log, model)`` after each
-            trial with the model that controlled it (None in exploration trials), e.g. to
-            store logs and models.
-        terminate: extra per-step termination ``(x, info) -> bool``.
+        task: the task (env, state, phases).
+        config: loop settings; None uses ``task.loop``.
+        on_trial_end: ``on_trial_end(trial_index, trial_log, models)`` after each trial,
+            with the phase -> model mapping that controlled it (empty in exploration).
+        fit: ``(X, Y, key) -> model`` used for every phase; default: a warm-started
+            :func:`default_fit` per phase.
         stop: ``(trial_index, trial_log) -> bool`` ends learning early when True.
     """
-    fit = default_fit(config) if fit is None else fit
+    config = task.loop if config is None else config
+    fits = {label: (default_fit(config) if fit is None else fit) for label in task.labels}
     rng = np.random.default_rng(config.seed)
     key = jax.random.key(config.seed)
-    dataset: Dataset | None = None
-    model, logs = None, []
+    datasets: dict[Hashable, Dataset] = {}
+    models: dict[Hashable, Any] = {}
+    logs = []
     for trial in range(config.trials):
         key, k_fit, k_plan = jax.random.split(key, 3)
         if trial >= config.exploration_trials:
-            model = fit(dataset.inputs, dataset.targets, k_fit)
-        sp = space.with_num_samples(max(1, len(dataset))) if (
-            hasattr(space, "with_num_samples") and dataset is not None) else space
-        if dataset is None:
-            obs, info = env.reset(seed=config.seed)
-            dataset = Dataset(np.shape(state_fn(obs, info))[0], planner.pmpc.control_dim)
-        log = run_trial(env, state_fn, planner, model, sp, dataset, trial=trial, config=config,
-                        key=k_plan, rng=rng, terminate=terminate)
+            for i, (label, data) in enumerate(sorted(datasets.items(), key=_order(task))):
+                k = k_fit if len(task.phases) == 1 else jax.random.fold_in(k_fit, i)
+                models[label] = fits[label](data.inputs, data.targets, k)
+        spaces = {label: phase.space if label not in datasets else
+                  phase.space.for_trial(max(1, len(datasets[label])))
+                  for label, phase in task.phases.items()}
+        log = run_trial(task, models, spaces, datasets, trial=trial, config=config,
+                        key=k_plan, rng=rng)
         logs.append(log)
         if on_trial_end is not None:
-            on_trial_end(trial, log, model)
+            on_trial_end(trial, log, dict(models))
         if stop is not None and stop(trial, log):
             break
-    return LearningResult(logs, model, dataset)
+    return LearningResult(logs, models, datasets)
+
+
+def _order(task: Task):
+    return lambda item: task.labels.index(item[0])

@@ -13,9 +13,9 @@ from trmbrl.planning.control_spaces import (
     Box,
     ControlSpace,
     EnergyStateAware,
-    Factors,
     LinearChanging,
     UncertaintyAware,
+    space_from_name,
 )
 from trmbrl.planning.gradient import GradientOptimizer
 from trmbrl.planning.losses import QuadraticLoss
@@ -24,7 +24,7 @@ from trmbrl.planning.sampling import CEMOptimizer
 
 __all__ = [
     "AheadPMPC", "AheadState", "Belief", "Bounds", "Box", "Budget", "CEMOptimizer",
-    "ControlSpace", "EnergyStateAware", "Factors", "GradientOptimizer", "LinearChanging",
+    "ControlSpace", "EnergyStateAware", "GradientOptimizer", "LinearChanging",
     "PMPC", "PlanInfo", "PlannerState", "QuadraticLoss", "Solution", "UncertaintyAware",
-    "predict", "predict_ahead", "to_state",
+    "predict", "predict_ahead", "space_from_name", "to_state",
 ]

@@ -1,10 +1,12 @@
 """State-dependent control spaces U'_k = g(U, ŝ_k) (thesis Eq. 3.4-3.7 and Eq. 4.32).
 
-Each control space is a small frozen object, registered as a JAX pytree, with one method
-``bounds(s) -> Bounds`` that maps a deterministic reformulated state
-s = [μ, diag Σ] (Eq. 3.2, shape (2D,)) to per-entry control bounds (lo, hi), shape (U,).
-Its numeric parameters are pytree leaves, so changing them between trials (e.g. the sample
-count N of :class:`LinearChanging`) never recompiles a jitted planner.
+Each control space is a small frozen object, registered as a JAX pytree, that implements
+the :class:`ControlSpace` protocol: ``bounds(s) -> Bounds`` maps a deterministic
+reformulated state s = [μ, diag Σ] (Eq. 3.2, shape (2D,)) to per-entry control bounds
+(lo, hi), shape (U,), together with the K_s and K_t they were built from (what the loop
+logs, so nothing is recomputed); ``box`` is the standard space U; ``for_trial(N)`` is the
+one per-trial update (the sample count of :class:`LinearChanging`). Numeric parameters are
+pytree leaves, so a per-trial update never recompiles a jitted planner.
 
 * :class:`Box` - the standard space U = [u_min, u_max].
 * :class:`UncertaintyAware` - Eq. 3.5-3.7: U' = [K_s u_min - K_t, K_s u_max - K_t] with
@@ -22,6 +24,7 @@ clipped into [u_min, u_max], which keeps lo <= hi because K_s > 0.
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import Callable, NamedTuple, Protocol, runtime_checkable
 
 import jax
@@ -32,24 +35,41 @@ from trmbrl.errors import ConfigError
 
 
 class Bounds(NamedTuple):
-    """Per-entry control bounds; ``lo`` and ``hi`` have shape (U,) (or (..., U))."""
+    """Per-entry control bounds and the factors of Eq. 3.6-3.7 that produced them.
+
+    Attributes:
+        lo, hi: bounds, shape (U,) (or (..., U)).
+        k_s: scaling factor K_s, shape () (1 for spaces without scaling).
+        k_t: translating factor K_t, shape (U,) (0 for spaces without translating).
+    """
 
     lo: jax.Array
     hi: jax.Array
-
-
-class Factors(NamedTuple):
-    """Scaling factor K_s (scalar) and translating factor K_t (shape (U,)) of Eq. 3.6-3.7."""
-
     k_s: jax.Array
     k_t: jax.Array
 
 
 @runtime_checkable
 class ControlSpace(Protocol):
-    """U'_k = g(U, ŝ_k): maps a reformulated state s, shape (2D,), to ``Bounds`` (U,)."""
+    """U'_k = g(U, ŝ_k): everything the planner and the MBRL loop use of a control space."""
 
-    def bounds(self, s: jax.Array) -> Bounds: ...
+    @property
+    def control_dim(self) -> int:
+        """U, the number of control entries."""
+        ...
+
+    @property
+    def box(self) -> "Box":
+        """The standard space U (exploration samples in it)."""
+        ...
+
+    def bounds(self, s: jax.Array) -> Bounds:
+        """Bounds (U,) and K_s, K_t at a reformulated state s (2D,)."""
+        ...
+
+    def for_trial(self, num_samples: int) -> "ControlSpace":
+        """The space for the next trial, given the samples collected so far (>= 1)."""
+        ...
 
 
 def _as_vector(name: str, value, size: int | None = None) -> jax.Array:
@@ -106,13 +126,17 @@ class Box:
     def control_dim(self) -> int:
         return int(self.u_min.shape[0])
 
+    @property
+    def box(self) -> "Box":
+        return self
+
     def bounds(self, s: jax.Array) -> Bounds:
         del s
-        return Bounds(self.u_min, self.u_max)
+        return Bounds(self.u_min, self.u_max, jnp.ones(()), jnp.zeros_like(self.u_min))
 
-    def factors(self, s: jax.Array) -> Factors:
-        del s
-        return Factors(jnp.ones(()), jnp.zeros_like(self.u_min))
+    def for_trial(self, num_samples: int) -> "Box":
+        del num_samples
+        return self
 
 
 def _scale_translate(box: Box, measure, mu_vel, alpha_s, alpha_t, beta_s, gamma_t, clip):
@@ -124,7 +148,7 @@ def _scale_translate(box: Box, measure, mu_vel, alpha_s, alpha_t, beta_s, gamma_
     if clip:  # Eq. 3.5 requires U' ⊂ U
         lo = jnp.clip(lo, box.u_min, box.u_max)
         hi = jnp.clip(hi, box.u_min, box.u_max)
-    return Bounds(lo, hi), Factors(k_s, k_t)
+    return Bounds(lo, hi, k_s, k_t)
 
 
 def _indices(name: str, idx, limit: int | None = None) -> tuple[int, ...]:
@@ -180,16 +204,18 @@ class UncertaintyAware:
         d = s.shape[-1] // 2
         return jnp.linalg.norm(s[d + jnp.asarray(self.position_indices)])
 
-    def _apply(self, s):
+    @property
+    def control_dim(self) -> int:
+        return self.box.control_dim
+
+    def bounds(self, s: jax.Array) -> Bounds:
         mu_vel = s[jnp.asarray(self.velocity_indices)]
         return _scale_translate(self.box, self.uncertainty(s), mu_vel, self.alpha_s,
                                 self.alpha_t, self.beta_s, self.gamma_t, self.clip)
 
-    def bounds(self, s: jax.Array) -> Bounds:
-        return self._apply(s)[0]
-
-    def factors(self, s: jax.Array) -> Factors:
-        return self._apply(s)[1]
+    def for_trial(self, num_samples: int) -> "UncertaintyAware":
+        del num_samples
+        return self
 
 
 @dataclasses.dataclass(frozen=True)
@@ -226,16 +252,18 @@ class LinearChanging:
             raise ConfigError(f"num_samples must be >= 1, got {num_samples!r}")
         return dataclasses.replace(self, num_samples=jnp.asarray(float(num_samples)))
 
-    def _apply(self, s):
+    @property
+    def control_dim(self) -> int:
+        return self.box.control_dim
+
+    def bounds(self, s: jax.Array) -> Bounds:
         mu_vel = s[jnp.asarray(self.velocity_indices)]
         return _scale_translate(self.box, 1.0 / self.num_samples, mu_vel, self.alpha_s,
                                 self.alpha_t, self.beta_s, self.gamma_t, self.clip)
 
-    def bounds(self, s: jax.Array) -> Bounds:
-        return self._apply(s)[0]
-
-    def factors(self, s: jax.Array) -> Factors:
-        return self._apply(s)[1]
+    def for_trial(self, num_samples: int) -> "LinearChanging":
+        """The per-trial update: N = ``num_samples``."""
+        return self.with_num_samples(num_samples)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -263,15 +291,19 @@ class EnergyStateAware:
             raise ConfigError(f"theoretical must be callable s -> u*, got {theoretical!r}")
         return cls(box, d, theoretical)
 
+    @property
+    def control_dim(self) -> int:
+        return self.box.control_dim
+
     def bounds(self, s: jax.Array) -> Bounds:
         u_star = jnp.clip(self.theoretical(s), self.box.u_min, self.box.u_max)
         lo = jnp.clip(u_star - self.delta, self.box.u_min, self.box.u_max)
         hi = jnp.clip(u_star + self.delta, self.box.u_min, self.box.u_max)
-        return Bounds(lo, hi)
+        return Bounds(lo, hi, jnp.ones(()), jnp.zeros_like(self.delta))
 
-    def factors(self, s: jax.Array) -> Factors:
-        del s
-        return Factors(jnp.ones(()), jnp.zeros_like(self.delta))
+    def for_trial(self, num_samples: int) -> "EnergyStateAware":
+        del num_samples
+        return self
 
 
 Box = _pytree(Box, ("u_min", "u_max"), ())
@@ -281,3 +313,34 @@ LinearChanging = _pytree(LinearChanging,
                          ("box", "alpha_s", "alpha_t", "beta_s", "gamma_t", "num_samples"),
                          ("velocity_indices", "clip"))
 EnergyStateAware = _pytree(EnergyStateAware, ("box", "delta"), ("theoretical",))
+
+
+SPACE_NAMES = ("box", "fixed", "linear", "uncertainty")
+
+
+def space_from_name(name: str, u_max: float, *, ln_alpha_s: float | None,
+                    ln_alpha_t: float | None, position_indices, velocity_indices,
+                    beta_s: float = 0.3, gamma_t: float = 0.2):
+    """The control spaces of thesis §3.3.3 by name, on U = [-u_max, u_max] per entry.
+
+    ``"box"``: U itself; ``"fixed"``: Eq. 3.5-3.7 with α_s = α_t = 0 (K_s = 1, K_t = 0, the
+    contact-unsafe baseline); ``"uncertainty"``: Eq. 3.5-3.7 on ‖Σ_p‖₂ (ours);
+    ``"linear"``: ‖Σ_p‖₂ replaced by 1/N. ``ln_alpha_*`` = None means α = 0.
+    """
+    def alpha(ln):
+        return 0.0 if ln is None else math.exp(ln)
+
+    common = dict(beta_s=beta_s, gamma_t=gamma_t, velocity_indices=velocity_indices)
+    if name == "box":
+        return Box.create(-u_max, u_max, len(tuple(velocity_indices)))
+    if name == "fixed":
+        return UncertaintyAware.create(-u_max, u_max, alpha_s=0.0, alpha_t=0.0,
+                                       position_indices=position_indices, **common)
+    if name == "uncertainty":
+        return UncertaintyAware.create(-u_max, u_max, alpha_s=alpha(ln_alpha_s),
+                                       alpha_t=alpha(ln_alpha_t),
+                                       position_indices=position_indices, **common)
+    if name == "linear":
+        return LinearChanging.create(-u_max, u_max, alpha_s=alpha(ln_alpha_s),
+                                     alpha_t=alpha(ln_alpha_t), **common)
+    raise ConfigError(f"unknown control space {name!r}; valid: {', '.join(SPACE_NAMES)}")

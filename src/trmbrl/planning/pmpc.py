@@ -67,6 +67,7 @@ class PlanInfo(NamedTuple):
         controls: the optimal control sequence û_1..û_H, shape (H, U).
         cost: the finite-horizon loss L of ``controls``, shape ().
         iterations: optimiser iterations done, int32 shape ().
+        k_s, k_t: K_s (H,) and K_t (H, U) of the bounds at each horizon step.
     """
 
     states: jax.Array
@@ -75,6 +76,8 @@ class PlanInfo(NamedTuple):
     controls: jax.Array
     cost: jax.Array
     iterations: jax.Array
+    k_s: jax.Array
+    k_t: jax.Array
 
 
 class Solution(NamedTuple):
@@ -107,21 +110,22 @@ def predict(model: Any, space: ControlSpace, belief: Belief, z: jax.Array):
         z: normalised control sequence, shape (H, U), in [-1, 1].
 
     Returns:
-        states (H+1, 2D), controls (H, U), lo (H, U), hi (H, U).
+        states (H+1, 2D), controls (H, U) and the ``Bounds`` of each step (lo, hi (H, U),
+        k_s (H,), k_t (H, U)).
     """
 
     def step(b: Belief, z_k):
         s_k = to_state(b)
-        lo, hi = space.bounds(s_k)
-        u = lo + 0.5 * (z_k + 1.0) * (hi - lo)
+        bounds = space.bounds(s_k)
+        u = bounds.lo + 0.5 * (z_k + 1.0) * (bounds.hi - bounds.lo)
         mean, var = model.propagate(b.mean, b.var, u)
         nxt = Belief(mean, var)
-        return nxt, (to_state(nxt), u, lo, hi)
+        return nxt, (to_state(nxt), u, bounds)
 
     # H is small: unrolling lets XLA fuse across steps (a rolled loop costs per-op overhead)
-    _, (states, controls, lo, hi) = jax.lax.scan(step, belief, z, unroll=True)
+    _, (states, controls, bounds) = jax.lax.scan(step, belief, z, unroll=True)
     states = jnp.concatenate([to_state(belief)[None, :], states], axis=0)
-    return states, controls, lo, hi
+    return states, controls, bounds
 
 
 def horizon_cost(loss: StageLoss, states: jax.Array, controls: jax.Array, t) -> jax.Array:
@@ -175,7 +179,7 @@ class PMPC:
         """z (H, U) -> L, the finite-horizon loss of Eq. 3.4 (differentiable in z)."""
 
         def f(z):
-            states, controls, _, _ = predict(model, space, belief, z)
+            states, controls, _ = predict(model, space, belief, z)
             return horizon_cost(self.loss, states, controls, t)
 
         return f
@@ -200,9 +204,9 @@ class PMPC:
                              f"{belief.var.shape}")
         key, sub = jax.random.split(planner_state.key)
         sol = self.optimizer.solve(self.objective(model, space, belief, t), z0, sub)
-        states, controls, lo, hi = predict(model, space, belief, sol.z)
+        states, controls, b = predict(model, space, belief, sol.z)
         cost = horizon_cost(self.loss, states, controls, t)
         # Warm start: shift by one step, repeating the last normalised control.
         z_next = jnp.concatenate([sol.z[1:], sol.z[-1:]], axis=0)
-        info = PlanInfo(states, lo, hi, controls, cost, sol.iterations)
+        info = PlanInfo(states, b.lo, b.hi, controls, cost, sol.iterations, b.k_s, b.k_t)
         return controls[0], PlannerState(z_next, key), info

@@ -1,5 +1,9 @@
-"""Per-task pieces (thesis §5.2 steps 4-5): references, objectives and their kinematics."""
+"""One folder per task (thesis §5.2): env (+ MJCF), state, objective, control space, the
+:class:`~trmbrl.learning.Task`, metrics and experiments.
 
-from trmbrl.tasks.circle_tracking import Circle, CircleTracking, PlanarArm
+- ``toy``: the 2-DoF horizontal arm tracking a circle (§3.3.2);
+- ``mixing``: the same arm stirring particles in a bowl (§3.3.3, Figs. 3.6-3.8);
+- ``biped``: the spring-loaded planar biped (ch. 4), two phases (DS/SS).
 
-__all__ = ["Circle", "CircleTracking", "PlanarArm"]
+Nothing is imported here, so loading one task never loads another's simulator.
+"""

@@ -1,0 +1,194 @@
+"""Execute one run into its run directory: config.json, meta.json, the recorder, failures.
+
+:func:`execute` is what every executor calls, in this process or in a worker: it takes a
+picklable :class:`RunTask` (config as a JSON dict, so that tasks cross process and Ray
+boundaries without pickling user classes) and returns a small :class:`RunResult`.
+
+Order of writes: an unfinished run directory is cleared, then ``config.json`` and a
+``meta.json`` with ``"status": "running"`` are written, then the run's own files, and
+``meta.json`` with ``"done"`` or ``"failed"`` last. A run killed at any point therefore
+reads as unfinished and is redone from scratch on resume.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import time
+import traceback
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from trmbrl.errors import TrmbrlError
+from trmbrl.lab import registry
+from trmbrl.lab import results as R
+from trmbrl.lab.config import config_from_dict, config_to_dict
+from trmbrl.lab.recorder import Recorder
+
+# Progress events: ("start", run_id, None), ("trial", run_id, (trial, n_expected)),
+# ("end", run_id, status). Plain tuples, so they pass through any queue.
+Event = tuple[str, str, Any]
+EventSink = Callable[[Event], None]
+
+
+@dataclass(frozen=True)
+class RunTask:
+    """Everything a worker needs to execute one run.
+
+    Attributes:
+        experiment: Registered experiment name.
+        module: Module that registers it (imported in the worker).
+        config: The full resolved config as a JSON dict.
+        seed: The run's seed; with the config it fully determines the run.
+        run_dir: Run directory (absolute path string).
+        run_id: Short name for progress bars and tables, e.g. ``base/seed_003``.
+        setting: Sweep setting id (``base`` outside grids).
+        overrides: The grid values of this setting, ``{dotted key: value}``.
+        provenance: Git SHA, package versions and host (computed once per sweep).
+    """
+
+    experiment: str
+    module: str
+    config: dict[str, Any]
+    seed: int
+    run_dir: str
+    run_id: str
+    setting: str = "base"
+    overrides: dict[str, Any] = field(default_factory=dict)
+    provenance: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """What a run reports back to the sweep (the full record is on disk).
+
+    Attributes:
+        run_id: As in the task.
+        setting: As in the task.
+        seed: As in the task.
+        run_dir: As in the task.
+        status: ``done``, ``failed`` or ``skipped`` (finished in an earlier sweep).
+        n_trials: Trials recorded.
+        summary: Summary numbers (the run function's return, or its last trial).
+        run_s: Time inside the run function, minus the recorder's writes [s].
+        io_s: Time spent writing results [s].
+        wall_s: Time of the whole ``execute`` call, set-up and bookkeeping included [s].
+        error: Last line of the traceback if the run failed.
+    """
+
+    run_id: str
+    setting: str
+    seed: int
+    run_dir: str
+    status: str
+    n_trials: int = 0
+    summary: dict[str, Any] = field(default_factory=dict)
+    run_s: float = 0.0
+    io_s: float = 0.0
+    wall_s: float = 0.0
+    error: str | None = None
+
+
+def make_task(
+    experiment: registry.Experiment,
+    config: Any,
+    seed: int,
+    run_dir: str | os.PathLike,
+    *,
+    run_id: str | None = None,
+    setting: str = "base",
+    overrides: dict[str, Any] | None = None,
+    provenance: dict[str, Any] | None = None,
+) -> RunTask:
+    """Build a task from a config object (checked against the experiment's config class)."""
+    if not isinstance(config, experiment.config_cls):
+        raise TrmbrlError(
+            f"config for {experiment.name!r} must be {experiment.config_cls.__name__}, "
+            f"got {type(config).__name__}"
+        )
+    return RunTask(
+        experiment=experiment.name, module=experiment.module, config=config_to_dict(config),
+        seed=int(seed), run_dir=str(Path(run_dir).resolve()), run_id=run_id or f"seed_{seed}",
+        setting=setting, overrides=dict(overrides or {}),
+        provenance=provenance if provenance is not None else R.provenance(),
+    )
+
+
+def skipped_result(task: RunTask) -> RunResult:
+    """The result of a run finished (or kept failed) earlier, read back from its meta.json."""
+    meta = R.read_json(Path(task.run_dir) / R.META)
+    timing = meta.get("timing", {})
+    return RunResult(
+        run_id=task.run_id, setting=task.setting, seed=task.seed, run_dir=task.run_dir,
+        status="skipped" if meta.get("status") == "done" else meta.get("status", "failed"),
+        n_trials=meta.get("n_trials", 0), summary=meta.get("summary", {}),
+        run_s=timing.get("run_s", 0.0), io_s=timing.get("io_s", 0.0), error=meta.get("error"),
+    )
+
+
+def _clear(run_dir: Path) -> None:
+    if run_dir.exists() and any(run_dir.iterdir()):
+        ours = R.is_run_dir(run_dir) or (run_dir / R.META).exists()
+        # A kill during the very first atomic write leaves only a hidden temporary file.
+        only_tmp = all(p.name.startswith(".") and ".tmp" in p.name for p in run_dir.iterdir())
+        if not (ours or only_tmp):
+            raise R.ResultsError(
+                f"{run_dir} is not empty and is not a run directory; refusing to overwrite it"
+            )
+        shutil.rmtree(run_dir)
+    run_dir.mkdir(parents=True, exist_ok=True)
+
+
+def execute(task: RunTask, emit: EventSink | None = None) -> RunResult:
+    """Execute ``task`` into its run directory and return its result.
+
+    An exception inside the run function is recorded (status ``failed`` with the traceback
+    in meta.json) and reported in the result; it does not propagate. KeyboardInterrupt
+    does propagate and leaves the run unfinished.
+    """
+    wall_start = time.perf_counter()
+    emit = emit or (lambda event: None)
+    run_dir = Path(task.run_dir)
+    _clear(run_dir)
+    R.atomic_write_json(run_dir / R.CONFIG, {
+        "experiment": task.experiment, "seed": task.seed, "setting": task.setting,
+        "overrides": task.overrides, "config": task.config,
+    })
+    meta: dict[str, Any] = {
+        "status": "running", "experiment": task.experiment, "seed": task.seed,
+        "run_id": task.run_id, "start": R.now_iso(), "pid": os.getpid(), **task.provenance,
+    }
+    R.atomic_write_json(run_dir / R.META, meta)
+    emit(("start", task.run_id, None))
+
+    def on_trial(trial: int, n_expected: int | None, metrics: dict) -> None:
+        emit(("trial", task.run_id, (trial, n_expected)))
+
+    rec = Recorder(run_dir, on_trial=on_trial)
+    error = tb = None
+    run_start = time.perf_counter()
+    try:
+        exp = registry.get(task.experiment, task.module)
+        summary = exp.run(config_from_dict(exp.config_cls, task.config), task.seed, rec)
+    except Exception as exc:  # recorded below; one failed run must not stop a sweep
+        summary, tb = None, traceback.format_exc()
+        error = f"{type(exc).__name__}: {exc}"
+    run_s = time.perf_counter() - run_start - rec.io_seconds
+    rec.flush()  # before "done": a finished run always has its complete trial table
+    if summary is None:
+        summary = {k: v for k, v in (rec.trials[-1] if rec.trials else {}).items() if k != "trial"}
+    status = "failed" if error else "done"
+    meta.update(
+        status=status, end=R.now_iso(), n_trials=rec.n_trials, summary=dict(summary),
+        model_class=rec.model_class, error=error, traceback=tb,
+        timing={"run_s": run_s, "io_s": rec.io_seconds},
+    )
+    R.atomic_write_json(run_dir / R.META, meta)
+    emit(("end", task.run_id, status))
+    return RunResult(
+        run_id=task.run_id, setting=task.setting, seed=task.seed, run_dir=task.run_dir,
+        status=status, n_trials=rec.n_trials, summary=dict(summary), run_s=run_s,
+        io_s=rec.io_seconds, wall_s=time.perf_counter() - wall_start, error=error,
+    )

@@ -1,0 +1,215 @@
+"""Resumable seed x grid sweeps: plan the runs, skip finished ones, execute the rest.
+
+A sweep is an experiment, a base config, a grid (``{dotted key: [values]}``, expanded as a
+Cartesian product) and a list of seeds. Its directory holds ``sweep.json`` and one run
+directory per (setting, seed) at ``runs/<setting>/seed_<k>``. Starting the same sweep on
+the same directory again resumes it: runs whose ``meta.json`` says ``done`` are skipped,
+every other run (never started, killed mid-way, failed) is redone from scratch. Since a
+run is a pure function of its config and seed, the resumed sweep's results equal those of
+an uninterrupted one. A different base config or grid on an existing directory is an
+error (results of two sweeps never mix); more seeds extend the sweep.
+
+Overhead accounting: the sweep measures its wall time and the time the runs spent inside
+their run functions; ``overhead = 1 - sum(run_s) / (workers * wall_s)`` is the share of
+worker time spent on anything else (process start, imports, I/O, progress, idling).
+"""
+
+from __future__ import annotations
+
+import itertools
+import re
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import pyarrow as pa
+
+from trmbrl.errors import ConfigError
+from trmbrl.lab import registry
+from trmbrl.lab import results as R
+from trmbrl.lab.config import (
+    config_to_dict,
+    flat_keys,
+    replace_fields,
+    unknown_key_error,
+)
+from trmbrl.lab.executors import Executor
+from trmbrl.lab.runner import EventSink, RunResult, RunTask, make_task, skipped_result
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    """The outcome of one sweep invocation.
+
+    Attributes:
+        sweep_dir: The sweep directory.
+        results: One result per run, in plan order (``skipped`` = finished earlier).
+        wall_s: Wall time of this invocation [s].
+        workers: Number of parallel workers.
+    """
+
+    sweep_dir: Path
+    results: list[RunResult]
+    wall_s: float
+    workers: int
+    executed: list[RunResult] = field(default_factory=list)
+
+    @property
+    def overhead(self) -> float:
+        """Share of worker time outside the run functions in this invocation, in [0, 1]."""
+        busy = sum(r.run_s for r in self.executed)
+        return 1.0 - busy / (self.workers * self.wall_s) if self.wall_s > 0 else 0.0
+
+
+def setting_id(overrides: dict[str, Any]) -> str:
+    """Directory-safe name of a grid setting, e.g. ``alpha_s=403,gain=0.5``; ``base`` if empty."""
+    if not overrides:
+        return "base"
+    text = ",".join(f"{k}={v}" for k, v in overrides.items())
+    return re.sub(r"[^A-Za-z0-9_.,=+-]", "_", text)
+
+
+def expand_grid(grid: dict[str, Sequence[Any]]) -> list[dict[str, Any]]:
+    """Cartesian product of the grid, in key order then value order; ``[{}]`` if empty."""
+    keys = list(grid)
+    for key in keys:
+        if len(grid[key]) == 0:
+            raise ConfigError(f"grid key {key!r} has no values")
+    return [dict(zip(keys, values)) for values in itertools.product(*(grid[k] for k in keys))]
+
+
+def plan(
+    experiment: registry.Experiment,
+    base: Any,
+    grid: dict[str, Sequence[Any]],
+    seeds: Sequence[int],
+    sweep_dir: str | Path,
+    provenance: dict[str, Any] | None = None,
+) -> list[RunTask]:
+    """Return one task per (setting, seed), with configs resolved and validated.
+
+    Raises:
+        ConfigError: A grid key is not a config field (the message lists the valid keys),
+            a value is invalid, or seeds repeat.
+    """
+    if len(set(seeds)) != len(seeds):
+        raise ConfigError(f"seeds must be distinct, got {list(seeds)}")
+    sweep_dir = Path(sweep_dir).resolve()
+    provenance = provenance if provenance is not None else R.provenance()
+    valid = set(flat_keys(experiment.config_cls))
+    for key in grid:
+        if key.replace("-", "_") not in valid:
+            raise unknown_key_error(key, valid, f"the grid of {experiment.name}")
+    tasks = []
+    for overrides in expand_grid(grid):
+        config = replace_fields(base, overrides)
+        sid = setting_id(overrides)
+        for seed in seeds:
+            run_dir = sweep_dir / "runs" / sid / f"seed_{seed:03d}"
+            tasks.append(make_task(
+                experiment, config, seed, run_dir, run_id=f"{sid}/seed_{seed:03d}",
+                setting=sid, overrides=overrides, provenance=provenance,
+            ))
+    return tasks
+
+
+def _check_or_write_spec(sweep_dir: Path, spec: dict[str, Any]) -> None:
+    path = sweep_dir / R.SWEEP
+    if path.exists():
+        old = R.read_json(path)
+        for key in ("experiment", "base", "grid"):
+            if old.get(key) != spec[key]:
+                raise R.ResultsError(
+                    f"{sweep_dir} holds a sweep with a different {key}: {old.get(key)!r} "
+                    f"vs {spec[key]!r} now; use a new output directory"
+                )
+        spec = dict(spec, seeds=sorted(set(old["seeds"]) | set(spec["seeds"])),
+                    created=old.get("created"), invocations=old.get("invocations", []))
+    else:
+        spec = dict(spec, created=R.now_iso(), invocations=[])
+    R.atomic_write_json(path, spec)
+
+
+def _append_invocation(sweep_dir: Path, info: dict[str, Any]) -> None:
+    path = sweep_dir / R.SWEEP
+    spec = R.read_json(path)
+    spec["invocations"] = spec.get("invocations", []) + [info]
+    R.atomic_write_json(path, spec)
+
+
+def write_summary(sweep_dir: Path, results: Sequence[RunResult]) -> Path:
+    """Write ``summary.parquet``: one row per run with status, timings and summary numbers."""
+    rows = []
+    for r in results:
+        row = {"run_id": r.run_id, "setting": r.setting, "seed": r.seed,
+               "status": "done" if r.status == "skipped" else r.status,
+               "n_trials": r.n_trials, "run_s": r.run_s, "io_s": r.io_s, "error": r.error}
+        row.update({f"summary.{k}": v for k, v in r.summary.items()})
+        rows.append(row)
+    return R.atomic_write_parquet(sweep_dir / R.SUMMARY, pa.Table.from_pylist(rows))
+
+
+def run_sweep(
+    experiment: registry.Experiment,
+    base: Any,
+    *,
+    seeds: Sequence[int],
+    sweep_dir: str | Path,
+    executor: Executor,
+    grid: dict[str, Sequence[Any]] | None = None,
+    emit: EventSink | None = None,
+    on_result: Any = None,
+    rerun_failed: bool = True,
+    started_at: float | None = None,
+) -> SweepResult:
+    """Run (or resume) a sweep and return its results in plan order.
+
+    Args:
+        experiment: The registered experiment.
+        base: Base config (an instance of ``experiment.config_cls``).
+        seeds: Seeds of each setting.
+        sweep_dir: Output directory (created; an existing sweep there is resumed).
+        executor: Where runs execute (see :mod:`trmbrl.lab.executors`).
+        grid: ``{dotted config key: [values]}``; empty or None runs the base config only.
+        emit: Receives progress events of the runs.
+        on_result: Called with each :class:`RunResult` as it arrives (skipped ones first).
+        rerun_failed: Redo runs that failed in an earlier invocation (else keep them).
+        started_at: ``time.perf_counter()`` when the sweep began (e.g. before the executor
+            started its workers), so the wall time includes the process start; default: now.
+    """
+    start = time.perf_counter() if started_at is None else started_at
+    grid = {k: list(v) for k, v in (grid or {}).items()}
+    sweep_dir = Path(sweep_dir).resolve()
+    tasks = plan(experiment, base, grid, list(seeds), sweep_dir)
+    sweep_dir.mkdir(parents=True, exist_ok=True)
+    _check_or_write_spec(sweep_dir, {
+        "experiment": experiment.name, "base": config_to_dict(base),
+        "grid": config_to_dict(grid), "seeds": list(seeds),
+    })
+    keep = {"done", "failed"} if not rerun_failed else {"done"}
+    by_id: dict[str, RunResult] = {}
+    todo = []
+    for task in tasks:
+        if R.run_status(task.run_dir) in keep:
+            by_id[task.run_id] = skipped_result(task)
+            if on_result is not None:
+                on_result(by_id[task.run_id])
+        else:
+            todo.append(task)
+    executed = []
+    for result in executor.run(todo, emit or (lambda event: None)):
+        by_id[result.run_id] = result
+        executed.append(result)
+        if on_result is not None:
+            on_result(result)
+    ordered = [by_id[t.run_id] for t in tasks]
+    write_summary(sweep_dir, ordered)
+    wall = time.perf_counter() - start
+    _append_invocation(sweep_dir, {
+        "end": R.now_iso(), "wall_s": wall, "executor": executor.name,
+        "workers": executor.workers, "executed": len(executed),
+        "skipped": len(tasks) - len(todo),
+    })
+    return SweepResult(sweep_dir, ordered, wall, executor.workers, executed)

@@ -1,0 +1,195 @@
+"""The control step of Algorithm 1: observe → phase → ahead plan → act → log.
+
+One :class:`ControlStep` drives one trial. The simulated loop (:mod:`trmbrl.learning.loop`)
+calls its parts in sequence; the real-time runner (:mod:`trmbrl.learning.realtime`) calls
+``observe``, ``act`` and ``record`` on the tick thread (NumPy only) and ``plan`` on its
+planning worker, so both run the same step.
+
+Ahead planning (§2.3.2): at step t the control u_t was planned at t-n and is applied now,
+while the plan for u_{t+n} starts from the prediction x̂_{t+n}. Each phase keeps its own
+ahead state; when the phase changes, the new phase's planner restarts from x_t with
+Algorithm 1's initial loop (its pending controls live in the new phase's space). A phase
+without a model yet (exploration) draws u uniformly in its standard space U, or in its
+state-dependent space with ``explore_in="control_space"``.
+"""
+
+from __future__ import annotations
+
+import collections
+import dataclasses
+import time
+from collections.abc import Hashable, Mapping
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from trmbrl.errors import ConfigError
+from trmbrl.learning.task import Task
+
+
+@dataclasses.dataclass
+class Observation:
+    """One reading: the env's observation and info (with task metrics), x_t and its phase."""
+
+    observation: Any
+    info: dict
+    x: np.ndarray
+    phase: Hashable
+
+
+@dataclasses.dataclass
+class Plan:
+    """What the plan for step t reports: u_t, its bounds, K_s/K_t, cost, timing, prediction."""
+
+    u: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+    k_s: float
+    k_t: np.ndarray
+    cost: float
+    iterations: int
+    plan_time: float
+    predicted_mean: np.ndarray
+    predicted_var: np.ndarray
+    exploration: bool
+
+
+@jax.jit
+def _one_step(model, x, u):
+    return model.propagate(x, jnp.zeros_like(x), u)
+
+
+@jax.jit
+def _bounds(space, s):
+    return space.bounds(s)
+
+
+class ControlStep:
+    """The per-step logic of one trial, for every phase of ``task``.
+
+    Args:
+        task: the task.
+        models: phase label -> model, None (or a missing label) for "no model yet".
+        spaces: phase label -> control space for this trial (after ``for_trial``).
+        key: PRNG key of the planners.
+        rng: NumPy generator of exploration controls.
+        explore_in: "standard" or "control_space" (see the module docstring).
+    """
+
+    def __init__(self, task: Task, models: Mapping[Hashable, Any] | None,
+                 spaces: Mapping[Hashable, Any], key: jax.Array, rng: np.random.Generator,
+                 explore_in: str = "standard"):
+        self.task, self.rng, self.explore_in = task, rng, explore_in
+        self.models = dict(models or {})
+        self.spaces = dict(spaces)
+        self._key = key
+        self._starts = 0
+        self._active: Hashable | None = None
+        self._ahead = None
+        self._infos: collections.deque = collections.deque()
+
+    def observe(self, observation: Any, info: dict) -> Observation:
+        """x_t and its phase from one reading (NumPy only)."""
+        x, info = self.task.observe(observation, info)
+        return Observation(observation, info, x, self.task.phase(x, info))
+
+    def explores(self, phase: Hashable) -> bool:
+        """Whether ``phase`` has no model yet (its controls are random)."""
+        return self.models.get(phase) is None
+
+    def _planner_key(self) -> jax.Array:
+        # one key per planner start; a one-phase task starts once, with the trial's key
+        key = self._key if self._starts == 0 else jax.random.fold_in(self._key, self._starts)
+        self._starts += 1
+        return key
+
+    def plan(self, ob: Observation, t: int) -> Plan:
+        """u_t for step t: the ahead-planned control, or a random one without a model."""
+        phase = self.task.phases[ob.phase]
+        space = self.spaces[ob.phase]
+        d, u_dim = ob.x.shape[0], phase.control_dim
+        tic = time.perf_counter()
+        if self.explores(ob.phase):
+            if self.explore_in == "standard":
+                lo, hi = np.asarray(space.box.u_min), np.asarray(space.box.u_max)
+            else:
+                s0 = jnp.asarray(np.concatenate([ob.x, np.zeros(d)]))
+                b = _bounds(space, s0)
+                lo, hi = np.asarray(b.lo), np.asarray(b.hi)
+            u = self.rng.uniform(lo, hi)
+            nan_d = np.full(d, np.nan)
+            return Plan(u, lo, hi, np.nan, np.full(u_dim, np.nan), np.nan, 0,
+                        time.perf_counter() - tic, nan_d, nan_d.copy(), True)
+        model, planner = self.models[ob.phase], phase.planner
+        if self._active != ob.phase:  # trial start or phase switch: Alg. 1's initial loop
+            self._ahead, infos = planner.start(self._planner_key(), ob.x, model, space, t)
+            self._infos = collections.deque(infos)
+            self._active = ob.phase
+        u, self._ahead, plan_info, _ = planner.step(self._ahead, ob.x, model, space, t)
+        u = np.asarray(jax.block_until_ready(u))
+        self._infos.append(plan_info)
+        applied = self._infos.popleft()  # the plan that produced u_t (n steps ago)
+        pred_m, pred_v = (np.asarray(a) for a in _one_step(model, jnp.asarray(ob.x),
+                                                            jnp.asarray(u)))
+        return Plan(u, np.asarray(applied.lo[0]), np.asarray(applied.hi[0]),
+                    float(applied.k_s[0]), np.asarray(applied.k_t[0]), float(plan_info.cost),
+                    int(plan_info.iterations), time.perf_counter() - tic, pred_m, pred_v, False)
+
+    def act(self, ob: Observation, u: np.ndarray) -> np.ndarray:
+        """The env action for pMPC control u in the current phase (NumPy only)."""
+        return self.task.phases[ob.phase].action(u, ob.observation, ob.info)
+
+    def target(self, ob: Observation, nxt: Observation) -> np.ndarray:
+        """Training target for the sample taken at ``ob``: x_{t+1} in the phase/roles of t."""
+        if self.task.target_info is None:
+            return nxt.x
+        info = self.task.target_info(nxt.info, ob.info)
+        return np.asarray(self.task.state(nxt.observation, info), dtype=np.float64)
+
+
+class StepLog:
+    """Accumulates per-step records into a :class:`~trmbrl.learning.loop.TrialLog`."""
+
+    def __init__(self, task: Task):
+        self.task = task
+        self.rows: dict[str, list] = collections.defaultdict(list)
+        self.u_max = max(p.control_dim for p in task.phases.values())
+
+    def _pad(self, v) -> np.ndarray:
+        v = np.asarray(v, dtype=np.float64)
+        if v.shape[-1] == self.u_max:
+            return v
+        return np.concatenate([v, np.full(self.u_max - v.shape[-1], np.nan)])
+
+    def record(self, ob: Observation, plan: Plan, action, x_next, reward, info_next) -> None:
+        """One step: x_t, u_t (NaN-padded to the widest phase), the plan and the outcome."""
+        r = self.rows
+        for name, val in (("states", ob.x), ("next_states", x_next),
+                          ("predicted_mean", plan.predicted_mean),
+                          ("predicted_var", plan.predicted_var), ("k_s", plan.k_s),
+                          ("plan_time", plan.plan_time), ("plan_cost", plan.cost),
+                          ("plan_iterations", plan.iterations), ("rewards", reward),
+                          ("actions", action)):
+            r[name].append(np.asarray(val, dtype=np.float64))
+        for name, val in (("controls", plan.u), ("lo", plan.lo), ("hi", plan.hi),
+                          ("k_t", plan.k_t)):
+            r[name].append(self._pad(val))
+        r["phases"].append(self.task.labels.index(ob.phase))
+        r["exploration"].append(plan.exploration)
+        for k in self.task.log_keys:
+            if k not in info_next:
+                raise ConfigError(f"info key {k!r} not in the env's info {sorted(info_next)}")
+            r[f"info.{k}"].append(np.asarray(info_next[k]))
+
+    def finish(self):
+        """The trial's :class:`~trmbrl.learning.loop.TrialLog`."""
+        from trmbrl.learning.loop import TrialLog
+
+        arrays = {k: np.stack(v) for k, v in self.rows.items()}
+        extras = {k[5:]: arrays.pop(k) for k in list(arrays) if k.startswith("info.")}
+        arrays["plan_iterations"] = arrays["plan_iterations"].astype(np.int64)
+        arrays["phases"] = arrays["phases"].astype(np.int64)
+        exploration = bool(arrays.pop("exploration").all())
+        return TrialLog(**arrays, extras=extras, exploration=exploration)

@@ -1,0 +1,114 @@
+"""The three biped robot states of thesis §4.3.2 and §4.3.5 (Eq. 4.25-4.27, 4.39-4.41).
+
+Each is a :class:`~trmbrl.states.base.StateReformulation`: a pure function of the
+``(observation, info)`` pair that ``trmbrl/SpringBiped-v0`` returns, with a documented
+entry order in ``names``. Θ is role-ordered (Eq. 4.26), so the support and swing legs
+swap entries at each step, as in the thesis:
+
+* Θ = [φ_swg, ψ_swg, φ_sup, ψ_sup] [rad] (task space, springs included, Appendix A.2),
+* Θ̇ = [φ̇_swg, ψ̇_swg, φ̇_sup, ψ̇_sup] [rad/s],
+* Θ_S = [θ^spr_1,swg, θ^spr_2,swg, θ^spr_1,sup, θ^spr_2,sup] [rad],
+* P_z the CoM (hip) height above the support foot [m]; Ṗ_R, Ṗ_T the CoM velocity along
+  and across the support leg [m/s] (Fig. 4.4),
+* E = [E_g, E_R, sign(Ṗ_T)E_T, E_S] [J], Eq. (4.27), from those same readings.
+
+=================  ====  ===========================================
+state              dim   entries
+=================  ====  ===========================================
+StandardState      16    [Θ, θ_T, Θ̇, P_z, Ṗ_R, Ṗ_T, Θ_S]  Eq. 4.39
+TDE2State          13    [Θ, θ_T, Θ̇, E]                   Eq. 4.40
+EnergyState         9    [Θ, θ_T, E]                      Eq. 4.25, 4.41
+=================  ====  ===========================================
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import numpy as np
+
+from trmbrl.tasks.biped import energies
+from trmbrl.errors import ConfigError, check_finite
+
+THETA_NAMES = ("phi_swg", "psi_swg", "phi_sup", "psi_sup")
+THETA_DOT_NAMES = ("phi_dot_swg", "psi_dot_swg", "phi_dot_sup", "psi_dot_sup")
+SPRING_NAMES = ("theta_spr1_swg", "theta_spr2_swg", "theta_spr1_sup", "theta_spr2_sup")
+ENERGY_NAMES = ("E_g", "E_R", "E_T_signed", "E_S")
+
+
+def _need(info: dict | None, keys) -> dict:
+    if info is None:
+        raise ConfigError("biped states need the env's info dict, got None")
+    missing = [k for k in keys if k not in info]
+    if missing:
+        raise ConfigError(f"info lacks {missing}; it must come from trmbrl/SpringBiped-v0")
+    return info
+
+
+def _theta(info) -> np.ndarray:
+    return np.array([info[k] for k in THETA_NAMES], dtype=np.float64)
+
+
+def _theta_dot(info) -> np.ndarray:
+    return np.array([info[k] for k in THETA_DOT_NAMES], dtype=np.float64)
+
+
+@dataclass(frozen=True)
+class _Physical:
+    mass: float = energies.MASS
+    gravity: float = energies.GRAVITY
+    stiffness: float = energies.SPRING_K
+
+    def energy(self, info) -> np.ndarray:
+        """E of Eq. (4.27), shape (4,) [J]."""
+        return energies.energy_vector(info["com_height"], info["pr_dot"], info["pt_dot"],
+                                      np.asarray(info["spring_roles"], dtype=np.float64),
+                                      self.mass, self.gravity, self.stiffness)
+
+
+_BASE_KEYS = (*THETA_NAMES, "torso_pitch")
+_ENERGY_KEYS = ("com_height", "pr_dot", "pt_dot", "spring_roles")
+
+
+@dataclass(frozen=True)
+class StandardState(_Physical):
+    """Standard MBRL state, Eq. (4.39): [Θ, θ_T, Θ̇, P_z, Ṗ_R, Ṗ_T, Θ_S], shape (16,)."""
+
+    names: ClassVar[tuple[str, ...]] = (*THETA_NAMES, "theta_T", *THETA_DOT_NAMES, "P_z", "Pdot_R",
+                              "Pdot_T", *SPRING_NAMES)
+
+    def __call__(self, observation: Any, info: dict | None = None) -> np.ndarray:
+        info = _need(info, (*_BASE_KEYS, *THETA_DOT_NAMES, *_ENERGY_KEYS))
+        out = np.concatenate([_theta(info), [info["torso_pitch"]], _theta_dot(info),
+                              [info["com_height"], info["pr_dot"], info["pt_dot"]],
+                              np.asarray(info["spring_roles"], dtype=np.float64)])
+        return check_finite("StandardState", out)
+
+
+@dataclass(frozen=True)
+class TDE2State(_Physical):
+    """TDE2-MBRL state, Eq. (4.40): [Θ, θ_T, Θ̇, E], shape (13,)."""
+
+    names: ClassVar[tuple[str, ...]] = (*THETA_NAMES, "theta_T", *THETA_DOT_NAMES, *ENERGY_NAMES)
+
+    def __call__(self, observation: Any, info: dict | None = None) -> np.ndarray:
+        info = _need(info, (*_BASE_KEYS, *THETA_DOT_NAMES, *_ENERGY_KEYS))
+        out = np.concatenate([_theta(info), [info["torso_pitch"]], _theta_dot(info),
+                              self.energy(info)])
+        return check_finite("TDE2State", out)
+
+
+@dataclass(frozen=True)
+class EnergyState(_Physical):
+    """Energy-state, Eq. (4.25)/(4.41): [Θ, θ_T, E], shape (9,)."""
+
+    names: ClassVar[tuple[str, ...]] = (*THETA_NAMES, "theta_T", *ENERGY_NAMES)
+
+    def __call__(self, observation: Any, info: dict | None = None) -> np.ndarray:
+        info = _need(info, (*_BASE_KEYS, *_ENERGY_KEYS))
+        out = np.concatenate([_theta(info), [info["torso_pitch"]], self.energy(info)])
+        return check_finite("EnergyState", out)
+
+
+__all__ = ["EnergyState", "StandardState", "TDE2State", "THETA_NAMES", "ENERGY_NAMES"]

@@ -1,0 +1,262 @@
+"""MuJoCo model of the simulated mixing task (thesis §3.3.3), built from options.
+
+The arm, stick and force sensing come from ``mixing.xml``; this module adds the bowl (a
+flat bottom plus a ring of thick box walls, all fixed to the world) and the particles
+(free spheres), sets the solver and contact options chosen for speed with 900 particles,
+and settles the particles (:func:`settled_state`, cached per configuration).
+
+Choices (measured with ``benchmarks/bench_mixing.py``):
+
+- **Solver:** CG, 30 iterations. With 900 particles nv = 2 702 and the pile has about
+  4 000 contacts; Newton's nv x nv factorisation is far slower there, and PGS at 10 sweeps
+  costs the same as CG at 30 (its J M^-1 J^T projection takes a sixth of the step). Fewer
+  CG iterations (25) leave the deep pile's contacts unconverged: 4 mm into the wall.
+- **Timestep 10 ms** (10 substeps per 0.1 s control step), ``implicitfast``: the stick
+  moves about 1 cm per substep at 1 m/s, below the particle radius plus the stick radius
+  (2.5 cm), and the walls are 8 cm thick, so nothing tunnels. Settling, where particles
+  fall onto the pile at ~3 m/s, runs at 5 ms and 50 iterations instead (once, cached).
+- **Particle joints:** three slide joints per particle (translation only) by default,
+  not a free joint: nv drops from 5 402 to 2 702 and each contact row touches 6 instead of
+  12 dofs, which makes the step 1.5-2x faster. Particles then slide but do not roll; with
+  frictionless particle-particle contacts rotation only mattered at the bowl and stick.
+  ``particle_dofs=6`` keeps free joints.
+- **Contacts:** pyramidal cone; particle-particle contacts are frictionless (condim 1, one
+  constraint row instead of four), so the pile flows like a dense granular fluid that the
+  stick pushes through; particle-bowl and particle-stick contacts keep friction (condim
+  3). Only the stick, the bowl and the particles collide (the arm links have contype 0).
+- **Actuators** are torque-limited (8 Nm, a small servo), so the arm cannot crush
+  particles through the wall however hard the planner commands.
+
+Units: m, kg, s, N.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+import pathlib
+
+import mujoco
+import numpy as np
+
+from trmbrl.errors import ConfigError
+from trmbrl.tasks.toy.arm import PlanarArm
+
+ASSET = pathlib.Path(__file__).with_name("mixing.xml")
+
+# z of the bowl's inner bottom; the stick tip is at 0.6 - 0.5 = 0.1 m, 5 cm above it.
+BOTTOM_Z = 0.05
+WALL_TOP_Z = 0.58
+WALL_THICKNESS = 0.08
+N_WALLS = 32
+SETTLE_TOP_Z = 1.6
+SETTLE_TIMESTEP = 0.005
+SETTLE_ITERATIONS = 50
+
+
+@dataclasses.dataclass(frozen=True)
+class MixingConfig:
+    """Options of the mixing model (defaults: thesis §3.3.3).
+
+    Attributes:
+        num_particles: particle count (900).
+        particle_diameter: m (0.03).
+        total_mass: kg, of all particles together (9).
+        bowl_diameter: inner diameter, m (0.24).
+        bowl_center: xy of the bowl, m; the default circle's centre (0.40, 0.20).
+        timestep: physics step, s; must divide the 0.1 s control period.
+        iterations: CG solver iterations per physics step.
+        particle_condim: contact dimension between particles (1: frictionless).
+        friction: sliding friction of the stick/bowl contacts with particles.
+        sleep: let resting particles sleep (MuJoCo sleeping islands; off: the pile is one
+            contact island that the moving stick keeps awake).
+        settle_time: simulated settling time before the cached initial state, s.
+        settle_seed: seed of the initial particle jitter (part of the cache key).
+        particle_dofs: 3 (translation only: three slide joints, qpos = centre) or 6 (free
+            joints, so particles also roll). 3 halves nv and the nonzeros per contact row.
+    """
+
+    num_particles: int = 900
+    particle_diameter: float = 0.03
+    total_mass: float = 9.0
+    bowl_diameter: float = 0.24
+    bowl_center: tuple[float, float] = (0.40, 0.20)
+    timestep: float = 0.01
+    iterations: int = 30
+    particle_condim: int = 1
+    friction: float = 0.5
+    sleep: bool = False
+    settle_time: float = 1.5
+    settle_seed: int = 0
+    particle_dofs: int = 3
+
+    def __post_init__(self):
+        if not (isinstance(self.num_particles, int) and self.num_particles >= 0):
+            raise ConfigError(f"num_particles must be an int >= 0, got {self.num_particles!r}")
+        for name in ("particle_diameter", "total_mass", "bowl_diameter", "timestep",
+                     "settle_time"):
+            if not getattr(self, name) > 0:
+                raise ConfigError(f"{name} must be > 0, got {getattr(self, name)!r}")
+        if self.particle_diameter >= 0.5 * self.bowl_diameter:
+            raise ConfigError(f"particle_diameter={self.particle_diameter} m does not fit a "
+                              f"bowl of {self.bowl_diameter} m")
+        if self.particle_condim not in (1, 3):
+            raise ConfigError(f"particle_condim must be 1 or 3, got {self.particle_condim!r}")
+        if self.particle_dofs not in (3, 6):
+            raise ConfigError(f"particle_dofs must be 3 or 6, got {self.particle_dofs!r}")
+        if not (isinstance(self.iterations, int) and self.iterations >= 1):
+            raise ConfigError(f"iterations must be an int >= 1, got {self.iterations!r}")
+
+    @property
+    def particle_mass(self) -> float:
+        """kg per particle."""
+        return self.total_mass / max(self.num_particles, 1)
+
+
+def initial_particle_positions(config: MixingConfig, keep_out_xy) -> np.ndarray:
+    """Loose hexagonal stack of particle centres (num_particles, 3) in m, before settling.
+
+    Columns within a particle radius plus 1 cm of ``keep_out_xy`` (the stick) are left
+    empty so the stick starts clear; a 1 mm jitter (``settle_seed``) breaks the symmetry.
+    """
+    if config.num_particles == 0:
+        return np.zeros((0, 3))
+    d = config.particle_diameter
+    spacing = 1.08 * d
+    r_max = 0.5 * config.bowl_diameter - 0.5 * d - 0.002
+    cx, cy = config.bowl_center
+    ij = np.arange(-int(r_max / spacing) - 1, int(r_max / spacing) + 2)
+    gx, gy = np.meshgrid(ij, ij, indexing="ij")
+    x = spacing * (gx + 0.5 * (gy % 2))
+    y = spacing * gy * math.sqrt(3) / 2
+    ok = x**2 + y**2 <= r_max**2
+    ok &= (x + cx - keep_out_xy[0]) ** 2 + (y + cy - keep_out_xy[1]) ** 2 > (0.5 * d + 0.02) ** 2
+    layer = np.stack([x[ok] + cx, y[ok] + cy], axis=-1)
+    if len(layer) == 0:
+        raise ConfigError("no particle fits between the bowl wall and the stick")
+    n_layers = -(-config.num_particles // len(layer))
+    z = BOTTOM_Z + 0.5 * d + 0.001 + spacing * np.arange(n_layers)
+    pos = np.concatenate([np.column_stack([layer, np.full(len(layer), zk)]) for zk in z])
+    rng = np.random.default_rng(config.settle_seed)
+    pos = pos[: config.num_particles] + rng.uniform(-1e-3, 1e-3, (config.num_particles, 3))
+    return pos
+
+
+def build_model(config: MixingConfig, keep_out_xy=(0.45, 0.20)) -> tuple[mujoco.MjModel, np.ndarray]:
+    """Compile the mixing model.
+
+    Args:
+        config: model options.
+        keep_out_xy: stick xy (m) at the start pose; particles start clear of it.
+
+    Returns:
+        The model and the pre-settling positions (P, 3). Free-joint particles start there;
+        slide-joint ones have qpos0 = 0 (their qpos is the absolute centre), so set
+        ``qpos[2:] = positions.ravel()`` as :func:`settled_state` does. Their body at the
+        origin keeps qpos bit-identical to the centre, which keeps runs reproducible.
+    """
+    spec = mujoco.MjSpec.from_file(str(ASSET))
+    opt = spec.option
+    opt.timestep = config.timestep
+    opt.solver = mujoco.mjtSolver.mjSOL_CG
+    opt.iterations = config.iterations
+    opt.ls_iterations = 10
+    opt.cone = mujoco.mjtCone.mjCONE_PYRAMIDAL
+    if config.sleep:
+        opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_SLEEP)
+    world = spec.worldbody
+    cx, cy = config.bowl_center
+    r_in = 0.5 * config.bowl_diameter
+    wall_geom = dict(contype=1, conaffinity=1, condim=3, friction=[config.friction, 0.005, 1e-4],
+                     rgba=[0.75, 0.75, 0.8, 0.35])
+    world.add_geom(name="bowl_bottom", type=mujoco.mjtGeom.mjGEOM_BOX,
+                   pos=[cx, cy, BOTTOM_Z - 0.1], size=[r_in + WALL_THICKNESS, r_in + WALL_THICKNESS, 0.1],
+                   **wall_geom)
+    half_h = 0.5 * (WALL_TOP_Z - BOTTOM_Z + 0.04)
+    # walls overlap at the corners so the inscribed polygon leaves no gap to slip through
+    half_w = (r_in + WALL_THICKNESS) * math.tan(math.pi / N_WALLS) + 0.002
+    for k in range(N_WALLS):
+        a = 2 * math.pi * k / N_WALLS
+        rc = r_in + 0.5 * WALL_THICKNESS
+        world.add_geom(name=f"bowl_wall{k}", type=mujoco.mjtGeom.mjGEOM_BOX,
+                       pos=[cx + rc * math.cos(a), cy + rc * math.sin(a), WALL_TOP_Z - half_h],
+                       size=[0.5 * WALL_THICKNESS, half_w, half_h],
+                       quat=[math.cos(a / 2), 0, 0, math.sin(a / 2)], **wall_geom)
+    # settling-only extension of the walls: the loose initial stack is taller than the bowl
+    top_h = 0.5 * (SETTLE_TOP_Z - WALL_TOP_Z)
+    for k in range(N_WALLS):
+        a = 2 * math.pi * k / N_WALLS
+        rc = r_in + 0.5 * WALL_THICKNESS
+        world.add_geom(name=f"settle_wall{k}", type=mujoco.mjtGeom.mjGEOM_BOX,
+                       pos=[cx + rc * math.cos(a), cy + rc * math.sin(a), WALL_TOP_Z + top_h],
+                       size=[0.5 * WALL_THICKNESS, half_w, top_h],
+                       quat=[math.cos(a / 2), 0, 0, math.sin(a / 2)],
+                       **{**wall_geom, "rgba": [0.75, 0.75, 0.8, 0.0]})
+    pos = initial_particle_positions(config, keep_out_xy)
+    r = 0.5 * config.particle_diameter
+    for i, p in enumerate(pos):
+        if config.particle_dofs == 6:
+            body = spec.worldbody.add_body(name=f"particle{i}", pos=p.tolist())
+            body.add_freejoint()
+        else:  # at the origin, so a slide joint's qpos is the absolute coordinate; the
+            # model's qpos0 is then 0 and settled_state places the particles at ``pos``
+            body = spec.worldbody.add_body(name=f"particle{i}", pos=[0, 0, 0])
+            for axis in np.eye(3):
+                body.add_joint(type=mujoco.mjtJoint.mjJNT_SLIDE, axis=axis.tolist())
+        body.add_geom(name=f"particle{i}", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[r, 0, 0],
+                      mass=config.particle_mass, contype=1, conaffinity=1,
+                      condim=config.particle_condim, friction=[config.friction, 0.005, 1e-4],
+                      priority=0, rgba=[0.85, 0.65, 0.3, 1])
+    model = spec.compile()
+    return model, pos
+
+
+def _per_particle_xyz(values: np.ndarray, width: int) -> np.ndarray:
+    # the arm's two hinges come first; each particle then has ``width`` entries, xyz first
+    return np.asarray(values)[2:].reshape(-1, width)[:, :3].copy()
+
+
+def particle_centres(config: MixingConfig, qpos: np.ndarray) -> np.ndarray:
+    """Particle centres (P, 3), m, from a full qpos of the mixing model."""
+    return _per_particle_xyz(qpos, 3 if config.particle_dofs == 3 else 7)  # free: xyz + quat
+
+
+def particle_velocities(config: MixingConfig, qvel: np.ndarray) -> np.ndarray:
+    """Particle linear velocities (P, 3), m/s, from a full qvel of the mixing model."""
+    return _per_particle_xyz(qvel, config.particle_dofs)
+
+
+def disable_settle_walls(model: mujoco.MjModel) -> None:
+    """Turn off the settling-only wall extension (in place)."""
+    for k in range(N_WALLS):
+        g = model.geom(f"settle_wall{k}").id
+        model.geom_contype[g] = 0
+        model.geom_conaffinity[g] = 0
+
+
+@functools.lru_cache(maxsize=8)
+def settled_state(config: MixingConfig, arm_q: tuple[float, float]):
+    """Settle the particles once per (config, arm pose) and cache the result.
+
+    The arm is held at ``arm_q`` (rad) while the particles fall into the bowl for
+    ``config.settle_time`` s at 5 ms / 50 CG iterations.
+
+    Returns:
+        (qpos (nq,), qvel (nv,), qacc_warmstart (nv,)) after settling, read-only arrays.
+    """
+    model, pos = build_model(config, keep_out_xy=PlanarArm().point(arm_q))
+    model.opt.timestep = min(SETTLE_TIMESTEP, config.timestep)
+    model.opt.iterations = max(SETTLE_ITERATIONS, config.iterations)
+    data = mujoco.MjData(model)
+    if config.particle_dofs == 3:
+        data.qpos[2:] = pos.ravel()  # slide joints' qpos0 is the origin (see build_model)
+    data.qpos[:2] = arm_q
+    for _ in range(int(round(config.settle_time / model.opt.timestep))):
+        mujoco.mj_step(model, data)
+        data.qpos[:2] = arm_q
+        data.qvel[:2] = 0.0
+    out = tuple(np.array(a) for a in (data.qpos, data.qvel, data.qacc_warmstart))
+    for a in out:
+        a.flags.writeable = False
+    return out
