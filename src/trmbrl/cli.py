@@ -229,6 +229,11 @@ def main(argv: list[str] | None = None) -> int:
     except TrmbrlError as exc:
         print(f"trmbrl: error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:  # a full disk, a read-only or missing path: a message, not a trace
+        from trmbrl.lab.results import error_text
+
+        print(f"trmbrl: error: {error_text(exc)}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

@@ -23,6 +23,7 @@ from typing import Any
 
 from rich.console import Console
 from rich.table import Table
+from rich.text import Text
 
 from trmbrl.errors import ConfigError, TrmbrlError
 from trmbrl.lab import registry
@@ -35,6 +36,11 @@ console = Console()
 def _say(text: str) -> None:
     """Print one unwrapped line (paths must survive copy-paste and scripts)."""
     console.print(text, soft_wrap=True, highlight=False, markup=False)
+
+
+def _cells(*texts: str) -> list[Text]:
+    """Table cells shown as written: units like ``[m]`` are not rich markup."""
+    return [Text(str(t)) for t in texts]
 
 
 def _stamp() -> str:
@@ -53,12 +59,12 @@ def list_experiments(verbose: bool = False) -> None:
             table.add_column(col)
         for name in registry.names():
             exp = registry.get(name)
-            table.add_row(name, exp.description, exp.config_cls.__name__, exp.env_id or "-")
+            table.add_row(*_cells(name, exp.description, exp.config_cls.__name__, exp.env_id or "-"))
     else:
         for col in ("name", "description", "module"):
             table.add_column(col)
         for name, (module, description) in sorted(registry.EXPERIMENTS.items()):
-            table.add_row(name, description, module)
+            table.add_row(*_cells(name, description, module))
     console.print(table)
     for module, error in sorted(registry.LOAD_ERRORS.items()):
         console.print(f"[red]could not import {module}:[/red] {error}", highlight=False)
@@ -70,7 +76,7 @@ def list_experiments(verbose: bool = False) -> None:
                 fields.add_column(col)
             docs, default = field_docs(cls), cls()
             for f in cls.__dataclass_fields__:
-                fields.add_row(f, repr(getattr(default, f)), docs.get(f, ""))
+                fields.add_row(*_cells(f, repr(getattr(default, f)), docs.get(f, "")))
             console.print(fields)
             exp = registry.get(name)
             if exp.default_grid:
@@ -82,7 +88,7 @@ def list_experiments(verbose: bool = False) -> None:
     envs.add_column("id")
     envs.add_column("entry point")
     for env_id, entry in ENV_IDS.items():
-        envs.add_row(env_id, entry)
+        envs.add_row(*_cells(env_id, entry))
     console.print(envs)
 
 
@@ -139,12 +145,17 @@ def run_one(exp: registry.Experiment, config: Any, seed: int, out: Path | None,
     from trmbrl.lab.progress import SweepProgress, summary_table
     from trmbrl.lab.runner import execute, make_task
 
+    from trmbrl.lab import store
+    from trmbrl.lab.sweep import check_seeds
+
+    check_seeds([seed])
     run_dir = Path(out or f"runs/{exp.name}/run_seed{seed}_{_stamp()}")
+    store.check_writable_run_dir(run_dir)  # refuses a foreign directory before any write
     if R.run_status(run_dir) == "done" and not overwrite:
         raise R.ResultsError(f"{run_dir} already holds a finished run; pass --overwrite to redo it")
     task = make_task(exp, config, seed, run_dir, run_id=f"seed_{seed}")
     with SweepProgress(1, enabled=not quiet) as progress:
-        result = execute(task, progress.event)
+        result = execute(task, progress.event, replace_done=True)
         progress.result(result)
     console.print(summary_table([result], exp.plot.headline, title=f"{exp.name} run"))
     _say(f"run directory: {run_dir}")
@@ -168,6 +179,9 @@ def sweep(exp: registry.Experiment, base: Any, *, seeds: int | None, seed_start:
         seeds = exp.default_seeds or DEFAULT_SEEDS
     if seeds < 1:
         raise ConfigError(f"--seeds must be >= 1, got {seeds}")
+    if not 0 <= seed_start <= S.MAX_SEED - seeds + 1:
+        raise ConfigError(f"--seed-start must be in [0, {S.MAX_SEED - seeds + 1}] for "
+                          f"--seeds {seeds} (seeds are at most {S.MAX_SEED}), got {seed_start}")
     if not grid and exp.default_grid:
         grid = exp.default_grid
         _say(f"default grid of {exp.name}: {' '.join(grid)}")
@@ -177,8 +191,8 @@ def sweep(exp: registry.Experiment, base: Any, *, seeds: int | None, seed_start:
     sweep_dir = Path(out or f"runs/{exp.name}/sweep_{_stamp()}")
     seed_list = list(range(seed_start, seed_start + seeds))
     tasks = S.plan(exp, base, parsed, seed_list, sweep_dir, provenance={})  # validates first
-    keep = {"done", "failed"} if keep_failed else {"done"}
-    n_runs, n_finished = len(tasks), sum(R.run_status(t.run_dir) in keep for t in tasks)
+    S.check_sweep_dir(sweep_dir.resolve())
+    n_runs, n_finished = len(tasks), len(S.split_finished(tasks, keep_failed)[0])
     _say(f"sweep {exp.name}: {n_runs} runs ({n_finished} finished earlier) -> {sweep_dir}")
     started = time.perf_counter()
     runner = make_executor(executor, workers, address, preload=(exp.module,))
@@ -188,6 +202,7 @@ def sweep(exp: registry.Experiment, base: Any, *, seeds: int | None, seed_start:
                 exp, base, seeds=seed_list, sweep_dir=sweep_dir, executor=runner,
                 grid=parsed, emit=progress.event, on_result=progress.result,
                 rerun_failed=not keep_failed, started_at=started,
+                on_warning=lambda text: console.print(Text("warning: ", "yellow") + Text(text)),
             )
     except KeyboardInterrupt:
         console.print(f"[yellow]interrupted[/yellow]; run the same command with --out {sweep_dir} to resume")
@@ -222,6 +237,13 @@ def video(run_dir: Path, trial: int | None, out: Path | None, fps: float | None,
     """Render a recorded trial of a run to MP4 (default ``RUN_DIR/videos/trial_XXX.mp4``)."""
     from trmbrl.lab.video import Camera, render_states_to_mp4
 
+    for name, value in (("--width", width), ("--height", height)):
+        if value < 2 or value % 2:
+            raise ConfigError(f"{name} must be an even number of pixels >= 2, got {value}")
+    if fps is not None and not 0 < fps < float("inf"):
+        raise ConfigError(f"--fps must be a positive number, got {fps}")
+    if out is not None and Path(out).is_dir():
+        raise R.ResultsError(f"--out {out} is a directory; give the path of the .mp4 file")
     cfg = R.read_json(Path(run_dir) / R.CONFIG)
     exp = registry.get(cfg["experiment"])
     if exp.mujoco_model is None:
@@ -246,13 +268,26 @@ def video(run_dir: Path, trial: int | None, out: Path | None, fps: float | None,
     return path
 
 
+BENCHMARKS = Path(__file__).resolve().parents[3] / "benchmarks"
+
+
 def find_benchmarks(pattern: str = "bench_*.py") -> list[Path]:
-    """Benchmark scripts in the repository's ``benchmarks/`` folder (cwd first, then source)."""
-    roots = [Path.cwd() / "benchmarks", Path(__file__).resolve().parents[3] / "benchmarks"]
-    for root in roots:
-        if root.is_dir():
-            return sorted(Path(p) for p in glob.glob(str(root / pattern)))
-    raise R.ResultsError(f"no benchmarks/ folder found in {[str(r) for r in roots]}")
+    """Benchmark scripts matching ``pattern`` in this source checkout's ``benchmarks/``.
+
+    Only that folder is searched (never the current directory's, which may hold anyone's
+    scripts), and the pattern is a file-name glob: it cannot reach outside the folder.
+
+    Raises:
+        ConfigError: ``pattern`` names a path. ResultsError: no benchmarks/ folder.
+    """
+    if "/" in pattern or "\\" in pattern or pattern.startswith(".") or ".." in pattern:
+        raise ConfigError(f"--pattern must be a file-name glob inside benchmarks/ (e.g. "
+                          f"'bench_s*.py'), got {pattern!r}")
+    if not BENCHMARKS.is_dir():
+        raise R.ResultsError(f"no benchmarks/ folder at {BENCHMARKS} (it ships with the "
+                             f"source checkout, not the wheel)")
+    return sorted(p for p in map(Path, glob.glob(str(BENCHMARKS / pattern)))
+                  if p.is_file() and p.suffix == ".py" and p.parent == BENCHMARKS)
 
 
 def bench(pattern: str, as_json: bool, only_list: bool, script_args: Sequence[str],

@@ -15,7 +15,9 @@ when it is computed (the Ray test checks this).
   ``OMP/OPENBLAS/MKL_NUM_THREADS = cores // workers`` unless those are set already, so
   that K workers do not each run a full BLAS thread pool on the same cores.
   A worker that dies (segfault, out-of-memory kill) marks its run failed; the runs the
-  broken pool took down with it are resubmitted to a fresh pool.
+  broken pool took down with it are resubmitted to a fresh pool. Each worker watches the
+  driver's pid and exits within ``WATCH_S`` once the driver is gone, so a ``kill`` of the
+  driver alone never leaves workers running queued runs.
 - ``ray``: one Ray task per run (``pip install 'trmbrl[ray]'``); ``address`` connects
   to a running cluster, whose nodes must see the output directory (a shared filesystem)
   and have trmbrl installed. At most ``workers`` runs are in flight at once.
@@ -28,6 +30,7 @@ import multiprocessing as mp
 import os
 import queue as queue_mod
 import signal
+import threading
 import time
 from collections.abc import Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -37,7 +40,7 @@ from typing import Any, Protocol
 
 from trmbrl.errors import ConfigError, TrmbrlError
 from trmbrl.lab import results as R
-from trmbrl.lab.runner import EventSink, RunResult, RunTask, execute
+from trmbrl.lab.runner import EventSink, RunResult, RunTask, execute_in_sweep
 
 EXECUTORS = ("local", "ray")
 # How often progress events are forwarded [s]; results are picked up as soon as they land.
@@ -58,9 +61,12 @@ class Executor(Protocol):
 def _died(task: RunTask, why: str) -> RunResult:
     """Record a run whose worker died before it could write its own failure."""
     meta_path = Path(task.run_dir) / R.META
-    meta = R.read_json(meta_path) if meta_path.exists() else {"start": None}
-    meta.update(status="failed", end=R.now_iso(), error=why, traceback=why)
-    R.atomic_write_json(meta_path, meta)
+    try:
+        meta = R.read_json(meta_path) if meta_path.exists() else {"start": None}
+        meta.update(status="failed", end=R.now_iso(), error=why, traceback=why)
+        R.atomic_write_json(meta_path, meta)
+    except (OSError, TrmbrlError):
+        pass  # the result below still reports the failure; on disk the run reads unfinished
     return RunResult(task.run_id, task.setting, task.seed, task.run_dir, "failed", error=why)
 
 
@@ -72,7 +78,7 @@ class InlineExecutor:
     def run(self, tasks: Sequence[RunTask], emit: EventSink) -> Iterator[RunResult]:
         """Yield each task's result in order."""
         for task in tasks:
-            yield execute(task, emit)
+            yield execute_in_sweep(task, emit)
 
     def close(self) -> None:
         """Nothing to release."""
@@ -97,13 +103,35 @@ def _temporary_env(values: dict[str, str]) -> Iterator[None]:
 
 
 _WORKER_QUEUE: Any = None
+# How often a pool worker checks that its driver is still alive [s].
+WATCH_S = 0.2
 
 
-def _init_worker(events: Any) -> None:
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # alive, owned by someone else (the pid was reused)
+        return False
+    return True
+
+
+def _watch_driver(driver: int) -> None:
+    """Exit this worker once the driver is gone (killed with -9 or not, in any order)."""
+    while _alive(driver):
+        time.sleep(WATCH_S)
+    os._exit(70)  # the run in progress stays unfinished, and its lock dies with us
+
+
+def _init_worker(events: Any, driver: int) -> None:
     global _WORKER_QUEUE
     _WORKER_QUEUE = events
     # Events are only progress: never let a worker's exit block on flushing them.
     events.cancel_join_thread()
+    # A worker's parent is the forkserver, not the driver: watch the driver itself.
+    threading.Thread(target=_watch_driver, args=(driver,), daemon=True,
+                     name="trmbrl-driver-watch").start()
 
 
 def _warm(modules: tuple[str, ...]) -> int:
@@ -116,7 +144,7 @@ def _warm(modules: tuple[str, ...]) -> int:
 
 
 def _pool_execute(task: RunTask) -> RunResult:
-    return execute(task, _WORKER_QUEUE.put)
+    return execute_in_sweep(task, _WORKER_QUEUE.put)
 
 
 class LocalExecutor:
@@ -157,7 +185,7 @@ class LocalExecutor:
         self._events = self._ctx.Queue()
         self._pool = ProcessPoolExecutor(
             self.workers, mp_context=self._ctx, initializer=_init_worker,
-            initargs=(self._events,),
+            initargs=(self._events, os.getpid()),
         )
         return self._pool
 
@@ -171,7 +199,7 @@ class LocalExecutor:
     def _crash_reason(task: RunTask, crashed: dict[int, int]) -> str | None:
         if R.run_status(task.run_dir) != "running":
             return None
-        pid = R.read_json(Path(task.run_dir) / R.META).get("pid")
+        pid = R.read_json(Path(task.run_dir) / R.META).get("pid")  # status read it just now
         if crashed and pid not in crashed:
             return None
         code = crashed.get(pid, "unknown")
@@ -237,7 +265,7 @@ class LocalExecutor:
 
 
 def _ray_execute(task: RunTask, events: Any) -> RunResult:
-    return execute(task, events.put)
+    return execute_in_sweep(task, events.put)
 
 
 class RayExecutor:

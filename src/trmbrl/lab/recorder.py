@@ -30,6 +30,7 @@ import pyarrow as pa
 
 from trmbrl.errors import ShapeError, TrmbrlError
 from trmbrl.lab import results as R
+from trmbrl.lab import store
 
 ProgressHook = Callable[[int, int | None, dict[str, float]], None]
 
@@ -70,11 +71,15 @@ class Recorder:
             trial is written (used for progress bars).
         table_every_s: Minimum time between rewrites of ``trials.parquet`` during a run [s]
             (0 rewrites it after every trial).
+        guard: Called before every write; raises if this writer no longer owns the
+            directory (the runner passes its lock's ``check``).
     """
 
     def __init__(self, run_dir: str | Path, *, on_trial: ProgressHook | None = None,
-                 table_every_s: float = 1.0):
+                 table_every_s: float = 1.0, guard: Callable[[], None] | None = None):
         self.run_dir = Path(run_dir)
+        self._guard = guard or (lambda: None)
+        self._files: dict[str, str] = {}
         self.run_dir.mkdir(parents=True, exist_ok=True)
         self.io_seconds = 0.0
         self.table_every_s = table_every_s
@@ -125,13 +130,15 @@ class Recorder:
         row = {"trial": trial, **{str(k): _scalar(k, v) for k, v in metrics.items()}}
         columns = _step_columns(steps) if steps else None
         start = time.perf_counter()
+        self._guard()
         name = R.trial_name(trial)
         if columns is not None:
             n = len(next(iter(columns.values()))) if columns else 0
             table = pa.table({"trial": np.full(n, trial), "step": np.arange(n), **columns})
-            R.atomic_write_parquet(self.run_dir / R.STEPS_DIR / f"{name}.parquet", table)
+            self._wrote(R.atomic_write_parquet(
+                self.run_dir / R.STEPS_DIR / f"{name}.parquet", table))
         if arrays:
-            R.atomic_write_npz(self.run_dir / R.ARRAYS_DIR / f"{name}.npz", dict(arrays))
+            self._wrote(R.atomic_write_npz(self.run_dir / R.ARRAYS_DIR / f"{name}.npz", dict(arrays)))
         if model is not None:
             self._save_model(trial, model)
         self._trials.append(row)
@@ -142,9 +149,20 @@ class Recorder:
             self._on_trial(trial, self.n_trials_expected, row)
         return trial
 
+    @property
+    def files(self) -> dict[str, str]:
+        """``{path relative to the run directory: sha256}`` of every file written so far."""
+        return dict(self._files)
+
+    def _wrote(self, path: Path) -> None:
+        # Hashed as written, so that a later loss or change of the file shows.
+        self._files[Path(path).relative_to(self.run_dir).as_posix()] = store.sha256_file(path)
+
     def _write_table(self) -> None:
         # Rewritten whole: tiny, and the file on disk is always a valid table.
-        R.atomic_write_parquet(self.run_dir / R.TRIALS, pa.Table.from_pylist(self._trials))
+        self._guard()
+        self._wrote(R.atomic_write_parquet(self.run_dir / R.TRIALS,
+                                           pa.Table.from_pylist(self._trials)))
         self._table_written = time.monotonic()
 
     def flush(self) -> None:
@@ -165,8 +183,10 @@ class Recorder:
         if not callable(getattr(model, "save", None)):
             raise TrmbrlError(f"model of type {type(model).__name__} has no save(path) method")
         path = R.model_path(self.run_dir, trial)
+        self._guard()
         with R.atomic_path(path) as tmp:
             model.save(tmp)
+        self._wrote(path)
         cls = type(model)
         self._model_class = f"{cls.__module__}:{cls.__qualname__}"
         return path
@@ -176,7 +196,9 @@ class Recorder:
         if name.startswith("trial_"):
             raise TrmbrlError(f"array file name {name!r} is reserved for log_trial")
         start = time.perf_counter()
+        self._guard()
         path = R.atomic_write_npz(self.run_dir / R.ARRAYS_DIR / f"{name}.npz", dict(arrays))
+        self._wrote(path)
         self.io_seconds += time.perf_counter() - start
         return path
 
@@ -203,6 +225,8 @@ class NullRecorder(Recorder):
 
     def __init__(self, on_trial: ProgressHook | None = None):
         self.run_dir = Path("/nonexistent")
+        self._guard = lambda: None
+        self._files = {}
         self.io_seconds = 0.0
         self.n_trials_expected = None
         self._on_trial = on_trial

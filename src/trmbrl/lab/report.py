@@ -79,7 +79,11 @@ def make_report(directory: str | Path, out: str | Path | None = None) -> list[Pa
         ResultsError: No run under ``directory`` has recorded a trial.
     """
     directory = Path(directory)
+    if not directory.is_dir():
+        raise R.ResultsError(f"{directory} is not a directory (a run or sweep directory)")
     out = Path(out) if out is not None else directory / "figures"
+    if out.exists() and not out.is_dir():
+        raise R.ResultsError(f"--out {out} is a file; give a directory for the figures")
     name, groups, metas = _group_runs(directory)
     if not groups:
         raise R.ResultsError(f"no run under {directory} has recorded a trial yet")

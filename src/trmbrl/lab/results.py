@@ -32,6 +32,7 @@ import os
 import platform
 import socket
 import subprocess
+import zipfile
 from collections.abc import Iterator
 from datetime import datetime, timezone
 from importlib import metadata
@@ -47,6 +48,7 @@ from trmbrl.errors import TrmbrlError
 CONFIG, META, TRIALS = "config.json", "meta.json", "trials.parquet"
 STEPS_DIR, ARRAYS_DIR, MODELS_DIR = "steps", "arrays", "models"
 SWEEP, SUMMARY = "sweep.json", "summary.parquet"
+QUARANTINE = "quarantine"
 TRACKED_PACKAGES = (
     "trmbrl", "numpy", "scipy", "jax", "jaxlib", "optax", "mujoco", "gymnasium",
     "pyarrow", "matplotlib", "tyro", "rich", "ray",
@@ -60,6 +62,13 @@ FSYNC = os.environ.get("TRMBRL_FSYNC", "0") == "1"
 
 class ResultsError(TrmbrlError):
     """A results directory is missing a file or does not match what was asked."""
+
+
+def error_text(exc: BaseException) -> str:
+    """One line for an error: ``No space left on device: /path`` for an OSError."""
+    if isinstance(exc, OSError):
+        return f"{exc.strerror or exc}" + (f": {exc.filename}" if exc.filename else "")
+    return str(exc)
 
 
 def trial_name(trial: int) -> str:
@@ -123,12 +132,33 @@ def atomic_write_npz(path: str | os.PathLike, arrays: dict[str, np.ndarray]) -> 
     return atomic_write_bytes(path, buf.getvalue())
 
 
-def read_json(path: str | os.PathLike) -> Any:
-    """Read a JSON file, raising a ResultsError that names the path if it is missing."""
+def read_json(path: str | os.PathLike) -> dict[str, Any]:
+    """Read a JSON object, raising a ResultsError that names the path if it is missing,
+    unreadable or corrupt."""
     path = Path(path)
     if not path.exists():
         raise ResultsError(f"{path} does not exist")
-    return json.loads(path.read_text())
+    try:
+        obj = json.loads(path.read_bytes())
+    except OSError as exc:
+        raise ResultsError(f"cannot read {path}: {exc.strerror or exc}") from exc
+    except ValueError as exc:  # JSONDecodeError and UnicodeDecodeError
+        raise ResultsError(f"{path} is corrupt (not JSON: {exc})") from exc
+    if not isinstance(obj, dict):
+        raise ResultsError(f"{path} is corrupt (a JSON {type(obj).__name__}, not an object)")
+    return obj
+
+
+@contextlib.contextmanager
+def _reading(path: Path, what: str) -> Iterator[None]:
+    """Turn a reader's parse or I/O error into a ResultsError naming the file."""
+    try:
+        yield
+    except ResultsError:
+        raise
+    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile, pa.ArrowException) as exc:
+        raise ResultsError(f"{path} is corrupt or unreadable ({what}: {type(exc).__name__}: "
+                           f"{exc}); resume the sweep to redo its run") from exc
 
 
 def now_iso() -> str:
@@ -137,11 +167,15 @@ def now_iso() -> str:
 
 
 def run_status(run_dir: str | os.PathLike) -> str:
-    """Return ``"done"``, ``"failed"``, ``"running"`` (started, unfinished) or ``"missing"``."""
+    """Return ``"done"``, ``"failed"``, ``"running"`` (started, unfinished), ``"missing"``,
+    or ``"corrupt"`` (meta.json unreadable)."""
     meta = Path(run_dir) / META
     if not meta.exists():
         return "missing"
-    return json.loads(meta.read_text()).get("status", "running")
+    try:
+        return str(read_json(meta).get("status", "running"))
+    except ResultsError:
+        return "corrupt"
 
 
 def is_run_dir(path: str | os.PathLike) -> bool:
@@ -159,7 +193,9 @@ def find_runs(path: str | os.PathLike) -> list[Path]:
     path = Path(path)
     if is_run_dir(path):
         return [path]
-    return sorted(p.parent for p in path.rglob(CONFIG))
+    # Runs moved aside on resume (quarantine/) are kept for inspection, not results.
+    return sorted(p.parent for p in path.rglob(CONFIG)
+                  if QUARANTINE not in p.relative_to(path).parts)
 
 
 def load_trials(run_dir: str | os.PathLike) -> dict[str, np.ndarray]:
@@ -167,7 +203,8 @@ def load_trials(run_dir: str | os.PathLike) -> dict[str, np.ndarray]:
     path = Path(run_dir) / TRIALS
     if not path.exists():
         return {}
-    return {k: np.asarray(v) for k, v in pq.read_table(path).to_pydict().items()}
+    with _reading(path, "trial table"):
+        return {k: np.asarray(v) for k, v in pq.read_table(path).to_pydict().items()}
 
 
 def load_steps(run_dir: str | os.PathLike, trial: int | None = None) -> dict[str, np.ndarray]:
@@ -180,7 +217,11 @@ def load_steps(run_dir: str | os.PathLike, trial: int | None = None) -> dict[str
         raise ResultsError(f"{files[0]} does not exist")
     if not files:
         return {}
-    table = pa.concat_tables([pq.read_table(f) for f in files], promote_options="default")
+    tables = []
+    for f in files:
+        with _reading(f, "step table"):
+            tables.append(pq.read_table(f))
+    table = pa.concat_tables(tables, promote_options="default")
     return {k: np.asarray(v) for k, v in table.to_pydict().items()}
 
 
@@ -189,7 +230,7 @@ def load_arrays(run_dir: str | os.PathLike, trial: int) -> dict[str, np.ndarray]
     path = Path(run_dir) / ARRAYS_DIR / f"{trial_name(trial)}.npz"
     if not path.exists():
         raise ResultsError(f"{path} does not exist")
-    with np.load(path) as data:
+    with _reading(path, "arrays"), np.load(path, allow_pickle=False) as data:
         return {k: data[k] for k in data.files}
 
 

@@ -4,16 +4,16 @@
 picklable :class:`RunTask` (config as a JSON dict, so that tasks cross process and Ray
 boundaries without pickling user classes) and returns a small :class:`RunResult`.
 
-Order of writes: an unfinished run directory is cleared, then ``config.json`` and a
-``meta.json`` with ``"status": "running"`` are written, then the run's own files, and
-``meta.json`` with ``"done"`` or ``"failed"`` last. A run killed at any point therefore
-reads as unfinished and is redone from scratch on resume.
+Order of writes: the run directory's lock is taken (:mod:`trmbrl.lab.store`), the files
+of an unfinished run of ours are removed, then ``config.json`` and a ``meta.json`` with
+``"status": "running"`` are written, then the run's own files, and ``meta.json`` with
+``"done"`` (after the files were checked against their manifest) or ``"failed"`` last. A
+run killed at any point therefore reads as unfinished and is redone on resume.
 """
 
 from __future__ import annotations
 
 import os
-import shutil
 import time
 import traceback
 from collections.abc import Callable
@@ -24,6 +24,7 @@ from typing import Any
 from trmbrl.errors import TrmbrlError
 from trmbrl.lab import registry
 from trmbrl.lab import results as R
+from trmbrl.lab import store
 from trmbrl.lab.config import config_from_dict, config_to_dict
 from trmbrl.lab.recorder import Recorder
 
@@ -128,34 +129,71 @@ def skipped_result(task: RunTask) -> RunResult:
     )
 
 
-def _clear(run_dir: Path) -> None:
-    if run_dir.exists() and any(run_dir.iterdir()):
-        ours = R.is_run_dir(run_dir) or (run_dir / R.META).exists()
-        # A kill during the very first atomic write leaves only a hidden temporary file.
-        only_tmp = all(p.name.startswith(".") and ".tmp" in p.name for p in run_dir.iterdir())
-        if not (ours or only_tmp):
-            raise R.ResultsError(
-                f"{run_dir} is not empty and is not a run directory; refusing to overwrite it"
-            )
-        shutil.rmtree(run_dir)
-    run_dir.mkdir(parents=True, exist_ok=True)
+def _failed_result(task: RunTask, error: str, wall_start: float, emit: EventSink) -> RunResult:
+    emit(("end", task.run_id, "failed"))
+    return RunResult(run_id=task.run_id, setting=task.setting, seed=task.seed,
+                     run_dir=task.run_dir, status="failed", error=error,
+                     wall_s=time.perf_counter() - wall_start)
 
 
-def execute(task: RunTask, emit: EventSink | None = None) -> RunResult:
+def task_identity(task: RunTask) -> dict[str, Any]:
+    """What the run directory's config.json must say to hold this task's run."""
+    return {"experiment": task.experiment, "seed": task.seed, "config": task.config}
+
+
+def execute(task: RunTask, emit: EventSink | None = None, *, replace_done: bool = False) -> RunResult:
     """Execute ``task`` into its run directory and return its result.
 
+    The directory must be missing, empty, or a run directory of ours (see
+    :mod:`trmbrl.lab.store`); the run holds its lock throughout. A run found finished and
+    intact once the lock is held is kept (``skipped``) unless ``replace_done``.
+
     An exception inside the run function is recorded (status ``failed`` with the traceback
-    in meta.json) and reported in the result; it does not propagate. KeyboardInterrupt
-    does propagate and leaves the run unfinished.
+    in meta.json) and reported in the result; it does not propagate, and neither does a
+    file-system error while recording (the result is ``failed`` with its message).
+    KeyboardInterrupt does propagate and leaves the run unfinished.
+
+    Raises:
+        ResultsError: The directory is foreign (nothing is written to it).
     """
     wall_start = time.perf_counter()
     emit = emit or (lambda event: None)
     run_dir = Path(task.run_dir)
-    _clear(run_dir)
+    store.check_writable_run_dir(run_dir)
+    lock = store.DirLock(run_dir)
+    try:
+        lock.acquire()
+    except store.RunLockedError as exc:
+        return _failed_result(task, str(exc), wall_start, emit)
+    except OSError as exc:
+        return _failed_result(task, f"cannot create {run_dir}: {R.error_text(exc)}", wall_start,
+                              emit)
+    try:
+        if not replace_done and store.why_not_done(run_dir, task_identity(task)) is None:
+            return skipped_result(task)  # finished by another invocation meanwhile
+        return _execute_locked(task, emit, run_dir, lock, wall_start)
+    except (OSError, TrmbrlError) as exc:  # recording failed: the run stays unfinished
+        return _failed_result(task, f"{type(exc).__name__}: {R.error_text(exc)}", wall_start, emit)
+    finally:
+        lock.release()
+
+
+def execute_in_sweep(task: RunTask, emit: EventSink | None = None) -> RunResult:
+    """:func:`execute`, with a foreign run directory failing only this run (not the sweep)."""
+    try:
+        return execute(task, emit)
+    except R.ResultsError as exc:
+        return _failed_result(task, str(exc), time.perf_counter(), emit or (lambda event: None))
+
+
+def _execute_locked(task: RunTask, emit: EventSink, run_dir: Path, lock: store.DirLock,
+                    wall_start: float) -> RunResult:
+    store.clear_own(run_dir)
     R.atomic_write_json(run_dir / R.CONFIG, {
         "experiment": task.experiment, "seed": task.seed, "setting": task.setting,
         "overrides": task.overrides, "config": task.config,
     })
+    config_sha = store.sha256_file(run_dir / R.CONFIG)
     meta: dict[str, Any] = {
         "status": "running", "experiment": task.experiment, "seed": task.seed,
         "run_id": task.run_id, "start": R.now_iso(), "pid": os.getpid(), **task.provenance,
@@ -166,7 +204,7 @@ def execute(task: RunTask, emit: EventSink | None = None) -> RunResult:
     def on_trial(trial: int, n_expected: int | None, metrics: dict) -> None:
         emit(("trial", task.run_id, (trial, n_expected)))
 
-    rec = Recorder(run_dir, on_trial=on_trial)
+    rec = Recorder(run_dir, on_trial=on_trial, guard=lock.check)
     error = tb = None
     run_start = time.perf_counter()
     try:
@@ -179,12 +217,19 @@ def execute(task: RunTask, emit: EventSink | None = None) -> RunResult:
     rec.flush()  # before "done": a finished run always has its complete trial table
     if summary is None:
         summary = {k: v for k, v in (rec.trials[-1] if rec.trials else {}).items() if k != "trial"}
+    # "done" only once every file the run wrote is on disk as written (the manifest).
+    files = {R.CONFIG: config_sha, **rec.files}
+    if error is None:
+        problems = store.verify_files(run_dir, files)
+        if problems:
+            error = tb = f"ResultsError: incomplete run: {'; '.join(problems)}"
     status = "failed" if error else "done"
     meta.update(
         status=status, end=R.now_iso(), n_trials=rec.n_trials, summary=dict(summary),
-        model_class=rec.model_class, error=error, traceback=tb,
+        model_class=rec.model_class, error=error, traceback=tb, files=files,
         timing={"run_s": run_s, "io_s": rec.io_seconds},
     )
+    lock.check()
     R.atomic_write_json(run_dir / R.META, meta)
     emit(("end", task.run_id, status))
     return RunResult(

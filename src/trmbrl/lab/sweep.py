@@ -3,8 +3,11 @@
 A sweep is an experiment, a base config, a grid (``{dotted key: [values]}``, expanded as a
 Cartesian product) and a list of seeds. Its directory holds ``sweep.json`` and one run
 directory per (setting, seed) at ``runs/<setting>/seed_<k>``. Starting the same sweep on
-the same directory again resumes it: runs whose ``meta.json`` says ``done`` are skipped,
-every other run (never started, killed mid-way, failed) is redone from scratch. Since a
+the same directory again resumes it: runs that are ``done`` with every file matching the
+manifest in their ``meta.json`` are skipped; every other run (never started, killed
+mid-way, failed, corrupt) is redone from scratch, its old directory moved to
+``quarantine/`` with a warning (see :mod:`trmbrl.lab.store`). The sweep directory is locked
+while a sweep runs in it, so two sweeps never write one directory. Since a
 run is a pure function of its config and seed, the resumed sweep's results equal those of
 an uninterrupted one. A different base config or grid on an existing directory is an
 error (results of two sweeps never mix); more seeds extend the sweep.
@@ -19,16 +22,19 @@ from __future__ import annotations
 import itertools
 import re
 import time
-from collections.abc import Sequence
+import warnings
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pyarrow as pa
 
 from trmbrl.errors import ConfigError
 from trmbrl.lab import registry
 from trmbrl.lab import results as R
+from trmbrl.lab import store
 from trmbrl.lab.config import (
     config_to_dict,
     flat_keys,
@@ -36,7 +42,14 @@ from trmbrl.lab.config import (
     unknown_key_error,
 )
 from trmbrl.lab.executors import Executor
-from trmbrl.lab.runner import EventSink, RunResult, RunTask, make_task, skipped_result
+from trmbrl.lab.runner import (
+    EventSink,
+    RunResult,
+    RunTask,
+    make_task,
+    skipped_result,
+    task_identity,
+)
 
 
 @dataclass(frozen=True)
@@ -72,11 +85,22 @@ def setting_id(overrides: dict[str, Any]) -> str:
 
 
 def expand_grid(grid: dict[str, Sequence[Any]]) -> list[dict[str, Any]]:
-    """Cartesian product of the grid, in key order then value order; ``[{}]`` if empty."""
+    """Cartesian product of the grid, in key order then value order; ``[{}]`` if empty.
+
+    Raises:
+        ConfigError: A key has no values, or repeats a value (two runs would share a
+            directory).
+    """
     keys = list(grid)
     for key in keys:
         if len(grid[key]) == 0:
             raise ConfigError(f"grid key {key!r} has no values")
+        seen: list[Any] = []
+        for value in grid[key]:
+            if value in seen:
+                raise ConfigError(f"grid key {key!r} repeats the value {value!r}; give each "
+                                  f"value once")
+            seen.append(value)
     return [dict(zip(keys, values)) for values in itertools.product(*(grid[k] for k in keys))]
 
 
@@ -94,8 +118,7 @@ def plan(
         ConfigError: A grid key is not a config field (the message lists the valid keys),
             a value is invalid, or seeds repeat.
     """
-    if len(set(seeds)) != len(seeds):
-        raise ConfigError(f"seeds must be distinct, got {list(seeds)}")
+    check_seeds(seeds)
     sweep_dir = Path(sweep_dir).resolve()
     provenance = provenance if provenance is not None else R.provenance()
     valid = set(flat_keys(experiment.config_cls))
@@ -103,9 +126,15 @@ def plan(
         if key.replace("-", "_") not in valid:
             raise unknown_key_error(key, valid, f"the grid of {experiment.name}")
     tasks = []
+    settings: dict[str, dict[str, Any]] = {}
     for overrides in expand_grid(grid):
         config = replace_fields(base, overrides)
         sid = setting_id(overrides)
+        if sid in settings:  # e.g. "a/b" and "a_b" give the same directory name
+            raise ConfigError(f"grid settings {settings[sid]} and {overrides} share the "
+                              f"directory name {sid!r}; make the values differ in letters "
+                              f"or digits")
+        settings[sid] = overrides
         for seed in seeds:
             run_dir = sweep_dir / "runs" / sid / f"seed_{seed:03d}"
             tasks.append(make_task(
@@ -115,10 +144,48 @@ def plan(
     return tasks
 
 
+MAX_SEED = 2**31 - 1  # the largest seed every RNG the tasks use (NumPy, JAX) accepts
+
+
+def check_seeds(seeds: Sequence[int]) -> None:
+    """Raise ConfigError unless the seeds are distinct integers in [0, MAX_SEED]."""
+    for seed in seeds:
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) \
+                or not 0 <= seed <= MAX_SEED:
+            raise ConfigError(f"seeds must be integers in [0, {MAX_SEED}], got {seed!r}")
+    if len(set(seeds)) != len(seeds):
+        raise ConfigError(f"seeds must be distinct, got {list(seeds)}")
+
+
+# What a sweep directory may hold besides its run directories.
+SWEEP_LAYOUT = {R.SWEEP, R.SUMMARY, "runs", R.QUARANTINE, store.LOCK, "figures"}
+
+
+def check_sweep_dir(sweep_dir: Path) -> None:
+    """Raise ResultsError unless ``sweep_dir`` is missing, empty, or a sweep directory."""
+    if not sweep_dir.exists():
+        return
+    if not sweep_dir.is_dir():
+        raise R.ResultsError(f"{sweep_dir} is a file, not a directory; choose another --out")
+    foreign = sorted(p.name for p in sweep_dir.iterdir()
+                     if p.name not in SWEEP_LAYOUT and not p.name.startswith("."))
+    if foreign:
+        raise R.ResultsError(
+            f"{sweep_dir} is not a sweep directory: it holds {', '.join(foreign[:5])}"
+            f"{' ...' if len(foreign) > 5 else ''}; choose a new or empty --out"
+        )
+
+
 def _check_or_write_spec(sweep_dir: Path, spec: dict[str, Any]) -> None:
     path = sweep_dir / R.SWEEP
     if path.exists():
-        old = R.read_json(path)
+        try:
+            old = R.read_json(path)
+        except R.ResultsError as exc:
+            raise R.ResultsError(
+                f"{exc}. Move it away to resume this sweep: each finished run is checked "
+                f"against its own config.json and kept"
+            ) from None
         for key in ("experiment", "base", "grid"):
             if old.get(key) != spec[key]:
                 raise R.ResultsError(
@@ -163,6 +230,7 @@ def run_sweep(
     on_result: Any = None,
     rerun_failed: bool = True,
     started_at: float | None = None,
+    on_warning: Callable[[str], None] | None = None,
 ) -> SweepResult:
     """Run (or resume) a sweep and return its results in plan order.
 
@@ -178,38 +246,84 @@ def run_sweep(
         rerun_failed: Redo runs that failed in an earlier invocation (else keep them).
         started_at: ``time.perf_counter()`` when the sweep began (e.g. before the executor
             started its workers), so the wall time includes the process start; default: now.
+        on_warning: Receives each warning (a run redone after its directory was moved to
+            ``quarantine/``); default: :class:`ResultsWarning` through ``warnings``.
+
+    Raises:
+        ResultsError: The directory is not a sweep's, holds another sweep, has a corrupt
+            sweep.json, or is in use by another sweep.
     """
     start = time.perf_counter() if started_at is None else started_at
     grid = {k: list(v) for k, v in (grid or {}).items()}
     sweep_dir = Path(sweep_dir).resolve()
+    warn = on_warning or (lambda text: warnings.warn(text, ResultsWarning, stacklevel=3))
     tasks = plan(experiment, base, grid, list(seeds), sweep_dir)
-    sweep_dir.mkdir(parents=True, exist_ok=True)
-    _check_or_write_spec(sweep_dir, {
-        "experiment": experiment.name, "base": config_to_dict(base),
-        "grid": config_to_dict(grid), "seeds": list(seeds),
-    })
-    keep = {"done", "failed"} if not rerun_failed else {"done"}
-    by_id: dict[str, RunResult] = {}
-    todo = []
-    for task in tasks:
-        if R.run_status(task.run_dir) in keep:
-            by_id[task.run_id] = skipped_result(task)
+    check_sweep_dir(sweep_dir)
+    with store.DirLock(sweep_dir, "sweep"):
+        _check_or_write_spec(sweep_dir, {
+            "experiment": experiment.name, "base": config_to_dict(base),
+            "grid": config_to_dict(grid), "seeds": list(seeds),
+        })
+        finished, todo = split_finished(tasks, keep_failed=not rerun_failed)
+        by_id: dict[str, RunResult] = {}
+        for task in tasks:
+            if task.run_id in finished:
+                by_id[task.run_id] = finished[task.run_id]
+                if on_result is not None:
+                    on_result(by_id[task.run_id])
+        runnable, quarantined = [], []
+        for task, why in todo:
+            try:
+                if why is not None:
+                    moved = store.quarantine(task.run_dir, sweep_dir)
+                    quarantined.append(str(moved.relative_to(sweep_dir)))
+                    warn(f"{task.run_id} is redone: {why}; its old directory is kept in {moved}")
+                runnable.append(task)
+            except (OSError, R.ResultsError) as exc:  # e.g. a live orphan still writes it
+                text = R.error_text(exc)
+                warn(f"{task.run_id} cannot be redone now: {text}")
+                by_id[task.run_id] = RunResult(task.run_id, task.setting, task.seed,
+                                               task.run_dir, "failed", error=text)
+        executed = []
+        for result in executor.run(runnable, emit or (lambda event: None)):
+            by_id[result.run_id] = result
+            executed.append(result)
             if on_result is not None:
-                on_result(by_id[task.run_id])
-        else:
-            todo.append(task)
-    executed = []
-    for result in executor.run(todo, emit or (lambda event: None)):
-        by_id[result.run_id] = result
-        executed.append(result)
-        if on_result is not None:
-            on_result(result)
-    ordered = [by_id[t.run_id] for t in tasks]
-    write_summary(sweep_dir, ordered)
-    wall = time.perf_counter() - start
-    _append_invocation(sweep_dir, {
-        "end": R.now_iso(), "wall_s": wall, "executor": executor.name,
-        "workers": executor.workers, "executed": len(executed),
-        "skipped": len(tasks) - len(todo),
-    })
+                on_result(result)
+        ordered = [by_id[t.run_id] for t in tasks]
+        write_summary(sweep_dir, ordered)
+        wall = time.perf_counter() - start
+        _append_invocation(sweep_dir, {
+            "end": R.now_iso(), "wall_s": wall, "executor": executor.name,
+            "workers": executor.workers, "executed": len(executed),
+            "skipped": len(finished), "quarantined": quarantined,
+        })
     return SweepResult(sweep_dir, ordered, wall, executor.workers, executed)
+
+
+class ResultsWarning(UserWarning):
+    """A run of a resumed sweep was found unfinished or corrupt and is redone."""
+
+
+def split_finished(tasks: Sequence[RunTask], keep_failed: bool = False,
+                   ) -> tuple[dict[str, RunResult], list[tuple[RunTask, str | None]]]:
+    """Finished runs (``{run_id: result}``) and the rest, each with why its directory
+    must be moved aside first (None: there is nothing to move).
+
+    A run counts as finished only if its files match its manifest and its config.json is
+    this task's; with ``keep_failed`` a recorded failure counts as finished too.
+    """
+    finished: dict[str, RunResult] = {}
+    todo: list[tuple[RunTask, str | None]] = []
+    for task in tasks:
+        run_dir = Path(task.run_dir)
+        if not run_dir.is_dir() or not any(run_dir.iterdir()):
+            todo.append((task, None))
+            continue
+        status = R.run_status(run_dir)
+        why = store.why_not_done(run_dir, task_identity(task))
+        if why is None or (keep_failed and status == "failed"):
+            finished[task.run_id] = skipped_result(task)
+        else:
+            todo.append((task, why))
+    return finished, todo
