@@ -131,7 +131,9 @@ def test_bench_discovers_scripts(tmp_path, monkeypatch, capsys):
     )
     (bench_dir / "bench_fail.py").write_text("raise SystemExit(3)\n")
     (bench_dir / "helper.py").write_text("raise SystemExit(9)\n")  # not a bench_*.py script
-    monkeypatch.chdir(tmp_path)
+    from trmbrl.lab import commands
+
+    monkeypatch.setattr(commands, "BENCHMARKS", bench_dir)
     assert main(["bench", "--list"]) == 0
     listed = capsys.readouterr().out
     assert "bench_ok.py" in listed and "bench_fail.py" in listed and "helper.py" not in listed
