@@ -6,11 +6,12 @@ STAMP := $(VENV)/.installed
 
 .PHONY: run test bench setup clean
 
+# The ray extra too, so that the default suite tests the distributed executor.
 $(STAMP): pyproject.toml
 	@bash scripts/system_deps.sh
 	$(PY) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e '.[dev]'
+	$(BIN)/pip install --quiet -e '.[dev,ray]'
 	@touch $(STAMP)
 
 setup: $(STAMP)

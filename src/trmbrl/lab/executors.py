@@ -20,7 +20,9 @@ when it is computed (the Ray test checks this).
   driver alone never leaves workers running queued runs.
 - ``ray``: one Ray task per run (``pip install 'trmbrl[ray]'``); ``address`` connects
   to a running cluster, whose nodes must see the output directory (a shared filesystem)
-  and have trmbrl installed. At most ``workers`` runs are in flight at once.
+  and have trmbrl installed. At most ``workers`` runs are in flight at once. A run whose
+  worker or node is lost is retried (``RAY_RETRIES``) on another node; Ray ends a dead
+  driver's tasks itself.
 """
 
 from __future__ import annotations
@@ -264,6 +266,9 @@ class LocalExecutor:
             self._pool = None
 
 
+RAY_RETRIES = 3  # attempts after a lost worker or node, before the run is marked failed
+
+
 def _ray_execute(task: RunTask, events: Any) -> RunResult:
     return execute_in_sweep(task, events.put)
 
@@ -291,8 +296,15 @@ class RayExecutor:
                 address=address, num_cpus=None if address else workers,
                 include_dashboard=False, log_to_driver=False, logging_level="WARNING",
             )
-        self._events = Queue()
-        self._remote = ray.remote(num_cpus=1, max_retries=0)(_ray_execute)
+        # The progress queue lives on the driver's node, so losing a worker node loses no
+        # more than that node's runs.
+        from ray.util.scheduling_strategies import NodeAffinitySchedulingStrategy
+
+        here = NodeAffinitySchedulingStrategy(ray.get_runtime_context().get_node_id(), soft=False)
+        self._events = Queue(actor_options={"num_cpus": 0, "scheduling_strategy": here})
+        # Ray retries a task only when its worker or node died (never on a run's own error,
+        # which execute records), so a run on a lost node is redone elsewhere from scratch.
+        self._remote = ray.remote(num_cpus=1, max_retries=RAY_RETRIES)(_ray_execute)
 
     def _drain(self, emit: EventSink) -> None:
         size = self._events.qsize()
