@@ -96,5 +96,7 @@ def test_missing_info_is_a_clear_error(samples):
     obs, info = samples[0]
     with pytest.raises(ConfigError, match="info"):
         EnergyState()(obs, None)
+    with pytest.raises(ConfigError, match="energy"):
+        EnergyState()(obs, {k: v for k, v in info.items() if k != "energy"})
     with pytest.raises(ConfigError, match="pr_dot"):
-        EnergyState()(obs, {k: v for k, v in info.items() if k != "pr_dot"})
+        StandardState()(obs, {k: v for k, v in info.items() if k != "pr_dot"})

@@ -33,11 +33,12 @@ import gymnasium as gym  # noqa: E402
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
-from trmbrl.tasks.biped import energies, kinematics as kin  # noqa: E402
+from trmbrl.tasks.biped import kinematics as kin  # noqa: E402
 from trmbrl.tasks.biped import terrain as ter  # noqa: E402
 from trmbrl.tasks.biped.config import SpringBipedConfig, make_config  # noqa: E402
 from trmbrl.tasks.biped.model import LEGS, build_mjcf  # noqa: E402
 from trmbrl.tasks.biped.phases import DS, PHASE_NAMES, PhaseState, update_phase  # noqa: E402
+from trmbrl.tasks.biped.roles import role_readings  # noqa: E402
 from trmbrl.errors import ConfigError, ShapeError, check_action, check_finite  # noqa: E402
 
 OBS_NAMES = (
@@ -264,32 +265,21 @@ class SpringBipedEnv(gym.Env):
         phi_dot, psi_dot = kin.joint_to_task_rates(rate[:, 0], rate[:, 1])
         psi_w = kin.world_orientation(psi, pitch)
         feet = np.array([d.site_xpos[s][[0, 2]] for s in self._foot_site])
-        sup, swg = self._phase.support, self._phase.swing
-        height = float(hip[1] - feet[sup, 1])
-        pr, pt = energies.radial_tangential(hip, hip_vel, feet[sup])
-        spr_roles = np.concatenate([spr[swg], spr[sup]])
-        m = cfg.model
-        energy = energies.energy_vector(height, pr, pt, spr_roles, m.mass, m.gravity,
-                                        m.spring_stiffness)
         reason = termination(float(hip[0]), float(hip[1]), float(hip_vel[0]), cfg)
         info = {
             "time": float(d.time),
             "phase": self._phase.phase, "phase_name": PHASE_NAMES[self._phase.phase],
-            "support": sup, "swing": swg, "steps": self._phase.steps,
+            "steps": self._phase.steps,
             "theta_act": act, "theta_spr": spr, "theta": theta, "theta_dot": rate,
             "phi": phi, "psi": psi, "psi_w": psi_w, "phi_dot": phi_dot, "psi_dot": psi_dot,
-            "phi_swg": float(phi[swg]), "psi_swg": float(psi[swg]),
-            "phi_sup": float(phi[sup]), "psi_sup": float(psi[sup]),
-            "phi_dot_swg": float(phi_dot[swg]), "psi_dot_swg": float(psi_dot[swg]),
-            "phi_dot_sup": float(phi_dot[sup]), "psi_dot_sup": float(psi_dot[sup]),
-            "psi_w_swg": float(psi_w[swg]), "psi_w_sup": float(psi_w[sup]),
-            "spring_roles": spr_roles,
             "torso_pitch": float(pitch), "torso_pitch_rate": float(pitch_rate),
-            "com_pos": hip, "com_vel": hip_vel, "com_height": height,
-            "pr_dot": float(pr), "pt_dot": float(pt), "energy": energy,
+            "com_pos": hip, "com_vel": hip_vel,
             "foot_pos": feet, "foot_force": forces,
             "termination": reason, "success": reason == "goal", "distance": float(hip[0]),
         }
+        m = cfg.model
+        info.update(role_readings(info, self._phase.support, m.mass, m.gravity,
+                                  m.spring_stiffness))
         return obs, info
 
     # ---- rendering -----------------------------------------------------------------

@@ -1,8 +1,10 @@
 """The three biped robot states of thesis §4.3.2 and §4.3.5 (Eq. 4.25-4.27, 4.39-4.41).
 
 Each is a :class:`~trmbrl.states.base.StateReformulation`: a pure function of the
-``(observation, info)`` pair that ``trmbrl/SpringBiped-v0`` returns, with a documented
-entry order in ``names``. Θ is role-ordered (Eq. 4.26), so the support and swing legs
+``(observation, info)`` pair that ``trmbrl/SpringBiped-v0`` (or a hardware driver using
+:func:`~trmbrl.tasks.biped.roles.role_readings`) returns, with a documented entry order in
+``names``. The energies are read from ``info["energy"]``, computed once by
+``role_readings`` with the robot's own mass, gravity and spring stiffness. Θ is role-ordered (Eq. 4.26), so the support and swing legs
 swap entries at each step, as in the thesis:
 
 * Θ = [φ_swg, ψ_swg, φ_sup, ψ_sup] [rad] (task space, springs included, Appendix A.2),
@@ -28,7 +30,6 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from trmbrl.tasks.biped import energies
 from trmbrl.errors import ConfigError, check_finite
 
 THETA_NAMES = ("phi_swg", "psi_swg", "phi_sup", "psi_sup")
@@ -54,32 +55,20 @@ def _theta_dot(info) -> np.ndarray:
     return np.array([info[k] for k in THETA_DOT_NAMES], dtype=np.float64)
 
 
-@dataclass(frozen=True)
-class _Physical:
-    mass: float = energies.MASS
-    gravity: float = energies.GRAVITY
-    stiffness: float = energies.SPRING_K
-
-    def energy(self, info) -> np.ndarray:
-        """E of Eq. (4.27), shape (4,) [J]."""
-        return energies.energy_vector(info["com_height"], info["pr_dot"], info["pt_dot"],
-                                      np.asarray(info["spring_roles"], dtype=np.float64),
-                                      self.mass, self.gravity, self.stiffness)
-
-
 _BASE_KEYS = (*THETA_NAMES, "torso_pitch")
-_ENERGY_KEYS = ("com_height", "pr_dot", "pt_dot", "spring_roles")
+_COM_KEYS = ("com_height", "pr_dot", "pt_dot", "spring_roles")
+_ENERGY_KEYS = ("energy",)
 
 
 @dataclass(frozen=True)
-class StandardState(_Physical):
+class StandardState:
     """Standard MBRL state, Eq. (4.39): [Θ, θ_T, Θ̇, P_z, Ṗ_R, Ṗ_T, Θ_S], shape (16,)."""
 
     names: ClassVar[tuple[str, ...]] = (*THETA_NAMES, "theta_T", *THETA_DOT_NAMES, "P_z", "Pdot_R",
                               "Pdot_T", *SPRING_NAMES)
 
     def __call__(self, observation: Any, info: dict | None = None) -> np.ndarray:
-        info = _need(info, (*_BASE_KEYS, *THETA_DOT_NAMES, *_ENERGY_KEYS))
+        info = _need(info, (*_BASE_KEYS, *THETA_DOT_NAMES, *_COM_KEYS))
         out = np.concatenate([_theta(info), [info["torso_pitch"]], _theta_dot(info),
                               [info["com_height"], info["pr_dot"], info["pt_dot"]],
                               np.asarray(info["spring_roles"], dtype=np.float64)])
@@ -87,7 +76,7 @@ class StandardState(_Physical):
 
 
 @dataclass(frozen=True)
-class TDE2State(_Physical):
+class TDE2State:
     """TDE2-MBRL state, Eq. (4.40): [Θ, θ_T, Θ̇, E], shape (13,)."""
 
     names: ClassVar[tuple[str, ...]] = (*THETA_NAMES, "theta_T", *THETA_DOT_NAMES, *ENERGY_NAMES)
@@ -95,19 +84,20 @@ class TDE2State(_Physical):
     def __call__(self, observation: Any, info: dict | None = None) -> np.ndarray:
         info = _need(info, (*_BASE_KEYS, *THETA_DOT_NAMES, *_ENERGY_KEYS))
         out = np.concatenate([_theta(info), [info["torso_pitch"]], _theta_dot(info),
-                              self.energy(info)])
+                              np.asarray(info["energy"], dtype=np.float64)])
         return check_finite("TDE2State", out)
 
 
 @dataclass(frozen=True)
-class EnergyState(_Physical):
+class EnergyState:
     """Energy-state, Eq. (4.25)/(4.41): [Θ, θ_T, E], shape (9,)."""
 
     names: ClassVar[tuple[str, ...]] = (*THETA_NAMES, "theta_T", *ENERGY_NAMES)
 
     def __call__(self, observation: Any, info: dict | None = None) -> np.ndarray:
         info = _need(info, (*_BASE_KEYS, *_ENERGY_KEYS))
-        out = np.concatenate([_theta(info), [info["torso_pitch"]], self.energy(info)])
+        out = np.concatenate([_theta(info), [info["torso_pitch"]],
+                              np.asarray(info["energy"], dtype=np.float64)])
         return check_finite("EnergyState", out)
 
 
