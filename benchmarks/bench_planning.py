@@ -36,7 +36,7 @@ from rich.console import Console
 from rich.table import Table
 
 from trmbrl.learning.loop import learn
-from trmbrl.learning.realtime import RealTimeRunner, ahead_job
+from trmbrl.learning.realtime import RealTimeRunner
 from trmbrl.models import LGMFF, FitOptions
 from trmbrl.planning import (
     PMPC, AheadPMPC, Belief, Box, Budget, CEMOptimizer, GradientOptimizer, QuadraticLoss,
@@ -208,11 +208,8 @@ def bench_realtime(ticks=2000, rate=40.0) -> dict:
         Y.append(x2)
         x = x2
     model = _fit(1)(np.asarray(X), np.asarray(Y), jax.random.key(0))
-    job = ahead_job(toy.planner, model, toy.space, jax.random.key(0))
-    obs, info = toy.env.reset(seed=0)
-    job(toy.state(obs, info), np.zeros((1, 2)), 0)  # compile before the clock starts
-    runner = RealTimeRunner(toy.env, toy.state, job, control_dim=2, rate_hz=rate)
-    log = runner.run(ticks, seed=0)
+    runner = RealTimeRunner(toy.task, rate_hz=rate)  # compiles before the clock starts
+    _, log = runner.run_trial({"main": model}, ticks=ticks, seed=0)
     s = log.summary()
     s.update(_bare_loop_jitter(min(ticks, 400), rate))
     console.print(f"real-time {rate:.0f} Hz x {s['ticks']}: misses {s['deadline_misses']}, "

@@ -1,12 +1,22 @@
 """The real-time runner against an env that advances in wall-clock time."""
 
+import importlib.util
+import pathlib
 import time
 
+import jax.numpy as jnp
 import numpy as np
 import pytest
 
 from trmbrl.errors import ConfigError
-from trmbrl.learning.realtime import RealTimeRunner
+from trmbrl.learning import LoopConfig, Phase, Plan, RealTimeRunner, Task, learn
+from trmbrl.planning import Box
+from trmbrl.tasks.toy.task import make_toy
+
+_spec = importlib.util.spec_from_file_location(
+    "linear_gaussian", pathlib.Path(__file__).parents[1] / "planning" / "linear_gaussian.py")
+_lg = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(_lg)
 
 
 class WallClockEnv:
@@ -32,15 +42,31 @@ class WallClockEnv:
         return np.array([self.pos, self.vel]), 0.0, False, False, {}
 
 
+def point_task(env, steps_ahead=1):
+    """A one-phase task on ``env`` whose planner the fake jobs below stand in for."""
+    phase = Phase.create(lambda s, u, t: jnp.sum(s**2), Box.create(-1.0, 1.0, 1),
+                         steps_ahead=steps_ahead)
+    return Task.single(env, lambda o, i: np.asarray(o, float), phase)
+
+
+def _plan(u):
+    nan = np.full(1, np.nan)
+    return Plan(u, nan, nan, np.nan, nan, np.nan, 0, np.nan, np.full(2, np.nan),
+                np.full(2, np.nan), False)
+
+
+MODELS = {"main": "a model"}  # the phase has a model, so the (fake) job plans
+
+
 def slow_every(k, sleep_s, value=0.1):
     """A plan job that is late every k-th call (sleeps ``sleep_s``) and returns ``value``."""
     calls = []
 
-    def job(x, pending, t):
-        calls.append((t, pending.copy(), x.copy()))
+    def job(ob, pending, t):
+        calls.append((t, pending.copy(), ob.x.copy()))
         if len(calls) % k == 0:
             time.sleep(sleep_s)
-        return np.array([value])
+        return np.array([value]), _plan(np.array([value]))
 
     return job, calls
 
@@ -50,10 +76,9 @@ def test_late_plans_fall_back_and_never_block_the_tick():
     rate, ticks = 20.0, 40
     job, calls = slow_every(10, sleep_s=0.2)  # a late plan spans 4 periods
     env = WallClockEnv()
-    runner = RealTimeRunner(env, lambda o, i: o, job, control_dim=1, rate_hz=rate,
-                            safe_control=[-0.05])
+    runner = RealTimeRunner(point_task(env), rate_hz=rate, safe_control=[-0.05])
     tic = time.perf_counter()
-    log = runner.run(ticks)
+    _, log = runner.run_trial(MODELS, ticks=ticks, job=job)
     wall = time.perf_counter() - tic
     assert log.scheduled.size == ticks and len(env.applied) == ticks
     # every tick applied something: the plan (0.1) or the documented fallback (-0.05)
@@ -71,8 +96,8 @@ def test_late_plans_fall_back_and_never_block_the_tick():
 def test_fast_plans_have_no_misses_and_use_the_ahead_pending_control():
     job, calls = slow_every(10**9, 0.0, value=0.02)
     # a 100 ms period: this checks semantics, not the VM's thread wake-up latency
-    runner = RealTimeRunner(WallClockEnv(), lambda o, i: o, job, control_dim=1, rate_hz=10.0)
-    log = runner.run(20, initial_controls=np.array([[0.02]]))
+    runner = RealTimeRunner(point_task(WallClockEnv()), rate_hz=10.0)
+    _, log = runner.run_trial(MODELS, ticks=20, job=job)
     assert log.deadline_misses <= 2
     t, pending, x = calls[5]
     # the job for u_{t+1} received u_t (what was applied at tick t) as its pending control
@@ -84,22 +109,52 @@ def test_fast_plans_have_no_misses_and_use_the_ahead_pending_control():
 
 
 def test_job_errors_are_raised_not_swallowed():
-    def bad(x, pending, t):
+    def bad(ob, pending, t):
         raise RuntimeError("planner exploded")
 
-    runner = RealTimeRunner(WallClockEnv(), lambda o, i: o, bad, control_dim=1, rate_hz=200.0)
+    runner = RealTimeRunner(point_task(WallClockEnv()), rate_hz=200.0)
     with pytest.raises(RuntimeError, match="exploded"):
-        runner.run(20)
+        runner.run_trial(MODELS, ticks=20, job=bad)
 
 
 def test_config_errors():
     with pytest.raises(ConfigError, match="steps_ahead"):
-        RealTimeRunner(WallClockEnv(), lambda o, i: o, None, 1, steps_ahead=0)
+        RealTimeRunner(point_task(WallClockEnv(), steps_ahead=0))
     with pytest.raises(ConfigError, match="safe_control"):
-        RealTimeRunner(WallClockEnv(), lambda o, i: o, None, 1, safe_control=[0.0, 0.0])
+        RealTimeRunner(point_task(WallClockEnv()), safe_control=[0.0, 0.0])
 
 
 def test_priority_must_be_a_valid_fifo_level():
     with pytest.raises(ConfigError, match="priority"):
-        RealTimeRunner(WallClockEnv(), lambda o, i: o, lambda x, p, t: np.zeros(1), 1,
-                       rate_hz=100.0, priority=0)
+        RealTimeRunner(point_task(WallClockEnv()), rate_hz=100.0, priority=0)
+
+
+def lstsq_fit(X, Y, key):
+    d = Y.shape[1]
+    Z = np.hstack([X, np.ones((len(X), 1))])
+    W, *_ = np.linalg.lstsq(Z, Y, rcond=None)
+    res = Y - Z @ W
+    return _lg.LinearGaussian.create(W[:d].T, W[d:-1].T, W[-1], res.var(axis=0))
+
+
+def test_learns_against_the_wall_clock_with_the_simulated_loops_step():
+    # 20 Hz ticks on the toy arm: trial 0 explores on the tick, trial 1 plans on the worker
+    toy = make_toy(iterations=5, dt=0.05)
+    cfg = LoopConfig(trials=2, max_steps=30, seed=3)
+    runner = RealTimeRunner(toy, rate_hz=20.0)
+    seen = []
+    res = runner.learn(cfg, fit=lstsq_fit, on_trial_end=lambda i, log, m: seen.append(m))
+    sim = learn(toy, cfg, fit=lstsq_fit)
+    # the same step: the exploration trial is the simulated loop's, sample for sample
+    np.testing.assert_array_equal(res.trials[0].states, sim.trials[0].states)
+    np.testing.assert_array_equal(res.trials[0].controls, sim.trials[0].controls)
+    assert seen[0] == {} and "main" in seen[1] and len(res.dataset) == 60
+    log, timing = res.trials[1], runner.timing[1]
+    assert not log.exploration and timing.scheduled.size == 30
+    planned = ~timing.fallback
+    assert planned.sum() >= 15, timing.summary()  # most ticks got their plan in time
+    u, lo, hi = log.controls[planned], log.lo[planned], log.hi[planned]
+    assert np.all((u >= lo - 1e-9) & (u <= hi + 1e-9))
+    # the one-step predictions were filled in after the trial, off the clock
+    assert np.all(np.isfinite(log.predicted_mean[planned]))
+    np.testing.assert_array_equal(res.dataset.inputs[30:, 6:], log.controls)

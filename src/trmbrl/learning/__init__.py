@@ -9,10 +9,10 @@ Public API::
 from trmbrl.learning.config import LoopConfig
 from trmbrl.learning.dataset import Dataset
 from trmbrl.learning.loop import LearningResult, TrialLog, default_fit, learn, run_trial
-from trmbrl.learning.realtime import RealTimeLog, RealTimeRunner, ahead_job
+from trmbrl.learning.realtime import RealTimeLog, RealTimeRunner
 from trmbrl.learning.step import ControlStep, Observation, Plan
 from trmbrl.learning.task import Phase, Task
 
 __all__ = ["ControlStep", "Dataset", "LearningResult", "LoopConfig", "Observation", "Phase",
-           "Plan", "RealTimeLog", "RealTimeRunner", "Task", "TrialLog", "ahead_job",
+           "Plan", "RealTimeLog", "RealTimeRunner", "Task", "TrialLog",
            "default_fit", "learn", "run_trial"]

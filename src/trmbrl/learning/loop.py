@@ -174,7 +174,8 @@ def run_trial(task: Task, models: Mapping[Hashable, Any], spaces: Mapping[Hashab
 def learn(task: Task, config: LoopConfig | None = None, *,
           on_trial_end: Callable[[int, TrialLog, dict], None] | None = None,
           fit: Callable[[np.ndarray, np.ndarray, jax.Array], Any] | None = None,
-          stop: Callable[[int, TrialLog], bool] | None = None) -> LearningResult:
+          stop: Callable[[int, TrialLog], bool] | None = None,
+          run: Callable[..., TrialLog] | None = None) -> LearningResult:
     """Run Algorithm 1 on ``task`` for ``config.trials`` trials (or until ``stop`` says so).
 
     Before each trial every phase's model is refit on that phase's samples (Eq. 4.13) and
@@ -189,8 +190,11 @@ def learn(task: Task, config: LoopConfig | None = None, *,
         fit: ``(X, Y, key) -> model`` used for every phase; default: a warm-started
             :func:`default_fit` per phase.
         stop: ``(trial_index, trial_log) -> bool`` ends learning early when True.
+        run: how a trial runs, with :func:`run_trial`'s signature (default: simulated steps;
+            :meth:`RealTimeRunner.learn` passes a wall-clock trial).
     """
     config = task.loop if config is None else config
+    run = run_trial if run is None else run
     fits = {label: (default_fit(config) if fit is None else fit) for label in task.labels}
     rng = np.random.default_rng(config.seed)
     key = jax.random.key(config.seed)
@@ -206,8 +210,8 @@ def learn(task: Task, config: LoopConfig | None = None, *,
         spaces = {label: phase.space if label not in datasets else
                   phase.space.for_trial(max(1, len(datasets[label])))
                   for label, phase in task.phases.items()}
-        log = run_trial(task, models, spaces, datasets, trial=trial, config=config,
-                        key=k_plan, rng=rng)
+        log = run(task, models, spaces, datasets, trial=trial, config=config, key=k_plan,
+                  rng=rng)
         logs.append(log)
         if on_trial_end is not None:
             on_trial_end(trial, log, dict(models))

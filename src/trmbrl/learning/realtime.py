@@ -1,24 +1,30 @@
-"""A fixed-rate real-time runner with the planner on a worker thread (thesis §2.3.2, §4.3.3).
+"""Algorithm 1 against the wall clock: a fixed-rate tick with ahead pMPC on a worker thread.
 
-The main thread ticks at ``rate_hz`` against the wall clock. At tick t it reads x_t, applies
-u_t at once, and hands the worker the job "plan u_{t+n} from x_t and the pending controls"
-(ahead planning: the worker predicts x̂_{t+n} and plans from it). The worker has until tick
-t+n to deliver.
+The runner drives a :class:`~trmbrl.learning.Task` with the same
+:class:`~trmbrl.learning.step.ControlStep` as the simulated loop. At tick t the main
+thread observes x_t and its phase, applies the already-planned u_t through the phase's
+``act`` and hands the worker the job "plan u_{t+n} from x_t and the pending controls"
+(``ControlStep.plan_ahead``). The worker has until tick t+n to deliver. Before the clock
+starts, Algorithm 1's initial loop plans u_0..u_{n-1} (and compiles every phase's planner).
 
 **A late plan never blocks the tick.** If u_t is not ready when tick t comes, the runner
-applies the fallback and counts a deadline miss; the late result is discarded when it
-arrives. The fallback is ``safe_control``: by default the zero vector, which for the
-acceleration-command arms of this package (u = Δθ̇ per step) means "keep the current
-commanded velocity, do not accelerate". Pass a callable ``safe_control(x_t) -> u`` for a
-task-specific one (e.g. braking). While the worker is still busy at a tick, no new job is
-queued for that tick (its control will be a fallback too), so work never piles up.
+applies the phase's safe control and counts a deadline miss; the late result is
+discarded when it arrives. The default safe control is the zero vector, which for the
+acceleration-command arms of this package (u = Δθ̇ per step) means "keep the commanded
+velocity" and for the biped "only the PD holds". While the worker is still busy at a tick,
+no new job is queued for that tick, so work never piles up. After a phase switch the
+pending controls belong to the old phase's space, so the new phase starts from safe
+controls until its first plan arrives. A phase without a model explores on the tick.
 
-The tick thread must not run JAX computations (``env.step``, ``state_fn`` and the fallback
-should be NumPy): XLA executes a device's computations in order, so a tick-side JAX op
-would wait behind the plan running on the worker and stall the tick.
+:meth:`RealTimeRunner.learn` runs whole trials this way and refits every phase's model
+between trials (off the clock, while the robot rests): what a user on hardware needs.
 
-Reported per tick: the scheduled and actual tick times (jitter = actual - scheduled), the
-control, whether it was a fallback, and the plan latency of each finished job.
+The tick thread must not run JAX computations (``env.step``, the state, ``act`` and the
+safe control should be NumPy): XLA executes a device's computations in order, so a
+tick-side JAX op would wait behind the plan running on the worker and stall the tick.
+
+Reported per tick (:class:`RealTimeLog`): the scheduled and actual tick times (jitter =
+actual - scheduled), the control, whether it was a fallback, and the latency of each plan.
 """
 
 from __future__ import annotations
@@ -28,31 +34,35 @@ import os
 import sys
 import threading
 import time
+from collections.abc import Hashable, Mapping
 from typing import Any, Callable
 
 import jax
-import jax.numpy as jnp
 import numpy as np
 
 from trmbrl.errors import ConfigError
-from trmbrl.planning.ahead import AheadPMPC, AheadState
+from trmbrl.learning.config import LoopConfig
+from trmbrl.learning.dataset import Dataset
+from trmbrl.learning.loop import LearningResult, TrialLog, learn
+from trmbrl.learning.step import ControlStep, Observation, Plan, StepLog
+from trmbrl.learning.task import Task
 
 # Sleep until this close to a tick, then spin: time.sleep overshoots by ~0.1-1 ms.
 _SPIN_S = 0.0005
 _SWITCH_S = 0.0002
 
-# job(x_t (D,), pending (n, U), t) -> u_{t+n} (U,); runs on the worker thread only.
-PlanJob = Callable[[np.ndarray, np.ndarray, int], np.ndarray]
+# job(observation, pending (n, U), t) -> (u_{t+n} (U,), Plan); runs on the worker only.
+PlanJob = Callable[[Observation, np.ndarray, int], tuple[np.ndarray, Plan]]
 
 
 @dataclasses.dataclass
 class RealTimeLog:
-    """Per-tick record of a real-time run; T ticks, U controls.
+    """Per-tick timing of a real-time trial; T ticks.
 
     Attributes:
         scheduled: scheduled tick times, s since the start, (T,).
         actual: when each tick actually ran, s since the start, (T,).
-        controls: applied controls, (T, U).
+        controls: applied pMPC controls, (T, U) (NaN-padded to the widest phase).
         fallback: whether tick t applied the safe control (a deadline miss), (T,).
         states: x_t at each tick, (T, D).
         plan_latency: seconds of each finished plan job, (J,).
@@ -88,22 +98,6 @@ class RealTimeLog:
                 "plan_p99_ms": float(np.percentile(lat, 99)), "plan_max_ms": float(lat.max())}
 
 
-def ahead_job(planner: AheadPMPC, model, space, key: jax.Array) -> PlanJob:
-    """A :data:`PlanJob` running ``planner`` (its planner state lives in the closure)."""
-    holder: dict[str, Any] = {}
-
-    def job(x_t, pending, t):
-        ps = holder.get("ps")
-        if ps is None:
-            ps = planner.pmpc.init(key)
-        state = AheadState(ps, jnp.asarray(pending))
-        _, state, _, _ = planner.step(state, x_t, model, space, t)
-        holder["ps"] = state.planner
-        return np.asarray(jax.block_until_ready(state.pending[-1]))
-
-    return job
-
-
 class _Worker(threading.Thread):
     """Runs one plan job at a time; results are keyed by the tick they are for."""
 
@@ -112,17 +106,17 @@ class _Worker(threading.Thread):
         self.job = job
         self.cv = threading.Condition()
         self.request = None
-        self.results: dict[int, np.ndarray] = {}
+        self.results: dict[int, tuple[Hashable, np.ndarray, Plan]] = {}
         self.latency: list[float] = []
         self.busy = False
         self.stop = False
         self.error: BaseException | None = None
 
-    def submit(self, x, pending, t, target) -> bool:
+    def submit(self, ob: Observation, pending: np.ndarray, t: int, target: int) -> bool:
         with self.cv:
             if self.busy or self.request is not None:
                 return False
-            self.request = (x, pending, t, target)
+            self.request = (ob, pending, t, target)
             self.cv.notify()
             return True
 
@@ -133,68 +127,75 @@ class _Worker(threading.Thread):
                     self.cv.wait()
                 if self.stop:
                     return
-                x, pending, t, target = self.request
+                ob, pending, t, target = self.request
                 self.request, self.busy = None, True
             tic = time.perf_counter()
             try:
-                u = self.job(x, pending, t)
+                out = self.job(ob, pending, t)
             except BaseException as e:  # surfaced by the runner, never swallowed
                 self.error = e
-                u = None
+                out = None
             with self.cv:
                 self.latency.append(time.perf_counter() - tic)
-                if u is not None:
-                    self.results[target] = u
+                if out is not None:
+                    self.results[target] = (ob.phase, *out)
                 self.busy = False
+
+
+def _fallback_plan(u: np.ndarray, d: int) -> Plan:
+    nan_u, nan_d = np.full(u.shape, np.nan), np.full(d, np.nan)
+    return Plan(u, nan_u, nan_u.copy(), np.nan, nan_u.copy(), np.nan, 0, np.nan, nan_d,
+                nan_d.copy(), False)
 
 
 @dataclasses.dataclass
 class RealTimeRunner:
-    """Drive ``env`` at a fixed wall-clock rate with n-step-ahead planning on a worker.
+    """Drive a task's env at a fixed wall-clock rate with n-step-ahead planning on a worker.
 
     Attributes:
-        env: Gymnasium-style env whose ``step(u)`` applies u and returns promptly.
-        state_fn: ``(observation, info) -> x (D,)``.
-        job: the plan job (see :func:`ahead_job`).
-        control_dim: U.
+        task: the task; its env's ``step(action)`` applies the action and returns promptly;
+            every phase's planner needs ``steps_ahead`` >= 1 (the tick cannot wait).
         rate_hz: tick rate (40 Hz in the thesis' biped).
-        steps_ahead: n >= 1 (the tick cannot wait for a plan, so n = 0 is not allowed).
-        safe_control: fallback for a late plan: an array (U,) or ``x -> u`` (default zeros).
+        safe_control: fallback pMPC control for a late plan: one array (U,) or
+            ``observation -> u`` for every phase, or a mapping phase -> either
+            (default: zeros of each phase's U).
         priority: if set, run the tick thread under SCHED_FIFO at this priority (1-99,
             Linux, needs CAP_SYS_NICE) so that other processes cannot delay ticks; the
             thread's previous policy is restored afterwards. None keeps the OS default.
     """
 
-    env: Any
-    state_fn: Callable
-    job: PlanJob
-    control_dim: int
+    task: Task
     rate_hz: float = 40.0
-    steps_ahead: int = 1
     safe_control: Any = None
     priority: int | None = None
 
     def __post_init__(self):
         if not self.rate_hz > 0:
             raise ConfigError(f"rate_hz must be > 0, got {self.rate_hz!r}")
-        if not (isinstance(self.steps_ahead, int) and self.steps_ahead >= 1):
-            raise ConfigError(f"steps_ahead must be an int >= 1 for real-time use, "
-                              f"got {self.steps_ahead!r}")
+        for label, phase in self.task.phases.items():
+            n = phase.planner.steps_ahead
+            if n < 1:
+                raise ConfigError(f"phase {label!r}: steps_ahead must be >= 1 for real-time "
+                                  f"use, got {n}")
         if self.priority is not None and not 1 <= int(self.priority) <= 99:
             raise ConfigError(f"priority must be in [1, 99], got {self.priority!r}")
-        # Resolve the fallback once, not in the tick loop.
         sc = self.safe_control
+        per_phase = sc if isinstance(sc, Mapping) else {k: sc for k in self.task.labels}
+        self._safe = {k: self._resolve(k, per_phase.get(k)) for k in self.task.labels}
+        self.timing: list[RealTimeLog] = []
+
+    def _resolve(self, label, sc) -> Callable[[Observation], np.ndarray]:
+        u_dim = self.task.phases[label].control_dim
         if sc is None:
-            zero = np.zeros(self.control_dim)
-            self._safe = lambda x: zero
-        elif callable(sc):
-            self._safe = sc
-        else:
-            arr = np.asarray(sc, dtype=np.float64)
-            if arr.shape != (self.control_dim,):
-                raise ConfigError(f"safe_control must have shape ({self.control_dim},), "
-                                  f"got {arr.shape}")
-            self._safe = lambda x: arr
+            zero = np.zeros(u_dim)
+            return lambda ob: zero
+        if callable(sc):
+            return lambda ob: np.asarray(sc(ob), dtype=np.float64)
+        arr = np.asarray(sc, dtype=np.float64)
+        if arr.shape != (u_dim,):
+            raise ConfigError(f"safe_control of phase {label!r} must have shape ({u_dim},), "
+                              f"got {arr.shape}")
+        return lambda ob: arr
 
     def _raise_priority(self):
         """Switch this thread to SCHED_FIFO; returns (policy, param) to restore, or None."""
@@ -207,32 +208,41 @@ class RealTimeRunner:
             raise ConfigError(f"cannot set SCHED_FIFO priority {self.priority}: {e}") from e
         return old
 
-    def run(self, ticks: int, *, initial_controls: np.ndarray | None = None,
-            seed: int | None = None) -> RealTimeLog:
-        """Run ``ticks`` ticks from ``env.reset`` and return the log.
+    def run_trial(self, models: Mapping[Hashable, Any] | None = None, *, ticks: int,
+                  spaces: Mapping[Hashable, Any] | None = None, key: jax.Array | None = None,
+                  rng: np.random.Generator | None = None, seed: int | None = None,
+                  datasets: dict[Hashable, Dataset] | None = None, trial: int = 0,
+                  explore_in: str = "standard", job: PlanJob | None = None
+                  ) -> tuple[TrialLog, RealTimeLog]:
+        """One trial of at most ``ticks`` ticks from ``env.reset(seed=seed)``.
 
         Args:
-            ticks: number of control ticks.
-            initial_controls: u_0..u_{n-1}, (n, U), applied before any plan can arrive
-                (default: the safe control; these ticks are not counted as misses).
+            models: phase -> model (a missing phase explores on the tick).
+            ticks: tick limit (the env may end the trial earlier).
+            spaces: phase -> control space (default: each phase's own).
+            key: PRNG key of the planners. rng: generator of exploration controls.
             seed: passed to ``env.reset``.
+            datasets: phase -> sample set to extend with this trial's samples.
+            trial: trial index stored with the samples.
+            explore_in: "standard" or "control_space" (see ``LoopConfig``).
+            job: replaces ``ControlStep.plan_ahead`` as the worker's job (tests, tools).
         """
-        n, period = self.steps_ahead, 1.0 / self.rate_hz
-        obs, info = self.env.reset(seed=seed)
-        x = np.asarray(self.state_fn(obs, info))
-        planned: dict[int, np.ndarray] = {}
-        init = (np.stack([self._safe(x)] * n) if initial_controls is None
-                else np.asarray(initial_controls, dtype=np.float64))
-        if init.shape != (n, self.control_dim):
-            raise ConfigError(f"initial_controls must have shape {(n, self.control_dim)}, "
-                              f"got {init.shape}")
-        for i in range(n):
-            planned[i] = init[i]
-        worker = _Worker(self.job)
+        task, env = self.task, self.task.environment
+        spaces = dict(spaces or {k: p.space for k, p in task.phases.items()})
+        key = jax.random.key(0) if key is None else key
+        rng = np.random.default_rng(0) if rng is None else rng
+        ctl = ControlStep(task, models, spaces, key, rng, explore_in)
+        planned_by_us = job is None
+        job = job or (lambda ob, pending, t: ctl.plan_ahead(ob, t, pending))
+        log = StepLog(task)
+        period = 1.0 / self.rate_hz
+        ob = ctl.observe(*env.reset(seed=seed))
+        planned = self._initial_plans(ctl, ob) if planned_by_us else {}
+        phase_start, phase_now = 0, ob.phase
+        worker = _Worker(job)
         worker.start()
-        sched, actual = np.zeros(ticks), np.zeros(ticks)
-        controls, fallback = np.zeros((ticks, self.control_dim)), np.zeros(ticks, bool)
-        states = np.zeros((ticks, x.shape[0]))
+        sched, actual, fallback = [], [], []
+        expected = set(planned)
         skipped = 0
         restore = self._raise_priority()
         # A waking tick waits for the GIL up to one switch interval (5 ms by default).
@@ -246,27 +256,38 @@ class RealTimeRunner:
                     time.sleep(max(0.0, due - now - _SPIN_S))
                 while time.perf_counter() < due:
                     pass
-                actual[t], sched[t] = time.perf_counter() - start, t * period
+                actual.append(time.perf_counter() - start)
+                sched.append(t * period)
                 if worker.error is not None:
                     raise worker.error
                 with worker.cv:
                     planned.update(worker.results)
                     worker.results.clear()
-                u = planned.pop(t, None)
-                if u is None:
-                    u, fallback[t] = np.asarray(self._safe(x), dtype=np.float64), True
-                obs, _, terminated, truncated, info = self.env.step(u)
-                controls[t], states[t] = u, x
-                pending = np.stack([planned.get(t + i, u if i == 0 else self._safe(x))
-                                    for i in range(n)])
-                pending[0] = u
-                skipped += not worker.submit(x, pending, t, t + n)
+                if ob.phase != phase_now:
+                    phase_start, phase_now = t, ob.phase
+                plan, missed = self._control(ctl, ob, planned.pop(t, None))
+                # the first n ticks of a phase have no plan yet: a fallback, not a miss
+                n = task.phases[ob.phase].planner.steps_ahead
+                fallback.append(missed and (t - phase_start >= n or t in expected))
+                action = ctl.act(ob, plan.u)
+                obs, reward, terminated, truncated, info = env.step(action)
+                if not ctl.explores(ob.phase):
+                    pending = np.stack([plan.u] + [self._pending(ctl, ob, planned.get(t + i))
+                                                   for i in range(1, n)])
+                    skipped += not worker.submit(ob, pending, t, t + n)
                 for k in [k for k in planned if k <= t]:
                     del planned[k]
-                x = np.asarray(self.state_fn(obs, info))
-                if terminated or truncated:
-                    sched, actual = sched[: t + 1], actual[: t + 1]
-                    controls, fallback, states = controls[: t + 1], fallback[: t + 1], states[: t + 1]
+                nxt = ctl.observe(obs, info)
+                target = ctl.target(ob, nxt)
+                if datasets is not None:
+                    if ob.phase not in datasets:
+                        datasets[ob.phase] = Dataset(ob.x.shape[0],
+                                                     task.phases[ob.phase].control_dim)
+                    datasets[ob.phase].add(ob.x, plan.u, target, trial)
+                log.record(ob, plan, action, target, reward, nxt.info)
+                ob = nxt
+                if terminated or truncated or (task.terminate is not None
+                                               and task.terminate(ob.x, ob.info)):
                     break
         finally:
             sys.setswitchinterval(switch)
@@ -276,5 +297,73 @@ class RealTimeRunner:
                 worker.stop = True
                 worker.cv.notify()
             worker.join(timeout=5.0)
-        return RealTimeLog(sched, actual, controls, fallback, states,
-                           np.asarray(worker.latency), skipped_jobs=skipped)
+        if planned_by_us:  # a custom job's "models" need not be models
+            self._fill_predictions(ctl, log)
+        trial_log = log.finish()
+        timing = RealTimeLog(np.asarray(sched), np.asarray(actual), trial_log.controls,
+                             np.asarray(fallback, bool), trial_log.states,
+                             np.asarray(worker.latency), skipped_jobs=skipped)
+        self.timing.append(timing)
+        return trial_log, timing
+
+    def _initial_plans(self, ctl: ControlStep, ob: Observation) -> dict:
+        """Alg. 1's initial loop before the clock: u_0..u_{n-1}; compiles every planner."""
+        planned: dict[int, tuple] = {}
+        for label, phase in self.task.phases.items():
+            if ctl.explores(label):
+                continue
+            planner, model, space = phase.planner, ctl.models[label], ctl.spaces[label]
+            state, _ = planner.start(jax.random.key(0), ob.x, model, space, 0)
+            jax.block_until_ready(planner.step(state, ob.x, model, space, 0))  # compile
+        if not ctl.explores(ob.phase):
+            ctl._start(ob, 0)
+            pending = np.asarray(ctl._ahead.pending)
+            for i, info in enumerate(ctl._infos):
+                u = pending[i]
+                planned[i] = (ob.phase, u, Plan(
+                    u, np.asarray(info.lo[0]), np.asarray(info.hi[0]), float(info.k_s[0]),
+                    np.asarray(info.k_t[0]), float(info.cost), int(info.iterations), np.nan,
+                    np.full(ob.x.shape[0], np.nan), np.full(ob.x.shape[0], np.nan), False))
+        return planned
+
+    def _control(self, ctl: ControlStep, ob: Observation, entry) -> tuple[Plan, bool]:
+        """The plan for this tick: exploration, the delivered plan, or the safe control."""
+        if ctl.explores(ob.phase):
+            return ctl.explore(ob), False
+        if entry is not None and entry[0] == ob.phase:
+            return entry[2], False
+        return _fallback_plan(self._safe[ob.phase](ob), ob.x.shape[0]), True
+
+    def _pending(self, ctl, ob, entry) -> np.ndarray:
+        if entry is not None and entry[0] == ob.phase:
+            return entry[1]
+        return self._safe[ob.phase](ob)
+
+    @staticmethod
+    def _fill_predictions(ctl: ControlStep, log: StepLog) -> None:
+        """One-step predictions of the planned steps, computed after the trial (off the clock)."""
+        rows = log.rows
+        for i, phase_idx in enumerate(rows["phases"]):
+            label = ctl.task.labels[phase_idx]
+            if rows["exploration"][i] or ctl.explores(label):
+                continue
+            width = ctl.task.phases[label].control_dim
+            m, v = ctl.predict(label, rows["states"][i], rows["controls"][i][:width])
+            rows["predicted_mean"][i], rows["predicted_var"][i] = m, v
+
+    def learn(self, config: LoopConfig | None = None, *,
+              on_trial_end: Callable[[int, TrialLog, dict], None] | None = None,
+              fit: Callable | None = None,
+              stop: Callable[[int, TrialLog], bool] | None = None) -> LearningResult:
+        """Algorithm 1 against the wall clock: :func:`~trmbrl.learning.learn`'s trials,
+        each run by :meth:`run_trial` (``config.max_steps`` ticks), refits in between.
+        ``self.timing`` collects each trial's :class:`RealTimeLog`."""
+
+        def trial_fn(task, models, spaces, datasets, *, trial, config, key, rng):
+            log, _ = self.run_trial(models, ticks=config.max_steps, spaces=spaces, key=key,
+                                    rng=rng, seed=int(rng.integers(2**31)), datasets=datasets,
+                                    trial=trial, explore_in=config.explore_in)
+            return log
+
+        return learn(self.task, config, on_trial_end=on_trial_end, fit=fit, stop=stop,
+                     run=trial_fn)

@@ -85,6 +85,9 @@ class ControlStep:
         self.models = dict(models or {})
         self.spaces = dict(spaces)
         self._key = key
+        # NumPy copies of each standard space: exploration draws on the tick, without JAX
+        self._box = {k: (np.asarray(sp.box.u_min), np.asarray(sp.box.u_max))
+                     for k, sp in self.spaces.items()}
         self._starts = 0
         self._active: Hashable | None = None
         self._ahead = None
@@ -105,34 +108,70 @@ class ControlStep:
         self._starts += 1
         return key
 
+    def explore(self, ob: Observation) -> Plan:
+        """A uniformly random u_t in the phase's space (no model yet)."""
+        tic = time.perf_counter()
+        d, u_dim = ob.x.shape[0], self.task.phases[ob.phase].control_dim
+        if self.explore_in == "standard":
+            lo, hi = self._box[ob.phase]
+        else:
+            s0 = jnp.asarray(np.concatenate([ob.x, np.zeros(d)]))
+            b = _bounds(self.spaces[ob.phase], s0)
+            lo, hi = np.asarray(b.lo), np.asarray(b.hi)
+        u = self.rng.uniform(lo, hi)
+        nan_d = np.full(d, np.nan)
+        return Plan(u, lo, hi, np.nan, np.full(u_dim, np.nan), np.nan, 0,
+                    time.perf_counter() - tic, nan_d, nan_d.copy(), True)
+
+    def _start(self, ob: Observation, t: int) -> None:
+        """Alg. 1's initial loop for the phase of ``ob`` (trial start or phase switch)."""
+        phase, model = self.task.phases[ob.phase], self.models[ob.phase]
+        self._ahead, infos = phase.planner.start(self._planner_key(), ob.x, model,
+                                                 self.spaces[ob.phase], t)
+        self._infos = collections.deque(infos)
+        self._active = ob.phase
+
+    def plan_ahead(self, ob: Observation, t: int, pending: np.ndarray) -> tuple[np.ndarray, Plan]:
+        """Plan u_{t+n} from x_t and the pending u_t..u_{t+n-1} (n, U): the real-time job.
+
+        Returns u_{t+n} and the :class:`Plan` describing it (its bounds and K_s/K_t at the
+        predicted x̂_{t+n}); the one-step prediction is left NaN (filled in after a trial).
+        """
+        from trmbrl.planning.ahead import AheadState
+
+        tic = time.perf_counter()
+        phase, model, space = (self.task.phases[ob.phase], self.models[ob.phase],
+                               self.spaces[ob.phase])
+        if self._active != ob.phase:
+            self._start(ob, t)
+        state = AheadState(self._ahead.planner, jnp.asarray(pending))
+        _, self._ahead, info, _ = phase.planner.step(state, ob.x, model, space, t)
+        u = np.asarray(jax.block_until_ready(self._ahead.pending[-1]))
+        nan_d = np.full(ob.x.shape[0], np.nan)
+        return u, Plan(u, np.asarray(info.lo[0]), np.asarray(info.hi[0]), float(info.k_s[0]),
+                       np.asarray(info.k_t[0]), float(info.cost), int(info.iterations),
+                       time.perf_counter() - tic, nan_d, nan_d.copy(), False)
+
+    def predict(self, phase: Hashable, x: np.ndarray, u: np.ndarray):
+        """The phase model's one-step prediction (mean, var) of x_{t+1} from (x_t, u_t)."""
+        m, v = _one_step(self.models[phase], jnp.asarray(x), jnp.asarray(u))
+        return np.asarray(m), np.asarray(v)
+
     def plan(self, ob: Observation, t: int) -> Plan:
         """u_t for step t: the ahead-planned control, or a random one without a model."""
+        if self.explores(ob.phase):
+            return self.explore(ob)
         phase = self.task.phases[ob.phase]
         space = self.spaces[ob.phase]
-        d, u_dim = ob.x.shape[0], phase.control_dim
         tic = time.perf_counter()
-        if self.explores(ob.phase):
-            if self.explore_in == "standard":
-                lo, hi = np.asarray(space.box.u_min), np.asarray(space.box.u_max)
-            else:
-                s0 = jnp.asarray(np.concatenate([ob.x, np.zeros(d)]))
-                b = _bounds(space, s0)
-                lo, hi = np.asarray(b.lo), np.asarray(b.hi)
-            u = self.rng.uniform(lo, hi)
-            nan_d = np.full(d, np.nan)
-            return Plan(u, lo, hi, np.nan, np.full(u_dim, np.nan), np.nan, 0,
-                        time.perf_counter() - tic, nan_d, nan_d.copy(), True)
         model, planner = self.models[ob.phase], phase.planner
         if self._active != ob.phase:  # trial start or phase switch: Alg. 1's initial loop
-            self._ahead, infos = planner.start(self._planner_key(), ob.x, model, space, t)
-            self._infos = collections.deque(infos)
-            self._active = ob.phase
+            self._start(ob, t)
         u, self._ahead, plan_info, _ = planner.step(self._ahead, ob.x, model, space, t)
         u = np.asarray(jax.block_until_ready(u))
         self._infos.append(plan_info)
         applied = self._infos.popleft()  # the plan that produced u_t (n steps ago)
-        pred_m, pred_v = (np.asarray(a) for a in _one_step(model, jnp.asarray(ob.x),
-                                                            jnp.asarray(u)))
+        pred_m, pred_v = self.predict(ob.phase, ob.x, u)
         return Plan(u, np.asarray(applied.lo[0]), np.asarray(applied.hi[0]),
                     float(applied.k_s[0]), np.asarray(applied.k_t[0]), float(plan_info.cost),
                     int(plan_info.iterations), time.perf_counter() - tic, pred_m, pred_v, False)
