@@ -16,10 +16,11 @@ $(STAMP): pyproject.toml
 setup: $(STAMP)
 
 run: $(STAMP)
-	MUJOCO_GL=$${MUJOCO_GL:-egl} $(BIN)/python -m trmbrl.demos
+	$(BIN)/python -m trmbrl.demos
 
 test: $(STAMP)
-	MUJOCO_GL=$${MUJOCO_GL:-egl} $(BIN)/python -m pytest
+	$(BIN)/ruff check .
+	$(BIN)/python -m pytest
 
 bench: $(STAMP)
 	$(BIN)/trmbrl bench

@@ -30,10 +30,9 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
+from _cpu import pin_one_core  # benchmarks/_cpu.py, next to this script
 from trmbrl.tasks.biped import SpringBipedEnv
 from trmbrl.tasks.biped.scripted import scripted_action
-
-from _cpu import pin_one_core  # benchmarks/_cpu.py, next to this script
 
 SPEED_TARGET = 20.0
 PENETRATION_TARGET = 0.002

@@ -33,10 +33,9 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
+from _cpu import pin_one_core  # benchmarks/_cpu.py, next to this script
 from trmbrl.tasks.mixing.env import MixingConfig, MixingEnv
 from trmbrl.tasks.mixing.scene import BOTTOM_Z, particle_velocities
-
-from _cpu import pin_one_core  # benchmarks/_cpu.py, next to this script
 
 SPEED_TARGET = 1.0
 

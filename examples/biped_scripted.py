@@ -15,9 +15,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from trmbrl.lab import video  # noqa: I001  (picks a headless GL backend first)
-
 import matplotlib
+
+from trmbrl.lab import video  # noqa: I001  (picks a headless GL backend first)
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402

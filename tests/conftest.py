@@ -1,8 +1,9 @@
 """Strict numerics for every test: silent rank promotion is the classic covariance bug."""
 
-import os
 
-os.environ.setdefault("MUJOCO_GL", "egl")
+from trmbrl.gl import choose_backend
+
+choose_backend()  # the package's one GL policy, before any test imports MuJoCo
 
 import jax  # noqa: E402
 

@@ -86,12 +86,12 @@ class BenchCmd:
 
 RUN_OPTIONS = [
     ("seed", int, 0, "Seed of the run; with the config it fully determines the run."),
-    ("out", Union[Path, None], None, "Run directory (default: runs/EXPERIMENT/run_seedS_TIME)."),
+    ("out", Path | None, None, "Run directory (default: runs/EXPERIMENT/run_seedS_TIME)."),
     ("overwrite", bool, False, "Redo a run whose directory already holds a finished run."),
     ("quiet", bool, False, "No progress bars."),
 ]
 SWEEP_OPTIONS = [
-    ("seeds", Union[int, None], None,
+    ("seeds", int | None, None,
      "Seeds per setting (SEED_START ... SEED_START+N-1); default: the experiment's, else 20."),
     ("seed_start", int, 0, "First seed."),
     ("grid", tuple[str, ...], (),
@@ -99,8 +99,8 @@ SWEEP_OPTIONS = [
      "(see `trmbrl list --verbose`); `--grid none` runs the base config only."),
     ("workers", int, 2, "Parallel workers (1: run in this process)."),
     ("executor", Literal["local", "ray"], "local", "local process pool, or Ray (trmbrl[ray])."),
-    ("address", Union[str, None], None, "Ray cluster address (default: start a local Ray)."),
-    ("out", Union[Path, None], None,
+    ("address", str | None, None, "Ray cluster address (default: start a local Ray)."),
+    ("out", Path | None, None,
      "Sweep directory (default: runs/EXPERIMENT/sweep_TIME); an existing sweep there is resumed."),
     ("keep_failed", bool, False, "Keep failed runs of an earlier invocation instead of redoing them."),
     ("quiet", bool, False, "No progress bars."),
@@ -119,7 +119,7 @@ def _experiment_union(names: list[str]) -> object:
         choices.append(Annotated[exp.config_cls, tyro.conf.subcommand(name, description=exp.description)])
     if len(choices) == 1:
         choices.append(Annotated[_NoExperiment, tyro.conf.subcommand("_none"), tyro.conf.Suppress])
-    return Union[tuple(choices)]
+    return Union[tuple(choices)]  # noqa: UP007 (a Union built at run time)
 
 
 def _command_class(name: str, doc: str, options: list, names: list[str]) -> type:
@@ -152,7 +152,7 @@ def build_parser_type(name: str | None = None) -> object:
     )
     commands = {"list": ListCmd, "run": run_cls, "sweep": sweep_cls, "plot": PlotCmd,
                 "video": VideoCmd, "bench": BenchCmd}
-    union = Union[tuple(
+    union = Union[tuple(  # noqa: UP007 (a Union built at run time)
         Annotated[cls, tyro.conf.subcommand(name, description=cls.__doc__)]
         for name, cls in commands.items()
     )]

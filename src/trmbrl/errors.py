@@ -51,7 +51,8 @@ def check_finite(name: str, array) -> np.ndarray:
         idx = tuple(int(i) for i in np.argwhere(bad)[0])
         where = f"{name}[{', '.join(map(str, idx))}]" if idx else name
         raise NonFiniteError(
-            f"{where} is {float(arr[idx]) if arr.dtype.kind == 'f' else arr[idx]}; {int(bad.sum())} non-finite value(s) in {name} "
+            f"{where} is {float(arr[idx]) if arr.dtype.kind == 'f' else arr[idx]}; "
+            f"{int(bad.sum())} non-finite value(s) in {name} "
             f"of shape {arr.shape}"
         )
     return arr

@@ -15,10 +15,9 @@ from trmbrl.lab.recorder import NullRecorder, Recorder
 def test_atomic_write_failure_keeps_old_file_and_leaves_no_temp(tmp_path):
     path = tmp_path / "x.json"
     R.atomic_write_json(path, {"a": 1})
-    with pytest.raises(RuntimeError):
-        with R.atomic_path(path) as tmp:
-            tmp.write_text("partial")
-            raise RuntimeError("killed mid-write")
+    with pytest.raises(RuntimeError), R.atomic_path(path) as tmp:
+        tmp.write_text("partial")
+        raise RuntimeError("killed mid-write")
     assert R.read_json(path) == {"a": 1}
     assert sorted(p.name for p in tmp_path.iterdir()) == ["x.json"]
 

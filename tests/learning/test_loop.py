@@ -1,15 +1,13 @@
 """Algorithm 1 on the toy arm with a fast least-squares stand-in model (no LGM-FF needed)."""
 
+import dataclasses
 import importlib.util
 import pathlib
 
-import jax
 import numpy as np
 import pytest
 
 from trmbrl.errors import ConfigError
-import dataclasses
-
 from trmbrl.learning import LoopConfig, learn
 from trmbrl.planning import LinearChanging
 from trmbrl.tasks.toy.task import make_toy

@@ -6,10 +6,15 @@ import pathlib
 import jax
 import jax.numpy as jnp
 import numpy as np
-import pytest
 
 from trmbrl.planning import (
-    PMPC, AheadPMPC, Belief, Budget, GradientOptimizer, QuadraticLoss, UncertaintyAware,
+    PMPC,
+    AheadPMPC,
+    Belief,
+    Budget,
+    GradientOptimizer,
+    QuadraticLoss,
+    UncertaintyAware,
     predict_ahead,
 )
 

@@ -138,7 +138,9 @@ def test_linear_changing_sample_count_is_a_leaf():
 
 
 def test_energy_state_aware_is_u_star_plus_minus_delta_inside_u():
-    u_star = lambda s: jnp.stack([s[4] * 2.0, -s[5]])  # any task-supplied u*(s)
+    def u_star(s):  # any task-supplied u*(s)
+        return jnp.stack([s[4] * 2.0, -s[5]])
+
     sp = EnergyStateAware.create(-6.0, 6.0, delta=1.2, theoretical=u_star)
     lo, hi, _, _ = sp.bounds(state(0.0, (1.0, 0.5)))
     np.testing.assert_allclose(lo, [2.0 - 1.2, -0.5 - 1.2])

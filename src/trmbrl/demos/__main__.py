@@ -9,10 +9,7 @@
 
 from __future__ import annotations
 
-import os
 import sys
-
-os.environ.setdefault("MUJOCO_GL", "egl")
 
 
 def main(argv=None) -> None:

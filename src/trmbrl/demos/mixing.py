@@ -1,6 +1,7 @@
 """Short contact-safe MBRL demo on the mixing task (thesis §3.3.3), for ``make run``.
 
-It runs the ``fig3_7`` experiment at a reduced size (3 trials, one seed) for the "fixed" control space (contact-unsafe MBRL) and ours (uncertainty-aware,
+It runs the ``fig3_7`` experiment at a reduced size (3 trials, one seed) for the "fixed"
+control space (contact-unsafe MBRL) and ours (uncertainty-aware,
 ln α_s = ln α_t = 6), then writes next to the raw results:
 
 - the standard ``trmbrl plot`` figures and ``report.md``;
@@ -23,11 +24,8 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import os
 import shutil
 from pathlib import Path
-
-os.environ.setdefault("MUJOCO_GL", "egl")  # before MuJoCo is first imported (headless video)
 
 import numpy as np
 

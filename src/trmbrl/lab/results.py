@@ -33,7 +33,7 @@ import platform
 import socket
 import subprocess
 from collections.abc import Iterator
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from importlib import metadata
 from pathlib import Path
 from typing import Any
@@ -133,7 +133,7 @@ def read_json(path: str | os.PathLike) -> Any:
 
 def now_iso() -> str:
     """Current UTC time as ISO 8601 with seconds, e.g. ``2026-12-13T21:30:00.123+00:00``."""
-    return datetime.now(timezone.utc).isoformat(timespec="milliseconds")
+    return datetime.now(UTC).isoformat(timespec="milliseconds")
 
 
 def run_status(run_dir: str | os.PathLike) -> str:

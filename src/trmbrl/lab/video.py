@@ -18,7 +18,6 @@ with imageio-ffmpeg to a temporary file and renamed into place (atomic).
 
 from __future__ import annotations
 
-import ctypes.util
 import json
 import os
 import subprocess
@@ -30,10 +29,9 @@ from pathlib import Path
 import numpy as np
 
 from trmbrl.errors import ShapeError, TrmbrlError
+from trmbrl.gl import choose_backend
 
-if "mujoco" not in sys.modules and not os.environ.get("MUJOCO_GL"):
-    # MuJoCo reads MUJOCO_GL once, at import; choose a headless backend before that.
-    os.environ["MUJOCO_GL"] = "egl" if ctypes.util.find_library("EGL") else "osmesa"
+choose_backend()  # before MuJoCo is imported
 
 import imageio_ffmpeg  # noqa: E402
 import mujoco  # noqa: E402
@@ -270,8 +268,8 @@ def _child_main(argv: list[str]) -> None:
     tmp, path, fps, width, height, camera = argv
     model = mujoco.MjModel.from_binary_path(str(Path(tmp) / "model.mjb"))
     states = np.load(Path(tmp) / "states.npz")
-    qvel = states["qvel"] if "qvel" in states else None
-    mocap_pos = states["mocap_pos"] if "mocap_pos" in states else None
+    qvel = states["qvel"] if "qvel" in states.files else None
+    mocap_pos = states["mocap_pos"] if "mocap_pos" in states.files else None
     render_states_to_mp4(
         model, states["qpos"], qvel, path=path, fps=float(fps), width=int(width),
         height=int(height), camera=_camera_from_json(camera), mocap_pos=mocap_pos,

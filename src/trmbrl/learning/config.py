@@ -47,7 +47,7 @@ class LoopConfig:
                 raise ConfigError(f"LoopConfig.{name} must be an int >= 1, got {v!r}")
 
     @classmethod
-    def from_dict(cls, d: dict) -> "LoopConfig":
+    def from_dict(cls, d: dict) -> LoopConfig:
         """Build from a mapping, rejecting unknown keys by name."""
         valid = {f.name for f in dataclasses.fields(cls)}
         unknown = sorted(set(d) - valid)

@@ -19,8 +19,8 @@ is logged (:class:`TrialLog`, NumPy arrays), so every figure can be redrawn.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Hashable, Mapping
-from typing import Any, Callable
+from collections.abc import Callable, Hashable, Mapping
+from typing import Any
 
 import jax
 import numpy as np

@@ -34,8 +34,8 @@ import os
 import sys
 import threading
 import time
-from collections.abc import Hashable, Mapping
-from typing import Any, Callable
+from collections.abc import Callable, Hashable, Mapping
+from typing import Any
 
 import jax
 import numpy as np

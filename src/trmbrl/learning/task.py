@@ -22,8 +22,8 @@ roles of time t, so that a sample's input and target use the same ones (Eq. 4.13
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Hashable, Mapping
-from typing import Any, Callable
+from collections.abc import Callable, Hashable, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -67,7 +67,7 @@ class Phase:
 
     @classmethod
     def create(cls, loss: StageLoss, space: ControlSpace, *, horizon: int = 3,
-               optimizer: Any = None, steps_ahead: int = 1, act: ActFn | None = None) -> "Phase":
+               optimizer: Any = None, steps_ahead: int = 1, act: ActFn | None = None) -> Phase:
         """A phase with an ahead pMPC (default: gradient optimiser, 20 iterations, lr 0.1)."""
         opt = GradientOptimizer(Budget(iterations=20), learning_rate=0.1) if optimizer is None \
             else optimizer
@@ -125,7 +125,7 @@ class Task:
         object.__setattr__(self, "log_keys", tuple(self.log_keys))
 
     @classmethod
-    def single(cls, env: Any, state: Callable, phase: Phase, **options) -> "Task":
+    def single(cls, env: Any, state: Callable, phase: Phase, **options) -> Task:
         """A one-phase task (toy, mixing): the phase is labelled ``"main"``."""
         return cls(env, state, {"main": phase}, **options)
 

@@ -62,7 +62,7 @@ class AheadPMPC:
             raise ConfigError(f"steps_ahead must be an int >= 0, got {self.steps_ahead!r}")
         object.__setattr__(self, "jitted_step", jax.jit(self._step))
 
-    def start(self, key: jax.Array, x0, model, space, t0=0) -> tuple["AheadState", list[PlanInfo]]:
+    def start(self, key: jax.Array, x0, model, space, t0=0) -> tuple[AheadState, list[PlanInfo]]:
         """Algorithm 1's initial loop: plan u_{t0}..u_{t0+n-1} from x_{t0} and its predictions.
 
         Runs n jitted plans (nothing is planned when n = 0).
@@ -82,7 +82,7 @@ class AheadPMPC:
         pend = jnp.stack(pending) if pending else jnp.zeros(shape, belief.mean.dtype)
         return AheadState(ps, pend), infos
 
-    def step(self, state: "AheadState", x_t, model, space, t):
+    def step(self, state: AheadState, x_t, model, space, t):
         """One control step; see ``_step``. Never recompiles across steps."""
         return self.jitted_step(state, jnp.asarray(x_t), model, space, time_index(t))
 

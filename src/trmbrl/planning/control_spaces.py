@@ -25,7 +25,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Callable, NamedTuple, Protocol, runtime_checkable
+from collections.abc import Callable
+from typing import NamedTuple, Protocol, runtime_checkable
 
 import jax
 import jax.numpy as jnp
@@ -59,7 +60,7 @@ class ControlSpace(Protocol):
         ...
 
     @property
-    def box(self) -> "Box":
+    def box(self) -> Box:
         """The standard space U (exploration samples in it)."""
         ...
 
@@ -67,7 +68,7 @@ class ControlSpace(Protocol):
         """Bounds (U,) and K_s, K_t at a reformulated state s (2D,)."""
         ...
 
-    def for_trial(self, num_samples: int) -> "ControlSpace":
+    def for_trial(self, num_samples: int) -> ControlSpace:
         """The space for the next trial, given the samples collected so far (>= 1)."""
         ...
 
@@ -118,7 +119,7 @@ class Box:
     u_max: jax.Array
 
     @classmethod
-    def create(cls, u_min, u_max, control_dim: int | None = None) -> "Box":
+    def create(cls, u_min, u_max, control_dim: int | None = None) -> Box:
         """Validate and build; scalar bounds are broadcast to ``control_dim`` entries."""
         return cls(*_check_box(u_min, u_max, control_dim))
 
@@ -127,14 +128,14 @@ class Box:
         return int(self.u_min.shape[0])
 
     @property
-    def box(self) -> "Box":
+    def box(self) -> Box:
         return self
 
     def bounds(self, s: jax.Array) -> Bounds:
         del s
         return Bounds(self.u_min, self.u_max, jnp.ones(()), jnp.zeros_like(self.u_min))
 
-    def for_trial(self, num_samples: int) -> "Box":
+    def for_trial(self, num_samples: int) -> Box:
         del num_samples
         return self
 
@@ -184,7 +185,7 @@ class UncertaintyAware:
     @classmethod
     def create(cls, u_min, u_max, *, alpha_s: float, alpha_t: float, beta_s: float = 0.3,
                gamma_t: float = 0.2, position_indices, velocity_indices,
-               clip: bool = True) -> "UncertaintyAware":
+               clip: bool = True) -> UncertaintyAware:
         """Validate and build (thesis defaults β_s = 0.3, γ_t = 0.2)."""
         vel = _indices("velocity_indices", velocity_indices)
         if max(np.size(u_min), np.size(u_max)) not in (1, len(vel)):
@@ -213,7 +214,7 @@ class UncertaintyAware:
         return _scale_translate(self.box, self.uncertainty(s), mu_vel, self.alpha_s,
                                 self.alpha_t, self.beta_s, self.gamma_t, self.clip)
 
-    def for_trial(self, num_samples: int) -> "UncertaintyAware":
+    def for_trial(self, num_samples: int) -> UncertaintyAware:
         del num_samples
         return self
 
@@ -238,7 +239,7 @@ class LinearChanging:
     @classmethod
     def create(cls, u_min, u_max, *, alpha_s: float, alpha_t: float, beta_s: float = 0.3,
                gamma_t: float = 0.2, velocity_indices, num_samples: int = 1,
-               clip: bool = True) -> "LinearChanging":
+               clip: bool = True) -> LinearChanging:
         ua = UncertaintyAware.create(u_min, u_max, alpha_s=alpha_s, alpha_t=alpha_t,
                                      beta_s=beta_s, gamma_t=gamma_t, position_indices=(0,),
                                      velocity_indices=velocity_indices, clip=clip)
@@ -246,7 +247,7 @@ class LinearChanging:
                   ua.velocity_indices, ua.clip)
         return out.with_num_samples(num_samples)
 
-    def with_num_samples(self, num_samples: int) -> "LinearChanging":
+    def with_num_samples(self, num_samples: int) -> LinearChanging:
         """A copy with N = ``num_samples`` (>= 1) collected samples."""
         if not num_samples >= 1:
             raise ConfigError(f"num_samples must be >= 1, got {num_samples!r}")
@@ -261,7 +262,7 @@ class LinearChanging:
         return _scale_translate(self.box, 1.0 / self.num_samples, mu_vel, self.alpha_s,
                                 self.alpha_t, self.beta_s, self.gamma_t, self.clip)
 
-    def for_trial(self, num_samples: int) -> "LinearChanging":
+    def for_trial(self, num_samples: int) -> LinearChanging:
         """The per-trial update: N = ``num_samples``."""
         return self.with_num_samples(num_samples)
 
@@ -281,7 +282,7 @@ class EnergyStateAware:
     theoretical: Callable[[jax.Array], jax.Array]
 
     @classmethod
-    def create(cls, u_min, u_max, *, delta, theoretical) -> "EnergyStateAware":
+    def create(cls, u_min, u_max, *, delta, theoretical) -> EnergyStateAware:
         size = max(np.size(u_min), np.size(u_max), np.size(delta))
         box = Box.create(u_min, u_max, size)
         d = _as_vector("delta", delta, box.control_dim)
@@ -301,7 +302,7 @@ class EnergyStateAware:
         hi = jnp.clip(u_star + self.delta, self.box.u_min, self.box.u_max)
         return Bounds(lo, hi, jnp.ones(()), jnp.zeros_like(self.delta))
 
-    def for_trial(self, num_samples: int) -> "EnergyStateAware":
+    def for_trial(self, num_samples: int) -> EnergyStateAware:
         del num_samples
         return self
 

@@ -11,7 +11,7 @@ orientation reference (:class:`SampledReference` replays a demonstration).
 from __future__ import annotations
 
 import dataclasses
-from typing import Callable
+from collections.abc import Callable
 
 import jax
 import jax.numpy as jnp
@@ -38,7 +38,7 @@ class QuadraticLoss:
     target: jax.Array
 
     @classmethod
-    def create(cls, q, r, target=None) -> "QuadraticLoss":
+    def create(cls, q, r, target=None) -> QuadraticLoss:
         q, r = np.asarray(q, float), np.asarray(r, float)
         for name, m in (("q", q), ("r", r)):
             if m.ndim != 2 or m.shape[0] != m.shape[1]:

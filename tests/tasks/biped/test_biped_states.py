@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
+from trmbrl.errors import ConfigError
+from trmbrl.states.base import StateReformulation, index_of
 from trmbrl.tasks.biped import SpringBipedEnv
 from trmbrl.tasks.biped.scripted import scripted_action
-from trmbrl.states.base import StateReformulation, index_of
 from trmbrl.tasks.biped.states import EnergyState, StandardState, TDE2State
-from trmbrl.errors import ConfigError
 
 THETA = ["phi_swg", "psi_swg", "phi_sup", "psi_sup"]
 THETA_DOT = ["phi_dot_swg", "psi_dot_swg", "phi_dot_sup", "psi_dot_sup"]
@@ -21,7 +21,7 @@ def samples():
     env = SpringBipedEnv()
     obs, info = env.reset(seed=0)
     out = [(obs, info)]
-    for k in range(60):
+    for _ in range(60):
         obs, _, term, _, info = env.step(scripted_action(info)[0])
         out.append((obs, info))
         if term:

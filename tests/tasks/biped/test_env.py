@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 import trmbrl  # noqa: F401  (registers the ids)
+from trmbrl.errors import ConfigError, ShapeError
 from trmbrl.tasks.biped import OBS_NAMES, SpringBipedEnv, make_config, termination
 from trmbrl.tasks.biped import terrain as ter
 from trmbrl.tasks.biped.phases import DS, SS, PhaseState
-from trmbrl.errors import ConfigError, ShapeError
 
 
 @pytest.fixture(scope="module")
@@ -182,7 +182,7 @@ def test_truncates_at_max_episode_time_and_is_deterministic():
     a.reset(seed=5)
     b.reset(seed=5)
     rng = np.random.default_rng(0)
-    for k in range(4):
+    for _ in range(4):
         act = rng.uniform(-1, 1, 4)
         oa, _, ta, tra, _ = a.step(act)
         ob, _, tb, trb, _ = b.step(act)

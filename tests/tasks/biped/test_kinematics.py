@@ -56,7 +56,7 @@ def test_a2_tracks_simulator_while_moving(env):
     rng = np.random.default_rng(1)
     _, info = env.reset(seed=0)
     errs = []
-    for k in range(60):
+    for _ in range(60):
         _, _, term, _, info = env.step(rng.uniform(-3, 3, 4))
         pred = info["com_pos"] + kin.foot_offset(info["phi"], info["psi_w"])
         errs.append(np.abs(info["foot_pos"] - pred).max())

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from trmbrl.tasks.biped.phases import DS, SS, PhaseState, PhaseThresholds, update_phase
 from trmbrl.errors import ShapeError
+from trmbrl.tasks.biped.phases import DS, SS, PhaseState, PhaseThresholds, update_phase
 
 
 def _run(seq, state=PhaseState(DS, 0, 0)):

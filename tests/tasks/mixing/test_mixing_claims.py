@@ -8,8 +8,8 @@ import numpy as np
 import pyarrow as pa
 import pytest
 
-from trmbrl.tasks.mixing import claims as C
 from trmbrl.lab import results as R
+from trmbrl.tasks.mixing import claims as C
 
 
 def _write_run(root, name, config, seed, trials, steps=None):

@@ -9,9 +9,9 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import trmbrl  # noqa: F401  (registers the ids)
+from trmbrl.errors import ConfigError, TrmbrlError
 from trmbrl.tasks.mixing.env import MixingConfig, MixingEnv
 from trmbrl.tasks.mixing.scene import BOTTOM_Z, particle_velocities
-from trmbrl.errors import ConfigError, TrmbrlError
 from trmbrl.tasks.toy.arm import PlanarArm
 
 TOL_M = 0.005  # allowed penetration of a particle into the bowl's wall or bottom

@@ -5,9 +5,9 @@ import numpy as np
 import pytest
 
 from trmbrl.lab import registry
-from trmbrl.tasks.mixing.experiments import MixingRunConfig, _trial_record, mujoco_model, run_mixing
 from trmbrl.lab.recorder import NullRecorder
 from trmbrl.learning import LoopConfig, TrialLog
+from trmbrl.tasks.mixing.experiments import MixingRunConfig, _trial_record, mujoco_model, run_mixing
 from trmbrl.tasks.mixing.task import make_mixing
 
 

@@ -7,7 +7,11 @@ import pytest
 
 from trmbrl.errors import ConfigError, ShapeError
 from trmbrl.tasks.mixing.metrics import (
-    force_metrics, location_max_map, mean_k_s, top_fraction_mean, trial_metrics,
+    force_metrics,
+    location_max_map,
+    mean_k_s,
+    top_fraction_mean,
+    trial_metrics,
 )
 
 

@@ -5,9 +5,9 @@ import numpy as np
 import pytest
 
 import trmbrl  # noqa: F401  (registers the ids)
-from trmbrl.tasks.toy.env import ToyArmEnv
 from trmbrl.errors import ConfigError, TrmbrlError
 from trmbrl.tasks.toy.arm import PlanarArm
+from trmbrl.tasks.toy.env import ToyArmEnv
 
 
 def test_registered_and_starts_on_the_reference():

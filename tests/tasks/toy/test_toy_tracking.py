@@ -5,13 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from trmbrl.tasks.toy.env import ToyArmEnv
 from trmbrl.lab import registry
 from trmbrl.lab import results as R
 from trmbrl.lab.recorder import Recorder
-from trmbrl.tasks.toy.experiments import ToyTrackingConfig, _trial_record, mujoco_model
 from trmbrl.learning import TrialLog
 from trmbrl.states.arm import ArmState
+from trmbrl.tasks.toy.env import ToyArmEnv
+from trmbrl.tasks.toy.experiments import ToyTrackingConfig, _trial_record, mujoco_model
 from trmbrl.tasks.toy.objective import CircleTracking
 
 

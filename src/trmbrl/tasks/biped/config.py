@@ -6,11 +6,11 @@ import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
+from trmbrl.errors import ConfigError
 from trmbrl.tasks.biped.gait import GaitParams
 from trmbrl.tasks.biped.model import BipedModelConfig
 from trmbrl.tasks.biped.phases import PhaseThresholds
 from trmbrl.tasks.biped.terrain import TerrainConfig
-from trmbrl.errors import ConfigError
 
 
 @dataclass(frozen=True)

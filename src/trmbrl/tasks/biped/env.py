@@ -20,26 +20,23 @@
 
 from __future__ import annotations
 
-import ctypes.util
 import dataclasses
-import os
-import sys
 
-if "mujoco" not in sys.modules and not os.environ.get("MUJOCO_GL"):
-    # MuJoCo reads MUJOCO_GL once, at import; pick a headless backend for render()
-    os.environ["MUJOCO_GL"] = "egl" if ctypes.util.find_library("EGL") else "osmesa"
+from trmbrl.gl import choose_backend
+
+choose_backend()  # before MuJoCo is imported: headless render()
 
 import gymnasium as gym  # noqa: E402
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
+from trmbrl.errors import ConfigError, ShapeError, check_action, check_finite  # noqa: E402
 from trmbrl.tasks.biped import kinematics as kin  # noqa: E402
 from trmbrl.tasks.biped import terrain as ter  # noqa: E402
 from trmbrl.tasks.biped.config import SpringBipedConfig, make_config  # noqa: E402
 from trmbrl.tasks.biped.model import LEGS, build_mjcf  # noqa: E402
 from trmbrl.tasks.biped.phases import DS, PHASE_NAMES, PhaseState, update_phase  # noqa: E402
 from trmbrl.tasks.biped.roles import role_readings  # noqa: E402
-from trmbrl.errors import ConfigError, ShapeError, check_action, check_finite  # noqa: E402
 
 OBS_NAMES = (
     *(f"{a}_{leg}" for leg in LEGS for a in ("theta1_act", "theta2_act", "theta1_spr", "theta2_spr")),
@@ -300,8 +297,8 @@ class SpringBipedEnv(gym.Env):
         d = self.data
         for side in LEGS:
             hip = d.xpos[mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, f"hip_{side}")]
-            q = lambda n: d.qpos[self._qadr[f"{n}_{side}"]]  # noqa: E731
-            theta2 = q("act1") + q("spr1") + q("knee") - kin.THETA_KNEE
+            theta2 = sum(d.qpos[self._qadr[f"{n}_{side}"]] for n in ("act1", "spr1", "knee")) \
+                - kin.THETA_KNEE
             pitch = d.qpos[self._qadr["root_pitch"]]
             # θ2 is measured in the torso frame about +y; the torso pitches about -y
             ang = theta2 - pitch

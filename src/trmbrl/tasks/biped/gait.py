@@ -118,7 +118,8 @@ def swing_reference(psi_w_sup, p: GaitParams = GaitParams()):
     """Swing-leg references L*_swg = S_L(ψ^w_sup), ψ*_swg = S_ψ(ψ^w_sup), Eq. (4.20)-(4.22).
 
     Sigmoid-shaped ramps (:func:`smooth_step`) in the spirit of Fig. 4.5: the leg shortens
-    to L_lift in the first quarter of the sweep and is back at L_stan by ``settle``; the angle to the support leg goes from
+    to L_lift in the first quarter of the sweep and is back at L_stan by ``settle``; the
+    angle to the support leg goes from
     -θ_stride (behind) to +θ_stride (in front) and is held there from ``settle`` on, so
     the touchdown configuration satisfies R^DS.
 

@@ -54,8 +54,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from trmbrl.tasks.biped import kinematics as kin
 from trmbrl.errors import ConfigError
+from trmbrl.tasks.biped import kinematics as kin
 
 LEGS = ("left", "right")
 
@@ -176,7 +176,8 @@ def _rotor(cfg: BipedModelConfig, leg: int, name: str, rng_deg, extra_mass: floa
     inertia = 1e-6 + extra_mass * (0.5 * kin.L_LEVER) ** 2
     com = 0.5 * kin.L_LEVER if extra_mass else 0.0
     out = [f'<body name="rotor{name}_{side}"{rotor_q}>',
-           f'<inertial pos="{com:.6g} 0 0" mass="{mass:.10g}" diaginertia="{_f(inertia, inertia, inertia)}"/>']
+           f'<inertial pos="{com:.6g} 0 0" mass="{mass:.10g}" '
+           f'diaginertia="{_f(inertia, inertia, inertia)}"/>']
     if not cfg.lock_motors:
         limited = "true" if cfg.motor_stops else "false"
         lo, hi = (math.radians(v) for v in rng_deg)

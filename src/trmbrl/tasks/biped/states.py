@@ -4,8 +4,9 @@ Each is a :class:`~trmbrl.states.base.StateReformulation`: a pure function of th
 ``(observation, info)`` pair that ``trmbrl/SpringBiped-v0`` (or a hardware driver using
 :func:`~trmbrl.tasks.biped.roles.role_readings`) returns, with a documented entry order in
 ``names``. The energies are read from ``info["energy"]``, computed once by
-``role_readings`` with the robot's own mass, gravity and spring stiffness. Θ is role-ordered (Eq. 4.26), so the support and swing legs
-swap entries at each step, as in the thesis:
+``role_readings`` with the robot's own mass, gravity and spring stiffness. Θ is
+role-ordered (Eq. 4.26), so the support and swing legs swap entries at each step, as in
+the thesis:
 
 * Θ = [φ_swg, ψ_swg, φ_sup, ψ_sup] [rad] (task space, springs included, Appendix A.2),
 * Θ̇ = [φ̇_swg, ψ̇_swg, φ̇_sup, ψ̇_sup] [rad/s],

@@ -198,7 +198,8 @@ def markdown(result: dict) -> list[str]:
     if f and f.get("pairs", 0) >= 2:
         lines += ["", "Top-5 % stick force, mean over trials 1-12, ours(6,6) vs fixed, paired by seed:",
                   f"{f['ours_mean']:.2f} N vs {f['fixed_mean']:.2f} N; difference {f['diff_mean']:+.2f} N "
-                  f"(95 % CI {f['diff_ci95'][0]:+.2f} to {f['diff_ci95'][1]:+.2f}; {100 * f['relative']:+.1f} %), "
+                  f"(95 % CI {f['diff_ci95'][0]:+.2f} to {f['diff_ci95'][1]:+.2f}; "
+                  f"{100 * f['relative']:+.1f} %), "
                   f"d_z = {f['cohen_dz']:.2f}, one-sided Wilcoxon p = {f['wilcoxon_p_one_sided']:.3g} "
                   f"(paired t p = {f['paired_t_p_one_sided']:.3g}), n = {f['pairs']}.",
                   "", "Mean paired difference per trial (1 = exploration) [N]: "
@@ -214,7 +215,8 @@ def markdown(result: dict) -> list[str]:
                   f"{s['brown_forsythe_p']:.3g} on the seeds' late-trial means."]
     if result["roles"]:
         lines += ["", "Fig. 3.8 roles (one seed per method, all trials):", "",
-                  "| method | novel cells | entry speed mean [m/s] | entry speed p90 | max force [N] | top-1 % force [N] |",
+                  "| method | novel cells | entry speed mean [m/s] | entry speed p90 | max force [N] "
+                  "| top-1 % force [N] |",
                   "|---|---|---|---|---|---|"]
         for k, r in result["roles"].items():
             lines.append(f"| {k} | {r['novel_cells']} | {r['entry_speed_mean']:.3f} | "

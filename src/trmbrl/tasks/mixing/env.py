@@ -35,14 +35,23 @@ from __future__ import annotations
 
 import dataclasses
 
-import gymnasium as gym
-import mujoco
-import numpy as np
+from trmbrl.gl import choose_backend
 
-from trmbrl.tasks.mixing.scene import (
-    BOTTOM_Z, MixingConfig, build_model, disable_settle_walls, particle_centres, settled_state,
-)
+choose_backend()  # before MuJoCo is imported: headless render()
+
+import gymnasium as gym  # noqa: E402
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+
 from trmbrl.errors import ConfigError, check_action
+from trmbrl.tasks.mixing.scene import (
+    BOTTOM_Z,
+    MixingConfig,
+    build_model,
+    disable_settle_walls,
+    particle_centres,
+    settled_state,
+)
 from trmbrl.tasks.toy.arm import PlanarArm
 
 ESCAPE_TOLERANCE_M = 0.01

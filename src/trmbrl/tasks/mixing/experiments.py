@@ -34,9 +34,9 @@ import numpy as np
 from trmbrl.errors import ConfigError
 from trmbrl.lab.recorder import Recorder
 from trmbrl.lab.registry import PlotSpec, register
+from trmbrl.lab.stats import finite_mean
 from trmbrl.learning.config import LoopConfig
 from trmbrl.tasks.mixing.claims import report_section
-from trmbrl.lab.stats import finite_mean
 from trmbrl.tasks.mixing.metrics import trial_metrics
 from trmbrl.tasks.mixing.task import MIXING_LOOP
 

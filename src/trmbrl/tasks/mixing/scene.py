@@ -37,8 +37,12 @@ import functools
 import math
 import pathlib
 
-import mujoco
-import numpy as np
+from trmbrl.gl import choose_backend
+
+choose_backend()  # before MuJoCo is imported: headless render()
+
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
 
 from trmbrl.errors import ConfigError
 from trmbrl.tasks.toy.arm import PlanarArm

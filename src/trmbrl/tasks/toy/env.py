@@ -17,9 +17,13 @@ from __future__ import annotations
 
 import pathlib
 
-import gymnasium as gym
-import mujoco
-import numpy as np
+from trmbrl.gl import choose_backend
+
+choose_backend()  # before MuJoCo is imported: headless render()
+
+import gymnasium as gym  # noqa: E402
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
 
 from trmbrl.errors import ConfigError, ShapeError, check_action
 from trmbrl.tasks.toy.arm import PlanarArm

@@ -28,11 +28,11 @@ from typing import Literal
 import numpy as np
 
 from trmbrl.errors import ConfigError
+from trmbrl.lab.recorder import Recorder
+from trmbrl.lab.registry import PlotSpec, register
 from trmbrl.lab.stats import finite_mean
 from trmbrl.learning.config import LoopConfig
 from trmbrl.tasks.toy.task import TOY_LOOP
-from trmbrl.lab.recorder import Recorder
-from trmbrl.lab.registry import PlotSpec, register
 
 SUCCESS_ERROR_M = 0.02
 

@@ -23,6 +23,7 @@ from trmbrl.planning.losses import PoseTracking
 from trmbrl.states.arm import ArmState
 from trmbrl.tasks.toy.arm import PlanarArm
 
+
 @dataclasses.dataclass(frozen=True)
 class Circle:
     """Reference p*(time) on a circle, counter-clockwise.
