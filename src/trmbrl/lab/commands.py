@@ -27,7 +27,8 @@ from rich.table import Table
 from trmbrl.errors import ConfigError, TrmbrlError
 from trmbrl.lab import registry
 from trmbrl.lab import results as R
-from trmbrl.lab.config import config_from_dict, field_docs, flat_keys, unknown_key_error
+from trmbrl.lab.config import config_from_dict, flat_keys, unknown_key_error
+from trmbrl.lab.listing import DEFAULT_SEEDS
 
 console = Console()
 
@@ -39,51 +40,6 @@ def _say(text: str) -> None:
 
 def _stamp() -> str:
     return datetime.now(UTC).strftime("%Y%m%d-%H%M%S")
-
-
-def list_experiments(verbose: bool = False) -> None:
-    """Print the registered experiments (with their fields if ``verbose``) and environments.
-
-    Without ``verbose`` nothing is imported: names, descriptions and modules come from the
-    registry's explicit list.
-    """
-    table = Table(title="experiments")
-    if verbose:
-        for col in ("name", "description", "config", "environment"):
-            table.add_column(col)
-        for name in registry.names():
-            exp = registry.get(name)
-            table.add_row(name, exp.description, exp.config_cls.__name__, exp.env_id or "-")
-    else:
-        for col in ("name", "description", "module"):
-            table.add_column(col)
-        for name, (module, description) in sorted(registry.EXPERIMENTS.items()):
-            table.add_row(name, description, module)
-    console.print(table)
-    for module, error in sorted(registry.LOAD_ERRORS.items()):
-        console.print(f"[red]could not import {module}:[/red] {error}", highlight=False)
-    if verbose:
-        for name in registry.names():
-            cls = registry.get(name).config_cls
-            fields = Table(title=f"{name}: {cls.__name__}")
-            for col in ("field", "default", "description"):
-                fields.add_column(col)
-            docs, default = field_docs(cls), cls()
-            for f in cls.__dataclass_fields__:
-                fields.add_row(f, repr(getattr(default, f)), docs.get(f, ""))
-            console.print(fields)
-            exp = registry.get(name)
-            if exp.default_grid:
-                console.print(f"  default sweep: --seeds {exp.default_seeds or DEFAULT_SEEDS} "
-                              f"--grid {' '.join(exp.default_grid)}", highlight=False)
-    from trmbrl.envs import ENV_IDS
-
-    envs = Table(title="environments (gymnasium.make)")
-    envs.add_column("id")
-    envs.add_column("entry point")
-    for env_id, entry in ENV_IDS.items():
-        envs.add_row(env_id, entry)
-    console.print(envs)
 
 
 def parse_grid(exp: registry.Experiment, items: Sequence[str]) -> dict[str, list]:
@@ -151,9 +107,6 @@ def run_one(exp: registry.Experiment, config: Any, seed: int, out: Path | None,
     if result.status == "failed":
         raise TrmbrlError(f"run failed: {result.error} (traceback in {run_dir / R.META})")
     return run_dir
-
-
-DEFAULT_SEEDS = 20
 
 
 def sweep(exp: registry.Experiment, base: Any, *, seeds: int | None, seed_start: int,
