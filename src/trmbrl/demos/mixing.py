@@ -13,8 +13,8 @@ ln α_s = ln α_t = 6), then writes next to the raw results:
 
 It keeps the thesis' 900 particles: the difference between the control spaces is in trial 2,
 the first one driven by a model, and with 200 particles the pile is so shallow that the
-model is already certain there (K_s ≈ 1, no difference to see). Measured here: trial-2
-top-5 % force 38.2 N fixed vs 34.0 N ours (mean K_s 0.75), both at 1.8 cm in trial 3.
+model is already certain there (K_s ≈ 1, no difference to see). The numbers it prints are
+in ``key_numbers.json``; the README quotes a measured run.
 
 Usage: ``python -m trmbrl.demos.mixing [--particles 900] [--trials 3] [--workers 2]``.
 """

@@ -171,15 +171,6 @@ class Recorder:
         self._model_class = f"{cls.__module__}:{cls.__qualname__}"
         return path
 
-    def save_arrays(self, name: str, arrays: Mapping[str, Any]) -> Path:
-        """Save run-level arrays (not tied to a trial) to ``arrays/<name>.npz``."""
-        if name.startswith("trial_"):
-            raise TrmbrlError(f"array file name {name!r} is reserved for log_trial")
-        start = time.perf_counter()
-        path = R.atomic_write_npz(self.run_dir / R.ARRAYS_DIR / f"{name}.npz", dict(arrays))
-        self.io_seconds += time.perf_counter() - start
-        return path
-
     def callback(
         self,
         trial: int,
@@ -225,7 +216,3 @@ class NullRecorder(Recorder):
 
     def flush(self) -> None:
         """Do nothing."""
-
-    def save_arrays(self, name, arrays) -> Path:
-        """Do nothing."""
-        return Path("/nonexistent")

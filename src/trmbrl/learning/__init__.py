@@ -3,16 +3,27 @@
 Public API::
 
     from trmbrl.learning import Task, Phase, LoopConfig, learn, TrialLog, Dataset
-    from trmbrl.learning import RealTimeRunner
+    from trmbrl.learning import RealTimeRunner, ControlStep
+
+Names are imported on first use, so ``trmbrl.learning.config`` (the plain settings
+dataclass an experiment config holds) loads without JAX.
 """
 
-from trmbrl.learning.config import LoopConfig
-from trmbrl.learning.dataset import Dataset
-from trmbrl.learning.loop import LearningResult, TrialLog, default_fit, learn, run_trial
-from trmbrl.learning.realtime import RealTimeLog, RealTimeRunner
-from trmbrl.learning.step import ControlStep, Observation, Plan
-from trmbrl.learning.task import Phase, Task
+import importlib
 
-__all__ = ["ControlStep", "Dataset", "LearningResult", "LoopConfig", "Observation", "Phase",
-           "Plan", "RealTimeLog", "RealTimeRunner", "Task", "TrialLog",
-           "default_fit", "learn", "run_trial"]
+_EXPORTS = {
+    "LoopConfig": "config", "Dataset": "dataset",
+    "LearningResult": "loop", "TrialLog": "loop", "default_fit": "loop", "learn": "loop",
+    "run_trial": "loop", "RealTimeLog": "realtime", "RealTimeRunner": "realtime",
+    "ControlStep": "step", "Observation": "step", "Plan": "step",
+    "Phase": "task", "Task": "task",
+}
+
+
+def __getattr__(name: str):
+    if name in _EXPORTS:
+        return getattr(importlib.import_module(f"{__name__}.{_EXPORTS[name]}"), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+__all__ = sorted(_EXPORTS)

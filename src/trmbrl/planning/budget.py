@@ -11,7 +11,6 @@ and the loop is a plain ``fori_loop``, so results are bit-for-bit deterministic.
 from __future__ import annotations
 
 import dataclasses
-import math
 import time
 from typing import Callable, TypeVar
 
@@ -96,8 +95,3 @@ def run(budget: Budget, body: Callable[[jax.Array, C], C], carry: C,
 
     i, carry, _ = jax.lax.while_loop(cond, chunk, (jnp.asarray(0, jnp.int32), carry, t0))
     return carry, i
-
-
-def iterations_for(budget_s: float, seconds_per_iteration: float) -> int:
-    """How many iterations fit in ``budget_s`` at a measured cost per iteration."""
-    return max(1, int(math.floor(budget_s / seconds_per_iteration)))

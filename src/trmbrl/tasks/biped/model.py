@@ -41,8 +41,8 @@ renderer shows both; nothing moves in y):
   ``implicitfast`` integrator, Newton solver, pyramidal friction cones, contact solref
   (2.5 ms, 1) = the stiffest MuJoCo allows at this timestep, solimp (0.99, 0.999, 1 mm).
   At 2.5 ms the model blew up under random bang-bang ±6 rad/s commands; at 1.25 ms it did
-  not (4 seeds x 10 s), 5 cm drops penetrate < 1 mm, and the env runs at ~40-75x real
-  time on one core (benchmarks/bench_biped.py).
+  not (4 seeds x 10 s) and 5 cm drops penetrate < 1 mm (speed: benchmarks/bench_biped.py
+  and the README).
 
 The total mass is ``mass`` (11.25 kg, Table 4.1): light legs (0.45 kg each), the rest in
 the torso, whose centre of mass sits at the hip (an explicit inertial; the torso box is

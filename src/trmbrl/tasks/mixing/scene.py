@@ -17,7 +17,8 @@ Choices (measured with ``benchmarks/bench_mixing.py``):
   fall onto the pile at ~3 m/s, runs at 5 ms and 50 iterations instead (once, cached).
 - **Particle joints:** three slide joints per particle (translation only) by default,
   not a free joint: nv drops from 5 402 to 2 702 and each contact row touches 6 instead of
-  12 dofs, which makes the step 1.5-2x faster. Particles then slide but do not roll; with
+  12 dofs, which makes the step faster (benchmarks/bench_mixing.py). Particles then slide
+  but do not roll; with
   frictionless particle-particle contacts rotation only mattered at the bowl and stick.
   ``particle_dofs=6`` keeps free joints.
 - **Contacts:** pyramidal cone; particle-particle contacts are frictionless (condim 1, one
