@@ -12,7 +12,7 @@ are used.
 
 Built-in experiments live in the modules of this package other than the tooling ones
 (``trmbrl.tasks.toy.experiments``, ``.mixing``, ...); :func:`load_all` imports them.
-Other packages add theirs through the ``trmbrl.lab`` entry-point group (each entry
+Other packages add theirs through the ``trmbrl.experiments`` entry-point group (each entry
 point names a module that calls :func:`register` at import).
 """
 
@@ -41,7 +41,7 @@ EXPERIMENTS: dict[str, tuple[str, str]] = {
     "toy_tracking": (_TOY, "2-DoF MuJoCo arm learns to track a 0.1 m circle (LGM-FF + ahead "
                      "pMPC, Alg. 1)."),
 }
-ENTRY_POINT_GROUP = "trmbrl.lab"
+ENTRY_POINT_GROUP = "trmbrl.experiments"  # a public contract: kept across the move
 LOAD_ERRORS: dict[str, str] = {}  # module -> "ExcType: message" of modules that failed to import
 
 
