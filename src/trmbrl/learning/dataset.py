@@ -1,8 +1,10 @@
 """The growing sample set of Algorithm 1: inputs x̃_t = [x_t, u_t] and targets y_t = x_{t+1}.
 
 Samples from every trial are kept (the model retrains on all of them between trials,
-§2.3.1). Storage is a pre-allocated float64 buffer that doubles when full, so appending a
-sample is amortised O(1) and ``inputs``/``targets`` are views, not copies.
+§2.3.1). A task with phases keeps one sample set per phase (Eq. 4.13), each labelled with
+its ``phase``; its control width is that phase's U. Storage is a pre-allocated float64
+buffer that doubles when full, so appending a sample is amortised O(1) and
+``inputs``/``targets`` are views, not copies.
 """
 
 from __future__ import annotations
@@ -19,10 +21,12 @@ class Dataset:
         state_dim: D.
         control_dim: U.
         capacity: initial buffer size (grows as needed).
+        phase: label of the phase whose samples these are (None: a one-phase task's).
     """
 
-    def __init__(self, state_dim: int, control_dim: int, capacity: int = 1024):
+    def __init__(self, state_dim: int, control_dim: int, capacity: int = 1024, phase=None):
         self.state_dim, self.control_dim = int(state_dim), int(control_dim)
+        self.phase = phase
         self._x = np.empty((capacity, self.state_dim + self.control_dim))
         self._y = np.empty((capacity, self.state_dim))
         self._trial = np.empty(capacity, dtype=np.int64)

@@ -42,7 +42,8 @@ class TrialLog:
         states: observed x_t, (T, D).
         controls: pMPC controls u_t, (T, U); U is the widest phase's, narrower phases'
             entries are NaN-padded.
-        next_states: observed x_{t+1}, (T, D).
+        next_states: the sample's target x_{t+1}, (T, D): the observed next state, in the
+            phase and roles of time t (``Task.target_info``) where the task has them.
         predicted_mean, predicted_var: the model's one-step prediction of x_{t+1} from
             N(x_t, 0) and u_t, (T, D) each (NaN in exploration trials).
         lo, hi: bounds of the control space that u_t was chosen in, (T, U).
@@ -161,7 +162,8 @@ def run_trial(task: Task, models: Mapping[Hashable, Any], spaces: Mapping[Hashab
         nxt = ctl.observe(obs, info)
         target = ctl.target(ob, nxt)
         if ob.phase not in datasets:
-            datasets[ob.phase] = Dataset(ob.x.shape[0], task.phases[ob.phase].control_dim)
+            datasets[ob.phase] = Dataset(ob.x.shape[0], task.phases[ob.phase].control_dim,
+                                         phase=ob.phase)
         datasets[ob.phase].add(ob.x, plan.u, target, trial)
         log.record(ob, plan, action, target, reward, nxt.info)
         ob = nxt

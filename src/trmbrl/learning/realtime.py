@@ -281,8 +281,8 @@ class RealTimeRunner:
                 target = ctl.target(ob, nxt)
                 if datasets is not None:
                     if ob.phase not in datasets:
-                        datasets[ob.phase] = Dataset(ob.x.shape[0],
-                                                     task.phases[ob.phase].control_dim)
+                        datasets[ob.phase] = Dataset(
+                            ob.x.shape[0], task.phases[ob.phase].control_dim, phase=ob.phase)
                     datasets[ob.phase].add(ob.x, plan.u, target, trial)
                 log.record(ob, plan, action, target, reward, nxt.info)
                 ob = nxt
