@@ -255,7 +255,6 @@ def test_an_orphaned_writer_keeps_its_run_and_the_resume_says_so(tmp_path):
 def test_a_second_sweep_on_the_same_directory_is_refused(tmp_path):
     from trmbrl.lab.store import DirLock, RunLockedError
 
-    with DirLock(tmp_path, "sweep"):
-        with pytest.raises(RunLockedError, match="two writers may not share a sweep"):
-            sweep(tmp_path, seeds=(0,))
+    with DirLock(tmp_path, "sweep"), pytest.raises(RunLockedError, match="may not share a sweep"):
+        sweep(tmp_path, seeds=(0,))
     assert json.loads((tmp_path / ".trmbrl-lock").read_text())["pid"] > 0

@@ -34,7 +34,7 @@ import socket
 import subprocess
 import zipfile
 from collections.abc import Iterator
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from importlib import metadata
 from pathlib import Path
 from typing import Any
@@ -163,7 +163,7 @@ def _reading(path: Path, what: str) -> Iterator[None]:
 
 def now_iso() -> str:
     """Current UTC time as ISO 8601 with seconds, e.g. ``2026-12-13T21:30:00.123+00:00``."""
-    return datetime.now(timezone.utc).isoformat(timespec="milliseconds")
+    return datetime.now(UTC).isoformat(timespec="milliseconds")
 
 
 def run_status(run_dir: str | os.PathLike) -> str:

@@ -22,9 +22,8 @@ from pathlib import Path
 from typing import Any
 
 from trmbrl.errors import TrmbrlError
-from trmbrl.lab import registry
+from trmbrl.lab import registry, store
 from trmbrl.lab import results as R
-from trmbrl.lab import store
 from trmbrl.lab.config import config_from_dict, config_to_dict
 from trmbrl.lab.recorder import Recorder
 

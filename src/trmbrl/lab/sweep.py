@@ -32,9 +32,8 @@ import numpy as np
 import pyarrow as pa
 
 from trmbrl.errors import ConfigError
-from trmbrl.lab import registry
+from trmbrl.lab import registry, store
 from trmbrl.lab import results as R
-from trmbrl.lab import store
 from trmbrl.lab.config import (
     config_to_dict,
     flat_keys,
