@@ -32,7 +32,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from trmbrl.errors import ConfigError
+from trmbrl.errors import ConfigError, ShapeError
 
 
 class Bounds(NamedTuple):
@@ -96,6 +96,27 @@ def _check_box(u_min, u_max, size: int | None = None) -> tuple[jax.Array, jax.Ar
     return lo, hi
 
 
+def _concrete(leaf) -> bool:
+    return isinstance(leaf, (np.ndarray, jax.Array)) and not isinstance(leaf, jax.core.Tracer)
+
+
+def _read(s: jax.Array, indices: tuple[int, ...], name: str, offset: int = 0) -> jax.Array:
+    """``s[offset + indices]``, refusing indices past the state (JAX would clamp them)."""
+    if s.shape[-1] % 2:
+        raise ShapeError(f"a reformulated state s = [μ, diag Σ] has even length 2D, got "
+                         f"shape {s.shape}")
+    d = s.shape[-1] // 2  # static under jit: the check runs once, at trace time
+    if max(indices) >= d:
+        raise ConfigError(f"{name}={indices} index past the state's D = {d} entries")
+    return s[offset + jnp.asarray(indices)]
+
+
+def _finite_or(x: jax.Array, fallback) -> jax.Array:
+    # NaN/inf readings (a diverged belief) give the most cautious finite space, not NaN
+    # bounds; the planner reports the non-finite belief itself.
+    return jnp.where(jnp.isfinite(x), x, fallback)
+
+
 def _check_nonneg(name: str, value: float) -> jax.Array:
     if not np.isfinite(value) or value < 0:
         raise ConfigError(f"{name} must be a finite number >= 0, got {value!r}")
@@ -117,6 +138,16 @@ class Box:
 
     u_min: jax.Array
     u_max: jax.Array
+
+    def __post_init__(self):
+        # Built directly (not by create) with concrete bounds: the same checks. Inside jit,
+        # and when JAX rebuilds the pytree with placeholders, the leaves are not arrays.
+        if _concrete(self.u_min) and _concrete(self.u_max):
+            lo, hi = np.asarray(self.u_min), np.asarray(self.u_max)
+            if lo.ndim != 1 or lo.shape != hi.shape:
+                raise ConfigError(f"Box needs u_min and u_max of one shape (U,), got "
+                                  f"{lo.shape} and {hi.shape}")
+            _check_box(lo, hi, lo.shape[0])
 
     @classmethod
     def create(cls, u_min, u_max, control_dim: int | None = None) -> Box:
@@ -201,16 +232,21 @@ class UncertaintyAware:
                    _indices("position_indices", position_indices), vel, bool(clip))
 
     def uncertainty(self, s: jax.Array) -> jax.Array:
-        """‖Σ_p‖₂: Euclidean norm of the position variances in s = [μ, diag Σ], shape ()."""
-        d = s.shape[-1] // 2
-        return jnp.linalg.norm(s[d + jnp.asarray(self.position_indices)])
+        """‖Σ_p‖₂: Euclidean norm of the position variances in s = [μ, diag Σ], shape ().
+
+        A non-finite norm reads as the largest finite one, so K_s takes its most cautious
+        value β_s.
+        """
+        var_p = _read(s, self.position_indices, "position_indices", s.shape[-1] // 2)
+        norm = jnp.linalg.norm(var_p)
+        return _finite_or(norm, jnp.finfo(norm.dtype).max)
 
     @property
     def control_dim(self) -> int:
         return self.box.control_dim
 
     def bounds(self, s: jax.Array) -> Bounds:
-        mu_vel = s[jnp.asarray(self.velocity_indices)]
+        mu_vel = _finite_or(_read(s, self.velocity_indices, "velocity_indices"), 0.0)
         return _scale_translate(self.box, self.uncertainty(s), mu_vel, self.alpha_s,
                                 self.alpha_t, self.beta_s, self.gamma_t, self.clip)
 
@@ -249,8 +285,8 @@ class LinearChanging:
 
     def with_num_samples(self, num_samples: int) -> LinearChanging:
         """A copy with N = ``num_samples`` (>= 1) collected samples."""
-        if not num_samples >= 1:
-            raise ConfigError(f"num_samples must be >= 1, got {num_samples!r}")
+        if not (num_samples >= 1 and math.isfinite(num_samples)):
+            raise ConfigError(f"num_samples must be a finite count >= 1, got {num_samples!r}")
         return dataclasses.replace(self, num_samples=jnp.asarray(float(num_samples)))
 
     @property
@@ -258,7 +294,7 @@ class LinearChanging:
         return self.box.control_dim
 
     def bounds(self, s: jax.Array) -> Bounds:
-        mu_vel = s[jnp.asarray(self.velocity_indices)]
+        mu_vel = _finite_or(_read(s, self.velocity_indices, "velocity_indices"), 0.0)
         return _scale_translate(self.box, 1.0 / self.num_samples, mu_vel, self.alpha_s,
                                 self.alpha_t, self.beta_s, self.gamma_t, self.clip)
 
@@ -297,7 +333,9 @@ class EnergyStateAware:
         return self.box.control_dim
 
     def bounds(self, s: jax.Array) -> Bounds:
-        u_star = jnp.clip(self.theoretical(s), self.box.u_min, self.box.u_max)
+        # No u* (non-finite): centre on the middle of U, so the space stays 2δ wide.
+        u_star = _finite_or(self.theoretical(s), 0.5 * (self.box.u_min + self.box.u_max))
+        u_star = jnp.clip(u_star, self.box.u_min, self.box.u_max)
         lo = jnp.clip(u_star - self.delta, self.box.u_min, self.box.u_max)
         hi = jnp.clip(u_star + self.delta, self.box.u_min, self.box.u_max)
         return Bounds(lo, hi, jnp.ones(()), jnp.zeros_like(self.delta))
