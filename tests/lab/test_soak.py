@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import os
 import random
+import re
 import signal
 import subprocess
 import sys
@@ -47,27 +48,32 @@ def run_dirs(out: Path) -> list[Path]:
     return [out / "runs/base" / f"seed_{s:03d}" for s in range(SEEDS)]
 
 
-def running_pids(out: Path) -> list[int]:
-    pids = []
+def running_pids(out: Path, sid: int) -> list[int]:
+    """Pids of this driver's session that are running a run now (stale metas ignored)."""
+    live, pids = set(session_pids(sid)), []
     for run in run_dirs(out):
         if R.run_status(run) == "running":
             try:
                 pids.append(R.read_json(run / R.META)["pid"])
             except (R.ResultsError, KeyError):
                 continue
-    return pids
+    return [p for p in pids if p in live]
 
 
-def writing(out: Path) -> bool:
-    """True while some run has a temporary file in flight (an atomic write not renamed yet)."""
+TMP = re.compile(r"^\..+\.tmp(\d+)")
+
+
+def writing(out: Path, sid: int) -> bool:
+    """True while a process of this session has a temporary file in flight (an atomic
+    write not renamed yet); leftovers of killed writers do not count."""
+    writers = set()
     for run in run_dirs(out):
         for folder in (run, run / R.STEPS_DIR, run / R.ARRAYS_DIR, run / R.MODELS_DIR):
             try:
-                if any(e.name.startswith(".") and ".tmp" in e.name for e in os.scandir(folder)):
-                    return True
+                writers |= {int(m.group(1)) for e in os.scandir(folder) if (m := TMP.match(e.name))}
             except OSError:
                 continue
-    return False
+    return bool(writers) and bool(writers & set(session_pids(sid)))
 
 
 def forged(out: Path) -> list[str]:
@@ -91,50 +97,61 @@ def test_random_kills_lose_and_forge_nothing(tmp_path):
     tally, in_write, sweeps, quarantined = Counter(), 0, 0, 0
     out = tmp_path / f"s{sweeps}"
     kills = 0
-    while kills < kills_wanted:
-        who, when = MODES[kills % len(MODES)]
-        driver = subprocess.Popen([sys.executable, "-m", "trmbrl.cli", *ARGS, "--out", str(out)],
-                                  start_new_session=True, env=env,
-                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        deadline = time.monotonic() + 60
-        while not running_pids(out) and driver.poll() is None and time.monotonic() < deadline:
-            time.sleep(0.01)
-        if when == "run":
-            time.sleep(rng.uniform(0.0, 0.8))
-        else:
-            until = time.monotonic() + 5
-            while not writing(out) and driver.poll() is None and time.monotonic() < until:
-                pass
-        if driver.poll() is not None:  # the sweep finished before this kill: check, start anew
-            assert driver.returncode in (0, 1)
-            if all(R.run_status(r) == "done" for r in run_dirs(out)):
-                assert fingerprints(out) == reference
-                quarantined += len(list((out / R.QUARANTINE).glob("*/*")))
-                sweeps += 1
-                out = tmp_path / f"s{sweeps}"
-            continue
-        in_write += writing(out)
-        if who == "group":
-            os.killpg(driver.pid, signal.SIGKILL)
-        elif who == "driver":
-            os.kill(driver.pid, signal.SIGKILL)
-        else:
-            workers = [p for p in running_pids(out) if p in session_pids(driver.pid)]
-            if not workers:
-                os.killpg(driver.pid, signal.SIGKILL)
+    driver = None
+    try:
+        while kills < kills_wanted:
+            who, when = MODES[kills % len(MODES)]
+            driver = subprocess.Popen(
+                [sys.executable, "-m", "trmbrl.cli", *ARGS, "--out", str(out)],
+                start_new_session=True, env=env,
+                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            sid = driver.pid
+            deadline = time.monotonic() + 60
+            while not running_pids(out, sid) and driver.poll() is None \
+                    and time.monotonic() < deadline:
+                time.sleep(0.01)
+            if when == "run":
+                time.sleep(rng.uniform(0.0, 0.8))
+            else:
+                until = time.monotonic() + 5
+                while not writing(out, sid) and driver.poll() is None \
+                        and time.monotonic() < until:
+                    time.sleep(0.0005)
+            if driver.poll() is not None:  # the sweep finished before this kill: check, start anew
+                assert driver.returncode in (0, 1)
+                if all(R.run_status(r) == "done" for r in run_dirs(out)):
+                    assert fingerprints(out) == reference
+                    quarantined += len(list((out / R.QUARANTINE).glob("*/*")))
+                    sweeps += 1
+                    out = tmp_path / f"s{sweeps}"
                 continue
-            os.kill(rng.choice(workers), signal.SIGKILL)
-        kills += 1
-        tally[(who, when)] += 1
-        if who == "worker":
-            assert driver.wait(timeout=120) in (0, 1)  # the sweep goes on without that worker
-        else:
-            driver.wait()
-        deadline = time.monotonic() + 10
-        while session_pids(driver.pid) and time.monotonic() < deadline:
-            time.sleep(0.05)
-        assert session_pids(driver.pid) == [], f"orphans after killing the {who}"
-        assert forged(out) == [], tally
+            in_write += writing(out, sid)
+            if who == "group":
+                os.killpg(driver.pid, signal.SIGKILL)
+            elif who == "driver":
+                os.kill(driver.pid, signal.SIGKILL)
+            else:
+                workers = running_pids(out, sid)
+                if workers:
+                    os.kill(rng.choice(workers), signal.SIGKILL)
+                else:  # between runs: no worker is busy, so kill the whole group instead
+                    who = "group"
+                    os.killpg(driver.pid, signal.SIGKILL)
+            kills += 1
+            tally[(who, when)] += 1
+            if who == "worker":
+                assert driver.wait(timeout=120) in (0, 1)  # the sweep goes on without that worker
+            else:
+                driver.wait()
+            deadline = time.monotonic() + 10
+            while session_pids(driver.pid) and time.monotonic() < deadline:
+                time.sleep(0.05)
+            assert session_pids(driver.pid) == [], f"orphans after killing the {who}"
+            assert forged(out) == [], tally
+    finally:
+        if driver is not None:
+            for pid in session_pids(driver.pid):
+                os.kill(pid, signal.SIGKILL)
     from trmbrl.cli import main
 
     assert main([*ARGS, "--out", str(out)]) == 0
