@@ -172,9 +172,14 @@ def test_out_naming_a_file_and_bad_video_sizes_are_clear_errors(tmp_path, capsys
     assert main(["plot", str(run), "--out", str(afile)]) == 2
     assert "is a file" in capsys.readouterr().err
     assert main(["plot", str(afile)]) == 2
+    sweep(tmp_path / "s", seeds=(0,))
+    assert main([*RUN, "--out", str(tmp_path / "s")]) == 2  # a run into a sweep directory
+    assert "is a sweep directory" in capsys.readouterr().err
     assert main(["video", str(run), "--width", "0", "--height", "0"]) == 2
     assert "--width must be an even number of pixels >= 2, got 0" in capsys.readouterr().err
     assert main(["video", str(run), "--fps", "-1"]) == 2
+    assert main(["video", str(run), "--out", str(tmp_path)]) == 2
+    assert "is a directory" in capsys.readouterr().err
     assert afile.read_text() == "keep"
 
 

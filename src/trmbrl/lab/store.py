@@ -173,6 +173,9 @@ def check_writable_run_dir(run_dir: str | os.PathLike) -> None:
     entries = [p.name for p in run_dir.iterdir()]
     if not entries:
         return
+    if R.SWEEP in entries:
+        raise R.ResultsError(f"{run_dir} is a sweep directory, not a run directory; choose a "
+                             f"new or empty --out")
     owned = LOCK in entries or _legacy_run(run_dir)
     foreign = foreign_files(run_dir)
     if not owned or foreign:
