@@ -127,6 +127,21 @@ def test_resume_quarantines_corrupt_runs_and_redoes_them(tmp_path):
     assert sweep(d, warnings=warnings).results[0].status == "skipped" and len(warnings) == 3
 
 
+def test_runs_written_before_manifests_are_kept_if_complete(tmp_path):
+    d = tmp_path / "s"
+    sweep(d, seeds=(0, 1))
+    for seed in (0, 1):  # as an older trmbrl wrote them: no manifest, no lock file
+        run = d / "runs/base" / f"seed_{seed:03d}"
+        R.atomic_write_json(run / R.META, {k: v for k, v in R.read_json(run / R.META).items()
+                                           if k != "files"})
+        (run / ".trmbrl-lock").unlink()
+    (d / "runs/base/seed_001" / R.MODELS_DIR / "trial_002.npz").unlink()
+    warnings = []
+    res = sweep(d, seeds=(0, 1), warnings=warnings)
+    assert [r.status for r in res.results] == ["skipped", "done"]
+    assert len(warnings) == 1 and "models/trial_002.npz is missing" in warnings[0]
+
+
 def test_corrupt_sweep_json_is_a_clear_error_and_moving_it_away_resumes(tmp_path, capsys):
     args = ["sweep", "demo_quadratic", "--seeds", "2", "--trials", "2", "--max-steps", "10",
             "--workers", "1", "--quiet", "--out", str(tmp_path)]

@@ -223,8 +223,10 @@ def why_not_done(run_dir: str | os.PathLike, expect: dict[str, Any] | None = Non
         meta = R.read_json(run_dir / R.META)
         if meta.get("status") != "done":
             return f"its status is {meta.get('status', 'unknown')!r}"
-        if not isinstance(meta.get("files"), dict):
-            return "its meta.json has no file manifest (written before manifests existed)"
+        if "files" not in meta:  # written before manifests existed: check what we can
+            return _legacy_problem(run_dir, meta)
+        if not isinstance(meta["files"], dict):
+            return "its meta.json has a corrupt file manifest"
         problems = verify_files(run_dir, meta["files"])
         if problems:
             return "; ".join(problems[:3]) + (" ..." if len(problems) > 3 else "")
@@ -235,6 +237,22 @@ def why_not_done(run_dir: str | os.PathLike, expect: dict[str, Any] | None = Non
                     return f"its config.json has a different {key}"
     except R.ResultsError as exc:
         return str(exc)
+    return None
+
+
+def _legacy_problem(run_dir: Path, meta: dict[str, Any]) -> str | None:
+    """Completeness of a run without a manifest: a readable trial table with n_trials rows
+    and, per trial folder the run has, one file for each trial (no checksums)."""
+    n = meta.get("n_trials")
+    rows = len(R.load_trials(run_dir).get("trial", []))
+    if not isinstance(n, int) or rows != n:
+        return f"its trials.parquet has {rows} rows but meta.json says {n!r} trials"
+    for folder, suffix in ((R.STEPS_DIR, ".parquet"), (R.ARRAYS_DIR, ".npz"), (R.MODELS_DIR, ".npz")):
+        if (run_dir / folder).is_dir():
+            for trial in range(n):
+                name = f"{folder}/{R.trial_name(trial)}{suffix}"
+                if not (run_dir / name).is_file():
+                    return f"{name} is missing"
     return None
 
 
