@@ -107,7 +107,8 @@ def test_resume_skips_finished_and_redoes_unfinished(tmp_path):
     meta = R.read_json(runs[1] / R.META)
     R.atomic_write_json(runs[1] / R.META, dict(meta, status="running"))
     (runs[1] / R.TRIALS).unlink()
-    res = S.run_sweep(EXP, FAST, seeds=[0, 1, 2, 3], sweep_dir=tmp_path, executor=InlineExecutor())
+    with pytest.warns(S.ResultsWarning, match="seed_001 is redone: its status is 'running'"):
+        res = S.run_sweep(EXP, FAST, seeds=[0, 1, 2, 3], sweep_dir=tmp_path, executor=InlineExecutor())
     assert [r.status for r in res.results] == ["skipped", "done", "skipped", "done"]
     assert R.read_json(runs[0] / R.META)["start"] == starts["seed_000"]
     assert R.read_json(runs[1] / R.META)["start"] != starts["seed_001"]
