@@ -204,6 +204,7 @@ def _experiment_of(config: object) -> registry.Experiment:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``trmbrl`` console script; returns the exit code."""
+    __import__("trmbrl.compilation_cache").compilation_cache.enable()
     argv = list(sys.argv[1:] if argv is None else argv)
     try:
         check_option_names(argv)

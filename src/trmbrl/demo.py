@@ -16,6 +16,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 
 def main(argv=None) -> None:
+    __import__("trmbrl.compilation_cache").compilation_cache.enable()
     from trmbrl import mixing_demo, model_demo
 
     argv = sys.argv[1:] if argv is None else argv

@@ -66,6 +66,7 @@ def _maps(sweep_dir: Path, center, radius: float, reference_radius: float) -> Pa
 
 
 def main(argv=None) -> dict:
+    __import__("trmbrl.compilation_cache").compilation_cache.enable()
     from trmbrl.experiments import commands, registry
     from trmbrl.experiments import results as R
     from trmbrl.experiments.mixing import Fig37Config

@@ -100,6 +100,7 @@ def _plot(path: Path, means, variances, traj, mean0, std0) -> None:
 
 
 def main(argv=None) -> None:
+    __import__("trmbrl.compilation_cache").compilation_cache.enable()
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=Path("out"), help="output directory")
     ap.add_argument("--seed", type=int, default=0)
