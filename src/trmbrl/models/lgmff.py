@@ -159,17 +159,22 @@ class LGMFF:
         noise_var = np.asarray(self.noise, np.float64) ** 2
         jitter = noise_var / np.asarray(self.signal, np.float64) ** 2  # σ²λ
         weight_cov = np.empty((d, m, m))
+        root = np.empty((d, m, m))
         weights = np.empty((d, m))
         for i in range(d):
             g = 0 if self.shared else i
             S = np.asarray(self.gram[g], np.float64) + jitter[i] * np.eye(m)
-            L = np.linalg.cholesky(S)
-            S_inv = _chol_inverse(L)
+            evals, evecs = np.linalg.eigh(S)
+            evals = np.maximum(evals, jitter[i])  # S ⪰ σ²λI exactly; rounding can undercut it
+            # A⁻¹ = RᵀR with orthogonal rows R_j = σ e_j^{-1/2} v_jᵀ, each of norm ≤ s_f
+            root[i] = np.sqrt(noise_var[i]) * evecs.T / np.sqrt(evals)[:, None]
+            S_inv = (evecs / evals[None, :]) @ evecs.T
             weight_cov[i] = noise_var[i] * S_inv  # A⁻¹ = σ² S⁻¹
             weights[i] = S_inv @ np.asarray(self.phi_y[i], np.float64)  # w = S⁻¹Φy
         y_std = np.asarray(self.y_std, np.float64)
         w_user = weights * y_std[:, None]
         cov_user = weight_cov * (y_std**2)[:, None, None]
+        root_user = root * y_std[:, None, None]
         second = (cov_user + w_user[:, :, None] * w_user[:, None, :])[:, 1:, 1:]
         n = self.omega.shape[1]
         s_cc, s_cs, s_ss = second[:, :n, :n], second[:, :n, n:], second[:, n:, n:]
@@ -179,6 +184,7 @@ class LGMFF:
                                   np.asarray(self.x_std, np.float64))
         pred = moments.Predictive(
             W=np.asarray(W), b=np.asarray(b), weights=w_user, weight_cov=cov_user,
+            weight_root=root_user,
             s_blocks=np.stack([0.5 * (s_cc + s_ss), 0.5 * (s_cc - s_ss), 2.0 * s_cs], axis=1),
             out_mean=np.asarray(self.y_mean, np.float64),
             noise_var=noise_var * y_std**2, shared=self.shared, delta=self.delta)
@@ -285,7 +291,9 @@ def _predict(p: moments.Predictive, xb: jax.Array, include_noise: bool):
     phis = jax.vmap(lambda W, b: feature_map(xb, W, b))(p.W, p.b)  # (G, B, M)
     phis = jnp.broadcast_to(phis, (d,) + phis.shape[1:])
     mean = p.out_mean[None, :] + jnp.einsum("ibm,im->bi", phis, p.weights)
-    var = jnp.einsum("ibm,imk,ibk->bi", phis, p.weight_cov, phis)
+    # Σ_j (R_j φ)², R the orthogonal-row root of A⁻¹: forming φᵀA⁻¹φ from A⁻¹ itself
+    # cancels large terms and loses results below ~1e-4·‖A⁻¹‖ in float32
+    var = jnp.sum(jnp.square(jnp.einsum("ijm,ibm->bij", p.weight_root, phis)), axis=-1)
     if include_noise:
         var = var + p.noise_var[None, :]
     if p.delta:
@@ -313,13 +321,6 @@ def _moments_of(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     mean = A.mean(axis=0)
     std = A.std(axis=0)
     return mean, np.where(std > _STD_FLOOR * np.maximum(1.0, np.abs(mean)), std, 1.0)
-
-
-def _chol_inverse(L: np.ndarray) -> np.ndarray:
-    import scipy.linalg
-
-    Linv = scipy.linalg.solve_triangular(L, np.eye(L.shape[0]), lower=True)
-    return Linv.T @ Linv
 
 
 def _validate_data(X, Y, num_frequencies, expect=None):

@@ -47,6 +47,9 @@ class Predictive:
         b: phase offsets, shape (G, n).
         weights: posterior mean weights w_i scaled to output units, shape (D, M).
         weight_cov: A_i⁻¹ scaled to output units², shape (D, M, M).
+        weight_root: R_i with R_iᵀR_i = A_i⁻¹ (output units) and orthogonal rows, shape
+            (D, M, M): quadratic forms in A_i⁻¹ are taken as sums of squares ‖R_i φ‖², which
+            keeps variances far below ‖A_i⁻¹‖ exact in float32 (see LGMFF._with_posterior).
         s_blocks: blocks of S_i = A_i⁻¹ + w_i w_iᵀ without its bias row and column,
             S = [[S_cc, S_cs], [S_csᵀ, S_ss]], stored as [½(S_cc + S_ss), ½(S_cc - S_ss),
             2 S_cs], shape (D, 3, n, n), so that ⟨S, Cov[Φ]⟩ is one contraction.
@@ -60,6 +63,7 @@ class Predictive:
     b: jax.Array
     weights: jax.Array
     weight_cov: jax.Array
+    weight_root: jax.Array
     s_blocks: jax.Array
     out_mean: jax.Array
     noise_var: jax.Array
@@ -175,7 +179,7 @@ def propagate(pred: Predictive, mean: jax.Array, var: jax.Array, u: jax.Array,
         qs, inner = jax.vmap(_output_second_moment, in_axes=(0, 0, 0, None, None))(
             pred.W, pred.b, pred.s_blocks, mean_in, var_in)
     out_mean = pred.out_mean + jnp.sum(pred.weights * qs, axis=1)
-    out_var = inner + jnp.einsum("ik,ikl,il->i", qs, pred.weight_cov, qs)
+    out_var = inner + jnp.sum(jnp.square(jnp.einsum("ijk,ik->ij", pred.weight_root, qs)), axis=1)
     if include_noise:
         out_var = out_var + pred.noise_var
     if pred.delta:

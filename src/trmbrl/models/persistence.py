@@ -24,7 +24,8 @@ VERSION = 1
 _STATIC = ("state_dim", "control_dim", "shared", "delta")
 _ARRAYS = ("omega", "lengthscales", "noise", "signal", "x_mean", "x_std", "y_mean", "y_std",
            "gram", "phi_y", "yty", "count")
-_PRED_ARRAYS = ("W", "b", "weights", "weight_cov", "s_blocks", "out_mean", "noise_var")
+_PRED_ARRAYS = ("W", "b", "weights", "weight_cov", "weight_root", "s_blocks", "out_mean",
+                "noise_var")
 
 
 def save_model(model, path) -> None:
@@ -89,6 +90,7 @@ def _check_shapes(model, path) -> None:
             "signal": (d,), "x_mean": (d + nu,), "x_std": (d + nu,), "y_mean": (d,),
             "y_std": (d,), "gram": (g, m, m), "phi_y": (d, m), "yty": (d,), "count": ()}
     pwant = {"W": (g, n, d + nu), "b": (g, n), "weights": (d, m), "weight_cov": (d, m, m),
+             "weight_root": (d, m, m),
              "s_blocks": (d, 3, n, n), "out_mean": (d,), "noise_var": (d,)}
     for name, shape in want.items():
         if np.shape(getattr(model, name)) != shape:
