@@ -127,3 +127,21 @@ def rollout64(model, mean, var, controls):
         ms.append(mean)
         vs.append(var)
     return np.array(ms), np.array(vs)
+
+
+def exploration_data(num_steps: int = 400, *, u_max: float = 0.2, v_max: float = 2.0,
+                     noise: float = 1e-3, seed: int = 0):
+    """A velocity-commanded arm (like the toy task's): random increments u of the joint
+    velocity command, clipped to ±v_max, one 0.1 s Euler step each; X (N, 8), Y (N, 6)."""
+    rng = np.random.default_rng(seed)
+    q, dq = rng.uniform(-1, 1, 2), np.zeros(2)
+    X, Y = [], []
+    for _ in range(num_steps):
+        u = rng.uniform(-u_max, u_max, 2)
+        dq2 = np.clip(dq + u, -v_max, v_max)
+        q2 = q + DT * 0.5 * (dq + dq2)
+        X.append(np.concatenate([_state(q, dq), u]))
+        Y.append(_state(q2, dq2))
+        q, dq = q2, dq2
+    Y = np.asarray(Y)
+    return np.asarray(X), Y + noise * rng.normal(size=Y.shape)

@@ -9,10 +9,13 @@ Strategy, chosen so that N = 20 000 fits in seconds (see benchmarks/bench_moment
    (restart, output) pair is an independent problem; we hand their *sum* to SciPy's
    L-BFGS-B with an exact JAX gradient, which solves them jointly because the Hessian is
    block diagonal.
-2. The best restart per output (by evidence on that subset) is refined for at most
+2. Escape: every problem restarts once more from its optimum with a much smaller noise
+   (issue 11: a fit could settle where a learnable output is explained as noise), and
+   the optimum with the higher evidence is kept.
+3. The best restart per output (by evidence on that subset) is refined for at most
    ``refine_steps`` L-BFGS-B iterations on all N samples (skipped when N ≤ subset).
 
-Sample counts are zero-padded (with a mask) to one of four capacities per octave, so a
+Sample counts are zero-padded (with a mask) to one of two capacities per octave, so a
 learning loop whose data grows every trial compiles the objective once per capacity, not
 once per N.
 Shared features couple the outputs through one lengthscale vector, so there each restart
@@ -49,6 +52,8 @@ class FitOptions:
         subset: max samples used by the screening and restart stages.
         max_steps: L-BFGS-B iterations of the restart stage.
         refine_steps: L-BFGS-B iterations of the full-data refinement (N > subset only).
+        escape: also restart every problem from its optimum with a 30× smaller σ_n (and
+            halved ℓ), keeping the better optimum (see :func:`_escape_starts`).
         tolerance: relative objective decrease at which L-BFGS-B stops (``ftol``).
         bounds: hyperparameter boxes in normalised units.
     """
@@ -58,6 +63,7 @@ class FitOptions:
     subset: int = 1000
     max_steps: int = 80
     refine_steps: int = 6
+    escape: bool = True
     tolerance: float = 1e-7
     bounds: HyperBounds = HyperBounds()
 
@@ -123,11 +129,53 @@ def _take_best(x: jax.Array, order: np.ndarray, shared: bool) -> jax.Array:
     return x[order, cols[None, :]]
 
 
-def _padded(xn: np.ndarray, yn: np.ndarray) -> tuple:
-    """Zero-pad to a capacity with at most 25 % waste (4 sizes per octave), with a mask."""
+def _keep_best(raw: dict, values: np.ndarray, shared: bool):
+    """Per problem, the restart with the lowest objective; leading axis 1 afterwards."""
+    best = np.argmin(values, axis=0)
+    if shared:
+        return jax.tree.map(lambda x: x[best][None], raw), values[best][None]
+    cols = np.arange(values.shape[1])
+    return jax.tree.map(lambda x: x[best, cols][None], raw), values[best, cols][None]
+
+
+def _escape_starts(raw: dict, bounds: HyperBounds) -> dict:
+    """Fresh starts next to each optimum that a noise-dominated optimum cannot reach.
+
+    The evidence has a broad optimum that explains a learnable output as noise (large σ_n,
+    long ℓ: issue 11's arm fit, RMSE 60× the best key's). Restarting each problem from its
+    optimum with σ_n / 30, and with σ_n / 30 and ℓ / 2, and keeping whichever optimum has
+    the higher evidence escapes it; on a good optimum the restarts climb back.
+    """
+    p = constrain(raw, bounds)
+    lo = 1.5 * bounds.noise[0]
+    starts = []
+    for ls_scale in (1.0, 0.5):
+        starts.append({"lengthscales": p["lengthscales"] * ls_scale,
+                       "noise": jnp.maximum(p["noise"] / 30.0, lo), "signal": p["signal"]})
+    values = jax.tree.map(lambda *xs: jnp.concatenate(xs), *starts)
+    return unconstrain(values, bounds)
+
+
+def capacity(n: int) -> int:
+    """The padded sample count for n: 64, then two sizes per octave (≤ 50 % padding).
+
+    Compiled statistics and objectives depend on the sample count only through this, so a
+    learning loop whose data grow every trial compiles once per capacity, not once per N.
+    """
+    if n <= 64:
+        return 64
+    top = 1 << (n - 1).bit_length()  # the next power of two ≥ n
+    return 3 * top // 4 if n <= 3 * top // 4 else top
+
+
+def padded(xn: np.ndarray, yn: np.ndarray) -> tuple:
+    """Zero-pad rows to :func:`capacity` and return (xn, yn, mask) as JAX arrays.
+
+    Padded rows carry mask 0 and are multiplied out of every sum (Φ is masked before
+    ΦᵀΦ and Φᵀy), so results equal those of the unpadded data exactly.
+    """
     n = xn.shape[0]
-    step = max(16, 1 << max(0, (n - 1).bit_length() - 2))
-    cap = max(64, -(-n // step) * step)
+    cap = capacity(n)
     mask = np.zeros(cap)
     mask[:n] = 1.0
     pad = ((0, cap - n), (0, 0))
@@ -170,26 +218,25 @@ def fit_hyperparameters(xn: np.ndarray, yn: np.ndarray, omega: np.ndarray, share
         }
     raw0 = unconstrain(values0, bounds)
     subsampled = n_samples > options.subset
-    if subsampled:
-        idx = np.sort(np.asarray(jax.random.permutation(k_sub, n_samples))[: options.subset])
-        data = (*_padded(xn[idx], yn[idx]), jnp.asarray(omega))
+    if subsampled:  # NumPy draws the subset: a jax permutation would compile for every N
+        rng = np.random.default_rng(np.asarray(jax.random.key_data(k_sub)))
+        idx = np.sort(rng.permutation(n_samples)[: options.subset])
+        data = (*padded(xn[idx], yn[idx]), jnp.asarray(omega))
     else:
-        data = (*_padded(xn, yn), jnp.asarray(omega))
+        data = (*padded(xn, yn), jnp.asarray(omega))
     if candidates > restarts:  # keep the best-scoring initialisations of each problem
         scores = np.asarray(_values(raw0, *data, shared, bounds))
         order = np.argsort(np.where(np.isfinite(scores), scores, np.inf), axis=0)[:restarts]
         raw0 = jax.tree.map(lambda x: _take_best(x, order, shared), raw0)
-    raw, values = _lbfgs(raw0, data, shared, bounds, options.max_steps, options.tolerance)
-    best = np.argmin(values, axis=0)
-    if shared:
-        raw = jax.tree.map(lambda x: x[best][None], raw)
-        values = values[best][None]
-    else:
-        cols = np.arange(num_outputs)
-        raw = jax.tree.map(lambda x: x[best, cols][None], raw)
-        values = values[best, cols][None]
+    raw, values = _keep_best(*_lbfgs(raw0, data, shared, bounds, options.max_steps,
+                                     options.tolerance), shared)
+    if options.escape:
+        raw_e, values_e = _lbfgs(_escape_starts(raw, bounds), data, shared, bounds,
+                                 options.max_steps, options.tolerance)
+        raw, values = _keep_best(jax.tree.map(lambda a, b: jnp.concatenate([a, b]), raw, raw_e),
+                                 np.concatenate([values, values_e]), shared)
     if subsampled and options.refine_steps > 0:
-        raw, values = _lbfgs(raw, (*_padded(xn, yn), jnp.asarray(omega)), shared, bounds,
+        raw, values = _lbfgs(raw, (*padded(xn, yn), jnp.asarray(omega)), shared, bounds,
                              options.refine_steps, options.tolerance)
     out = constrain(jax.tree.map(lambda x: x[0], raw), bounds)
     ls = np.asarray(out["lengthscales"], dtype=np.float64)

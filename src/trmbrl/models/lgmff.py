@@ -29,7 +29,7 @@ from trmbrl.errors import InsufficientDataError, ShapeError, check_finite, check
 from trmbrl.models import moments, persistence
 from trmbrl.models.evidence import features_normalised
 from trmbrl.models.features import affine_frequencies, draw_base_frequencies, feature_map
-from trmbrl.models.hyperfit import FitOptions, fit_hyperparameters
+from trmbrl.models.hyperfit import FitOptions, fit_hyperparameters, padded
 
 _STD_FLOOR = 1e-9  # below this an input/output is constant and is left unscaled
 
@@ -137,15 +137,7 @@ class LGMFF:
                               y_mean, y_std, xn, yn, state_dim, shared, delta) -> LGMFF:
         d = yn.shape[1]
         m = 2 * omega.shape[1] + 1
-        with jax.enable_x64(True):
-            gram = np.zeros((omega.shape[0], m, m))
-            phi_y = np.zeros((d, m))
-            for g in range(omega.shape[0]):
-                phi = np.asarray(_features(jnp.asarray(xn), jnp.asarray(omega[g]),
-                                           jnp.asarray(lengthscales[g])))
-                gram[g] = phi.T @ phi
-                cols = slice(None) if shared else slice(g, g + 1)
-                phi_y[cols] = (phi.T @ yn[:, cols]).T
+        gram, phi_y = _statistics(xn, yn, omega, lengthscales, shared)
         model = cls(omega=omega, lengthscales=lengthscales, noise=noise, signal=signal,
                     x_mean=x_mean, x_std=x_std, y_mean=y_mean, y_std=y_std, gram=gram,
                     phi_y=phi_y, yty=np.sum(yn * yn, axis=0), count=np.float64(len(xn)),
@@ -202,15 +194,10 @@ class LGMFF:
         """
         X, Y = _validate_data(X, Y, None, expect=(self.input_dim, self.state_dim))
         xn, yn = self._normalise(X, Y)
-        gram = np.array(self.gram, np.float64, copy=True)
-        phi_y = np.array(self.phi_y, np.float64, copy=True)
-        with jax.enable_x64(True):
-            for g in range(gram.shape[0]):
-                phi = np.asarray(_features(jnp.asarray(xn), jnp.asarray(self.omega[g]),
-                                           jnp.asarray(self.lengthscales[g])))
-                gram[g] += phi.T @ phi
-                cols = slice(None) if self.shared else slice(g, g + 1)
-                phi_y[cols] += (phi.T @ yn[:, cols]).T
+        gram, phi_y = _statistics(xn, yn, np.asarray(self.omega), np.asarray(self.lengthscales),
+                                  self.shared)
+        gram = np.asarray(self.gram, np.float64) + gram
+        phi_y = np.asarray(self.phi_y, np.float64) + phi_y
         new = dataclasses.replace(self, gram=gram, phi_y=phi_y,
                                   yty=np.asarray(self.yty) + np.sum(yn * yn, axis=0),
                                   count=np.float64(self.count) + len(X))
@@ -301,7 +288,28 @@ def _predict(p: moments.Predictive, xb: jax.Array, include_noise: bool):
     return mean, jnp.maximum(var, 0.0)
 
 
-_features = jax.jit(features_normalised)
+def _statistics(xn, yn, omega, lengthscales, shared: bool):
+    """(ΣΦΦᵀ (G, M, M), ΣΦy (D, M)) in float64, over rows padded to a capacity (no compile
+    per sample count)."""
+    with jax.enable_x64(True):
+        gram, phi_y = _statistics_padded(*padded(np.asarray(xn, np.float64),
+                                                 np.asarray(yn, np.float64)),
+                                         jnp.asarray(omega), jnp.asarray(lengthscales),
+                                         shared)
+        return np.asarray(gram), np.asarray(phi_y)
+
+
+@partial(jax.jit, static_argnames=("shared",))
+def _statistics_padded(xn, yn, mask, omega, lengthscales, shared):
+    def one(args):
+        phi = features_normalised(xn, *args) * mask[:, None]
+        return phi.T @ phi, phi.T @ yn
+
+    gram, b = jax.lax.map(one, (omega, lengthscales))  # one group at a time: N × M memory
+    if shared:
+        return gram, b[0].T
+    g = jnp.arange(gram.shape[0])
+    return gram, b[g, :, g]  # output i's own features and targets
 
 
 def _prepare(X, Y, num_frequencies, key, shared, delta) -> dict:

@@ -112,20 +112,22 @@ _EXPM1_SWITCH = 30.0  # above this, ffᵀ∘expm1(C) is computed as a difference
 def _damped_expm1(C: jax.Array) -> tuple[jax.Array, jax.Array]:
     """(ffᵀ∘expm1(C), ffᵀ∘expm1(-C)) without overflow, with f = exp(-½ diag C).
 
-    expm1 keeps full relative precision as σ² → 0. For |C_kl| beyond the switch expm1
-    would overflow, but there ffᵀ ≤ exp(-|C_kl|) (Cauchy-Schwarz), so the exact difference
-    exp(±C_kl - ½(d_k + d_l)) - f_k f_l, whose first exponent is ≤ 0, is used instead.
+    One transcendental per entry: with t = |C_kl| below the switch, e = expm1(t) keeps full
+    relative precision as σ² → 0 and expm1(-t) = -e / (1 + e) exactly (a division). Beyond
+    the switch expm1 would overflow, but there f_k f_l ≤ exp(-t) (Cauchy-Schwarz), so the
+    exact difference exp(t - ½(d_k + d_l)) - f_k f_l, whose exponent is ≤ 0, is used.
+    ffᵀ itself is an outer product of n exponentials.
     """
     d = jnp.diagonal(C)
-    half_d = 0.5 * (d[:, None] + d[None, :])
-    F = jnp.exp(-half_d)
-    out = []
-    for sign in (1.0, -1.0):
-        x = sign * C
-        small = F * jnp.expm1(jnp.minimum(x, _EXPM1_SWITCH))
-        large = jnp.exp(jnp.minimum(x - half_d, 0.0)) - F
-        out.append(jnp.where(x < _EXPM1_SWITCH, small, large))
-    return out[0], out[1]
+    f = jnp.exp(-0.5 * d)
+    F = f[:, None] * f[None, :]
+    pos = C >= 0
+    t = jnp.where(pos, C, -C)  # |C| whose derivative is ±1 at 0 (abs has 0 there)
+    small = t < _EXPM1_SWITCH
+    e = jnp.expm1(jnp.where(small, t, t - 0.5 * (d[:, None] + d[None, :])))
+    up = jnp.where(small, F * e, e + 1.0 - F)
+    down = jnp.where(small, -F * e / jnp.where(small, 1.0 + e, 1.0), -F)  # no 0/0 in grads
+    return jnp.where(pos, up, down), jnp.where(pos, down, up)
 
 
 def _shared_second_moment(pred: Predictive, W, b, mean_in, var_in):
