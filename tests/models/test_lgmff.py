@@ -250,3 +250,15 @@ def test_warm_start_from_previous_model():
     assert err(warm) < err(cold)  # five steps from a good start beat five from the default
     with pytest.raises(ShapeError, match="init model"):
         LGMFF.fit(X2, Y2, num_frequencies=16, shared_features=True, init=first)
+
+
+def test_load_rebuilds_weight_root_of_older_files(tmp_path):
+    """Files written before Predictive.weight_root existed load with it rebuilt."""
+    model = helpers.random_model(2, 1, seed=3)
+    model.save(tmp_path / "new.npz")
+    with np.load(tmp_path / "new.npz") as data:
+        old = {k: data[k] for k in data.files if k != "predictive.weight_root"}
+    np.savez(tmp_path / "old.npz", **old)
+    loaded = LGMFF.load(tmp_path / "old.npz")
+    np.testing.assert_allclose(loaded.predictive.weight_root, model.predictive.weight_root,
+                               rtol=1e-12, atol=1e-14)

@@ -65,6 +65,12 @@ def load_model(cls, path):
     if header.get("format") != FORMAT or header.get("version") != VERSION:
         raise ModelFileError(f"{str(path)!r} has format {header.get('format')!r} version "
                              f"{header.get('version')!r}; expected {FORMAT!r} v{VERSION}")
+    if "predictive.weight_root" not in contents and "predictive.weight_cov" in contents:
+        # written before weight_root existed: the derived arrays are rebuilt from the stats
+        contents["predictive.weight_root"] = np.zeros_like(contents["predictive.weight_cov"])
+        rebuild = True
+    else:
+        rebuild = False
     expected = set(_ARRAYS) | {f"predictive.{k}" for k in _PRED_ARRAYS}
     missing = sorted(expected - set(contents))
     if missing:
@@ -78,7 +84,7 @@ def load_model(cls, path):
                               shared=static["shared"], delta=static["delta"])
     model = cls(**{k: contents[k] for k in _ARRAYS}, predictive=pred, **static)
     _check_shapes(model, path)
-    return model
+    return model._with_posterior() if rebuild else model
 
 
 def _check_shapes(model, path) -> None:
