@@ -257,8 +257,10 @@ def test_load_rebuilds_weight_root_of_older_files(tmp_path):
     model = helpers.random_model(2, 1, seed=3)
     model.save(tmp_path / "new.npz")
     with np.load(tmp_path / "new.npz") as data:
-        old = {k: data[k] for k in data.files if k != "predictive.weight_root"}
+        old = {k: data[k] for k in data.files
+               if k not in ("predictive.weight_root",)}
     np.savez(tmp_path / "old.npz", **old)
     loaded = LGMFF.load(tmp_path / "old.npz")
-    np.testing.assert_allclose(loaded.predictive.weight_root, model.predictive.weight_root,
-                               rtol=1e-12, atol=1e-14)
+    for name in ("weight_root",):
+        np.testing.assert_allclose(getattr(loaded.predictive, name),
+                                   getattr(model.predictive, name), rtol=1e-12, atol=1e-14)

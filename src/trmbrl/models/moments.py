@@ -109,6 +109,7 @@ def feature_moments(W: jax.Array, b: jax.Array, mean_in: jax.Array, var_in: jax.
 _EXPM1_SWITCH = 30.0  # above this, ffᵀ∘expm1(C) is computed as a difference of exps
 
 
+@jax.custom_jvp
 def _damped_expm1(C: jax.Array) -> tuple[jax.Array, jax.Array]:
     """(ffᵀ∘expm1(C), ffᵀ∘expm1(-C)) without overflow, with f = exp(-½ diag C).
 
@@ -128,6 +129,21 @@ def _damped_expm1(C: jax.Array) -> tuple[jax.Array, jax.Array]:
     up = jnp.where(small, F * e, e + 1.0 - F)
     down = jnp.where(small, -F * e / jnp.where(small, 1.0 + e, 1.0), -F)  # no 0/0 in grads
     return jnp.where(pos, up, down), jnp.where(pos, down, up)
+
+
+@_damped_expm1.defjvp
+def _damped_expm1_jvp(primals, tangents):
+    """E∓ = F∘expm1(±C), F = exp(-½(d_k + d_l)): ∂E∓/∂C = ±(F + E∓), ∂E∓/∂d_k = -½E∓.
+
+    Exact in both branches and free of transcendentals and selects, so the backward pass
+    is a few products per entry instead of autodiff through both branches."""
+    (C,), (dC,) = primals, tangents
+    em, ep = _damped_expm1(C)
+    f = jnp.exp(-0.5 * jnp.diagonal(C))
+    F = f[:, None] * f[None, :]
+    dd = jnp.diagonal(dC)
+    half = 0.5 * (dd[:, None] + dd[None, :])
+    return (em, ep), ((F + em) * dC - em * half, -(F + ep) * dC - ep * half)
 
 
 def _shared_second_moment(pred: Predictive, W, b, mean_in, var_in):

@@ -65,12 +65,11 @@ def load_model(cls, path):
     if header.get("format") != FORMAT or header.get("version") != VERSION:
         raise ModelFileError(f"{str(path)!r} has format {header.get('format')!r} version "
                              f"{header.get('version')!r}; expected {FORMAT!r} v{VERSION}")
-    if "predictive.weight_root" not in contents and "predictive.weight_cov" in contents:
-        # written before weight_root existed: the derived arrays are rebuilt from the stats
-        contents["predictive.weight_root"] = np.zeros_like(contents["predictive.weight_cov"])
-        rebuild = True
-    else:
-        rebuild = False
+    derived = ("weight_root",)  # added after v1 files were written
+    rebuild = any(f"predictive.{k}" not in contents for k in derived)
+    if rebuild and "predictive.weight_cov" in contents:  # rebuilt from the statistics below
+        for k in derived:
+            contents.setdefault(f"predictive.{k}", np.zeros(1))
     expected = set(_ARRAYS) | {f"predictive.{k}" for k in _PRED_ARRAYS}
     missing = sorted(expected - set(contents))
     if missing:
@@ -83,8 +82,13 @@ def load_model(cls, path):
     pred = moments.Predictive(**{k: contents[f"predictive.{k}"] for k in _PRED_ARRAYS},
                               shared=static["shared"], delta=static["delta"])
     model = cls(**{k: contents[k] for k in _ARRAYS}, predictive=pred, **static)
+    if rebuild:
+        try:
+            model = model._with_posterior()
+        except (ValueError, IndexError, np.linalg.LinAlgError) as exc:
+            raise ModelFileError(f"{str(path)!r}: cannot rebuild its posterior: {exc}") from exc
     _check_shapes(model, path)
-    return model._with_posterior() if rebuild else model
+    return model
 
 
 def _check_shapes(model, path) -> None:
