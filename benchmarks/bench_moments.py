@@ -109,6 +109,8 @@ def bench_rollouts(dims, reps):
         t_grad = timed(lambda: vg(*args)[0].block_until_ready(), reps)
         rows.append({"D": d, "features": "shared" if shared else "per-output",
                      "eval_us": 1e6 * statistics.median(t_eval),
+                     "eval_min_us": 1e6 * min(t_eval),
+                     "value_grad_min_us": 1e6 * min(t_grad),
                      "eval_p99_us": 1e6 * float(np.percentile(t_eval, 99)),
                      "value_grad_us": 1e6 * statistics.median(t_grad)})
     for row, (d, shared, model, loss, args, X) in zip(rows, cases):
@@ -117,6 +119,10 @@ def bench_rollouts(dims, reps):
         t_batch = timed(lambda: fb(args[0], args[1], batch).block_until_ready(),
                         max(5, reps // 50))
         row["batch256_eval_per_s"] = 256 / statistics.median(t_batch)
+        fm = jax.jit(lambda z: jax.lax.map(lambda c: loss(args[0], args[1], c), z,
+                                           batch_size=16))
+        t_map = timed(lambda: fm(batch).block_until_ready(), max(5, reps // 50))
+        row["batch256_map16_eval_per_s"] = 256 / statistics.median(t_map)
         if not shared:
             ref = timed(lambda: rollout_reference(model, np.asarray(X[0, :d]), np.zeros(d),
                                                   np.asarray(args[2])), 5)
@@ -325,13 +331,14 @@ def main(argv=None) -> int:
     con = Console()
     pin = "all cores" if args.pin is None else f"pinned to core {args.pin}"
     t = Table(title=f"H={H} rollout + quadratic loss ({result['dtype']}, M={2 * N_FREQ + 1}, "
-                    f"U={U}, {pin}), median")
-    for col in ("D", "features", "eval µs", "value+grad µs", "256-batch evals/s",
-                "NumPy ref µs", "speed-up"):
+                    f"U={U}, {pin}), median (min)")
+    for col in ("D", "features", "eval µs", "value+grad µs", "256-batch evals/s (vmap)",
+                "256-batch evals/s (blocks of 16)", "NumPy ref µs", "speed-up"):
         t.add_column(col, justify="right")
     for r in result["rollouts"]:
-        t.add_row(str(r["D"]), r["features"], f"{r['eval_us']:.1f}", f"{r['value_grad_us']:.1f}",
-                  f"{r['batch256_eval_per_s']:.0f}",
+        t.add_row(str(r["D"]), r["features"], f"{r['eval_us']:.1f} ({r['eval_min_us']:.1f})",
+                  f"{r['value_grad_us']:.1f} ({r['value_grad_min_us']:.1f})",
+                  f"{r['batch256_eval_per_s']:.0f}", f"{r['batch256_map16_eval_per_s']:.0f}",
                   f"{r['numpy_reference_us']:.0f}" if "numpy_reference_us" in r else "-",
                   f"{r['speedup_vs_numpy']:.0f}×" if "speedup_vs_numpy" in r else "-")
     con.print(t)

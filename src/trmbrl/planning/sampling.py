@@ -1,8 +1,8 @@
 """Batched sampling pMPC optimiser: the cross-entropy method (CEM) over z ∈ [-1, 1].
 
 Each iteration draws a population of normalised control sequences around the current mean,
-clips them to [-1, 1], evaluates all H-step moment-matched predictions at once with
-``jax.vmap``, and refits a diagonal Gaussian to the elite fraction. The mean starts at the
+clips them to [-1, 1], evaluates the H-step moment-matched predictions in vmapped blocks of
+16 (``jax.lax.map`` with ``batch_size``), and refits a diagonal Gaussian to the elite fraction. The mean starts at the
 warm start z0 (the shifted previous solution) and z0 itself is always evaluated, so the
 result is never worse than the warm start. The PRNG key is passed in (explicit state), so
 a plan is deterministic under a seed.
@@ -20,6 +20,9 @@ from trmbrl.errors import ConfigError
 from trmbrl.planning import budget as budget_lib
 from trmbrl.planning.budget import Budget
 from trmbrl.planning.pmpc import Solution
+
+
+_BLOCK = 16  # sequences evaluated together: measured best of 1-64 for D = 9, M = 65, H = 3
 
 
 @dataclasses.dataclass(frozen=True)
@@ -58,7 +61,10 @@ class CEMOptimizer:
     def solve(self, objective: Callable[[jax.Array], jax.Array], z0: jax.Array,
               key: jax.Array) -> Solution:
         """Minimise ``objective`` (z (H, U) -> ()) from ``z0`` with PRNG ``key``."""
-        batched = jax.vmap(objective)
+        # cache-sized blocks of a vmap: a full-population vmap streams (P, D, n, n) arrays
+        # through memory per op and was 2× slower per evaluation (bench_moments.py)
+        def batched(z):
+            return jax.lax.map(objective, z, batch_size=min(_BLOCK, self.population))
         z0 = jnp.clip(z0, -1.0, 1.0)
         std0 = jnp.full_like(z0, self.init_std)
         a = self.smoothing
