@@ -5,7 +5,10 @@ One Bayesian linear regression per output dimension i on random Fourier features
     A_i = σ_{n,i}⁻² Σ_t Φ_i(x̃_t)Φ_i(x̃_t)ᵀ + λ_i I_M,        w_i = σ_{n,i}⁻² A_i⁻¹ Σ_t Φ_i(x̃_t) y_{t,i}
 
 (Eq. (2.8)-(2.9), with the training feature matrix as SPEC.md §6 reads them), giving the
-predictive mean w_iᵀΦ_i(x̃*) and variance Φ_i(x̃*)ᵀA_i⁻¹Φ_i(x̃*) (Eq. (2.6)-(2.7)).
+predictive mean w_iᵀΦ_i(x̃*) and variance Φ_i(x̃*)ᵀA_i⁻¹Φ_i(x̃*) (Eq. (2.6)-(2.7)). The variance
+is evaluated as ‖R_iΦ_i‖², R_i = σ_n Λ^{-1/2}Vᵀ from the eigendecomposition S_i = VΛVᵀ
+(S_i = σ²A_i): its rows are orthogonal with norms ≤ s_f, so float32 keeps variances of
+1e-10 that Φᵀ(A⁻¹Φ) loses to cancellation against entries of A⁻¹ near 1e3.
 λ_i = 1/s_f,i² is the prior weight precision, so the model approximates a GP with kernel
 s_f²(1 + k_SE). Inputs and targets are normalised inside the model; every public method
 takes and returns user units.

@@ -19,7 +19,9 @@ Cov[Φ] = Q - qqᵀ directly, using expm1 so that it stays exact and non-negativ
     σ'²_i = tr(A_i⁻¹Q) + w_iᵀQw_i - (w_iᵀq)²                                Eq. (2.11)
           = ⟨A_i⁻¹ + w_i w_iᵀ, Cov[Φ]⟩ + qᵀA_i⁻¹q
 
-which is the same quantity written as a sum of non-negative terms. The trigonometric
+which is the same quantity written as a sum of non-negative terms. The last term is taken
+as ‖R_i q‖² with A_i⁻¹ = R_iᵀR_i (orthogonal rows, :class:`Predictive`), so a variance far
+below the entries of A_i⁻¹ is not lost to cancellation in float32 (issue 11). The trigonometric
 terms come from outer products of cos(a), sin(a), so the cost is O(n² Din) per feature
 set and independent of the number of training samples N.
 
