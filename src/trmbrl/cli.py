@@ -28,6 +28,9 @@ def main(argv: list[str] | None = None) -> int:
     registry's explicit list.
     """
     from trmbrl.errors import TrmbrlError
+    from trmbrl import compilation_cache
+
+    compilation_cache.enable()  # a second process reuses the first one's XLA compiles
 
     argv = list(sys.argv[1:] if argv is None else argv)
     try:

@@ -13,6 +13,9 @@ import sys
 
 
 def main(argv=None) -> None:
+    from trmbrl import compilation_cache
+
+    compilation_cache.enable()
     from trmbrl.demos import mixing as mixing_demo
     from trmbrl.demos import model as model_demo
 

@@ -65,6 +65,9 @@ def _maps(sweep_dir: Path, center, radius: float, reference_radius: float) -> Pa
 
 
 def main(argv=None) -> dict:
+    from trmbrl import compilation_cache
+
+    compilation_cache.enable()
     from trmbrl.lab import commands, registry
     from trmbrl.lab import results as R
     from trmbrl.lab.stats import finite_mean

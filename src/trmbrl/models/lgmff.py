@@ -5,7 +5,10 @@ One Bayesian linear regression per output dimension i on random Fourier features
     A_i = σ_{n,i}⁻² Σ_t Φ_i(x̃_t)Φ_i(x̃_t)ᵀ + λ_i I_M,        w_i = σ_{n,i}⁻² A_i⁻¹ Σ_t Φ_i(x̃_t) y_{t,i}
 
 (Eq. (2.8)-(2.9), with the training feature matrix as SPEC.md §6 reads them), giving the
-predictive mean w_iᵀΦ_i(x̃*) and variance Φ_i(x̃*)ᵀA_i⁻¹Φ_i(x̃*) (Eq. (2.6)-(2.7)).
+predictive mean w_iᵀΦ_i(x̃*) and variance Φ_i(x̃*)ᵀA_i⁻¹Φ_i(x̃*) (Eq. (2.6)-(2.7)). The variance
+is evaluated as ‖R_iΦ_i‖², R_i = σ_n Λ^{-1/2}Vᵀ from the eigendecomposition S_i = VΛVᵀ
+(S_i = σ²A_i): its rows are orthogonal with norms ≤ s_f, so float32 keeps variances of
+1e-10 that Φᵀ(A⁻¹Φ) loses to cancellation against entries of A⁻¹ near 1e3.
 λ_i = 1/s_f,i² is the prior weight precision, so the model approximates a GP with kernel
 s_f²(1 + k_SE). Inputs and targets are normalised inside the model; every public method
 takes and returns user units.
@@ -29,7 +32,7 @@ from trmbrl.errors import InsufficientDataError, ShapeError, check_finite, check
 from trmbrl.models import moments, persistence
 from trmbrl.models.evidence import features_normalised
 from trmbrl.models.features import affine_frequencies, draw_base_frequencies, feature_map
-from trmbrl.models.hyperfit import FitOptions, fit_hyperparameters
+from trmbrl.models.hyperfit import FitOptions, fit_hyperparameters, padded
 
 _STD_FLOOR = 1e-9  # below this an input/output is constant and is left unscaled
 
@@ -137,15 +140,7 @@ class LGMFF:
                               y_mean, y_std, xn, yn, state_dim, shared, delta) -> LGMFF:
         d = yn.shape[1]
         m = 2 * omega.shape[1] + 1
-        with jax.enable_x64(True):
-            gram = np.zeros((omega.shape[0], m, m))
-            phi_y = np.zeros((d, m))
-            for g in range(omega.shape[0]):
-                phi = np.asarray(_features(jnp.asarray(xn), jnp.asarray(omega[g]),
-                                           jnp.asarray(lengthscales[g])))
-                gram[g] = phi.T @ phi
-                cols = slice(None) if shared else slice(g, g + 1)
-                phi_y[cols] = (phi.T @ yn[:, cols]).T
+        gram, phi_y = _statistics(xn, yn, omega, lengthscales, shared)
         model = cls(omega=omega, lengthscales=lengthscales, noise=noise, signal=signal,
                     x_mean=x_mean, x_std=x_std, y_mean=y_mean, y_std=y_std, gram=gram,
                     phi_y=phi_y, yty=np.sum(yn * yn, axis=0), count=np.float64(len(xn)),
@@ -159,17 +154,22 @@ class LGMFF:
         noise_var = np.asarray(self.noise, np.float64) ** 2
         jitter = noise_var / np.asarray(self.signal, np.float64) ** 2  # σ²λ
         weight_cov = np.empty((d, m, m))
+        root = np.empty((d, m, m))
         weights = np.empty((d, m))
         for i in range(d):
             g = 0 if self.shared else i
             S = np.asarray(self.gram[g], np.float64) + jitter[i] * np.eye(m)
-            L = np.linalg.cholesky(S)
-            S_inv = _chol_inverse(L)
+            evals, evecs = np.linalg.eigh(S)
+            evals = np.maximum(evals, jitter[i])  # S ⪰ σ²λI exactly; rounding can undercut it
+            # A⁻¹ = RᵀR with orthogonal rows R_j = σ e_j^{-1/2} v_jᵀ, each of norm ≤ s_f
+            root[i] = np.sqrt(noise_var[i]) * evecs.T / np.sqrt(evals)[:, None]
+            S_inv = (evecs / evals[None, :]) @ evecs.T
             weight_cov[i] = noise_var[i] * S_inv  # A⁻¹ = σ² S⁻¹
             weights[i] = S_inv @ np.asarray(self.phi_y[i], np.float64)  # w = S⁻¹Φy
         y_std = np.asarray(self.y_std, np.float64)
         w_user = weights * y_std[:, None]
         cov_user = weight_cov * (y_std**2)[:, None, None]
+        root_user = root * y_std[:, None, None]
         second = (cov_user + w_user[:, :, None] * w_user[:, None, :])[:, 1:, 1:]
         n = self.omega.shape[1]
         s_cc, s_cs, s_ss = second[:, :n, :n], second[:, :n, n:], second[:, n:, n:]
@@ -179,6 +179,7 @@ class LGMFF:
                                   np.asarray(self.x_std, np.float64))
         pred = moments.Predictive(
             W=np.asarray(W), b=np.asarray(b), weights=w_user, weight_cov=cov_user,
+            weight_root=root_user,
             s_blocks=np.stack([0.5 * (s_cc + s_ss), 0.5 * (s_cc - s_ss), 2.0 * s_cs], axis=1),
             out_mean=np.asarray(self.y_mean, np.float64),
             noise_var=noise_var * y_std**2, shared=self.shared, delta=self.delta)
@@ -196,15 +197,10 @@ class LGMFF:
         """
         X, Y = _validate_data(X, Y, None, expect=(self.input_dim, self.state_dim))
         xn, yn = self._normalise(X, Y)
-        gram = np.array(self.gram, np.float64, copy=True)
-        phi_y = np.array(self.phi_y, np.float64, copy=True)
-        with jax.enable_x64(True):
-            for g in range(gram.shape[0]):
-                phi = np.asarray(_features(jnp.asarray(xn), jnp.asarray(self.omega[g]),
-                                           jnp.asarray(self.lengthscales[g])))
-                gram[g] += phi.T @ phi
-                cols = slice(None) if self.shared else slice(g, g + 1)
-                phi_y[cols] += (phi.T @ yn[:, cols]).T
+        gram, phi_y = _statistics(xn, yn, np.asarray(self.omega), np.asarray(self.lengthscales),
+                                  self.shared)
+        gram = np.asarray(self.gram, np.float64) + gram
+        phi_y = np.asarray(self.phi_y, np.float64) + phi_y
         new = dataclasses.replace(self, gram=gram, phi_y=phi_y,
                                   yty=np.asarray(self.yty) + np.sum(yn * yn, axis=0),
                                   count=np.float64(self.count) + len(X))
@@ -285,7 +281,9 @@ def _predict(p: moments.Predictive, xb: jax.Array, include_noise: bool):
     phis = jax.vmap(lambda W, b: feature_map(xb, W, b))(p.W, p.b)  # (G, B, M)
     phis = jnp.broadcast_to(phis, (d,) + phis.shape[1:])
     mean = p.out_mean[None, :] + jnp.einsum("ibm,im->bi", phis, p.weights)
-    var = jnp.einsum("ibm,imk,ibk->bi", phis, p.weight_cov, phis)
+    # Σ_j (R_j φ)², R the orthogonal-row root of A⁻¹: forming φᵀA⁻¹φ from A⁻¹ itself
+    # cancels large terms and loses results below ~1e-4·‖A⁻¹‖ in float32
+    var = jnp.sum(jnp.square(jnp.einsum("ijm,ibm->bij", p.weight_root, phis)), axis=-1)
     if include_noise:
         var = var + p.noise_var[None, :]
     if p.delta:
@@ -293,7 +291,28 @@ def _predict(p: moments.Predictive, xb: jax.Array, include_noise: bool):
     return mean, jnp.maximum(var, 0.0)
 
 
-_features = jax.jit(features_normalised)
+def _statistics(xn, yn, omega, lengthscales, shared: bool):
+    """(ΣΦΦᵀ (G, M, M), ΣΦy (D, M)) in float64, over rows padded to a capacity (no compile
+    per sample count)."""
+    with jax.enable_x64(True):
+        gram, phi_y = _statistics_padded(*padded(np.asarray(xn, np.float64),
+                                                 np.asarray(yn, np.float64)),
+                                         jnp.asarray(omega), jnp.asarray(lengthscales),
+                                         shared)
+        return np.asarray(gram), np.asarray(phi_y)
+
+
+@partial(jax.jit, static_argnames=("shared",))
+def _statistics_padded(xn, yn, mask, omega, lengthscales, shared):
+    def one(args):
+        phi = features_normalised(xn, *args) * mask[:, None]
+        return phi.T @ phi, phi.T @ yn
+
+    gram, b = jax.lax.map(one, (omega, lengthscales))  # one group at a time: N × M memory
+    if shared:
+        return gram, b[0].T
+    g = jnp.arange(gram.shape[0])
+    return gram, b[g, :, g]  # output i's own features and targets
 
 
 def _prepare(X, Y, num_frequencies, key, shared, delta) -> dict:
@@ -313,13 +332,6 @@ def _moments_of(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     mean = A.mean(axis=0)
     std = A.std(axis=0)
     return mean, np.where(std > _STD_FLOOR * np.maximum(1.0, np.abs(mean)), std, 1.0)
-
-
-def _chol_inverse(L: np.ndarray) -> np.ndarray:
-    import scipy.linalg
-
-    Linv = scipy.linalg.solve_triangular(L, np.eye(L.shape[0]), lower=True)
-    return Linv.T @ Linv
 
 
 def _validate_data(X, Y, num_frequencies, expect=None):

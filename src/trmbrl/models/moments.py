@@ -19,7 +19,9 @@ Cov[Φ] = Q - qqᵀ directly, using expm1 so that it stays exact and non-negativ
     σ'²_i = tr(A_i⁻¹Q) + w_iᵀQw_i - (w_iᵀq)²                                Eq. (2.11)
           = ⟨A_i⁻¹ + w_i w_iᵀ, Cov[Φ]⟩ + qᵀA_i⁻¹q
 
-which is the same quantity written as a sum of non-negative terms. The trigonometric
+which is the same quantity written as a sum of non-negative terms. The last term is taken
+as ‖R_i q‖² with A_i⁻¹ = R_iᵀR_i (orthogonal rows, :class:`Predictive`), so a variance far
+below the entries of A_i⁻¹ is not lost to cancellation in float32 (issue 11). The trigonometric
 terms come from outer products of cos(a), sin(a), so the cost is O(n² Din) per feature
 set and independent of the number of training samples N.
 
@@ -47,6 +49,9 @@ class Predictive:
         b: phase offsets, shape (G, n).
         weights: posterior mean weights w_i scaled to output units, shape (D, M).
         weight_cov: A_i⁻¹ scaled to output units², shape (D, M, M).
+        weight_root: R_i with R_iᵀR_i = A_i⁻¹ (output units) and orthogonal rows, shape
+            (D, M, M): quadratic forms in A_i⁻¹ are taken as sums of squares ‖R_i φ‖², which
+            keeps variances far below ‖A_i⁻¹‖ exact in float32 (see LGMFF._with_posterior).
         s_blocks: blocks of S_i = A_i⁻¹ + w_i w_iᵀ without its bias row and column,
             S = [[S_cc, S_cs], [S_csᵀ, S_ss]], stored as [½(S_cc + S_ss), ½(S_cc - S_ss),
             2 S_cs], shape (D, 3, n, n), so that ⟨S, Cov[Φ]⟩ is one contraction.
@@ -60,6 +65,7 @@ class Predictive:
     b: jax.Array
     weights: jax.Array
     weight_cov: jax.Array
+    weight_root: jax.Array
     s_blocks: jax.Array
     out_mean: jax.Array
     noise_var: jax.Array
@@ -105,23 +111,41 @@ def feature_moments(W: jax.Array, b: jax.Array, mean_in: jax.Array, var_in: jax.
 _EXPM1_SWITCH = 30.0  # above this, ffᵀ∘expm1(C) is computed as a difference of exps
 
 
+@jax.custom_jvp
 def _damped_expm1(C: jax.Array) -> tuple[jax.Array, jax.Array]:
     """(ffᵀ∘expm1(C), ffᵀ∘expm1(-C)) without overflow, with f = exp(-½ diag C).
 
-    expm1 keeps full relative precision as σ² → 0. For |C_kl| beyond the switch expm1
-    would overflow, but there ffᵀ ≤ exp(-|C_kl|) (Cauchy-Schwarz), so the exact difference
-    exp(±C_kl - ½(d_k + d_l)) - f_k f_l, whose first exponent is ≤ 0, is used instead.
+    One transcendental per entry: with t = |C_kl| below the switch, e = expm1(t) keeps full
+    relative precision as σ² → 0 and expm1(-t) = -e / (1 + e) exactly (a division). Beyond
+    the switch expm1 would overflow, but there f_k f_l ≤ exp(-t) (Cauchy-Schwarz), so the
+    exact difference exp(t - ½(d_k + d_l)) - f_k f_l, whose exponent is ≤ 0, is used.
+    ffᵀ itself is an outer product of n exponentials.
     """
     d = jnp.diagonal(C)
-    half_d = 0.5 * (d[:, None] + d[None, :])
-    F = jnp.exp(-half_d)
-    out = []
-    for sign in (1.0, -1.0):
-        x = sign * C
-        small = F * jnp.expm1(jnp.minimum(x, _EXPM1_SWITCH))
-        large = jnp.exp(jnp.minimum(x - half_d, 0.0)) - F
-        out.append(jnp.where(x < _EXPM1_SWITCH, small, large))
-    return out[0], out[1]
+    f = jnp.exp(-0.5 * d)
+    F = f[:, None] * f[None, :]
+    pos = C >= 0
+    t = jnp.where(pos, C, -C)  # |C| whose derivative is ±1 at 0 (abs has 0 there)
+    small = t < _EXPM1_SWITCH
+    e = jnp.expm1(jnp.where(small, t, t - 0.5 * (d[:, None] + d[None, :])))
+    up = jnp.where(small, F * e, e + 1.0 - F)
+    down = jnp.where(small, -F * e / jnp.where(small, 1.0 + e, 1.0), -F)  # no 0/0 in grads
+    return jnp.where(pos, up, down), jnp.where(pos, down, up)
+
+
+@_damped_expm1.defjvp
+def _damped_expm1_jvp(primals, tangents):
+    """E∓ = F∘expm1(±C), F = exp(-½(d_k + d_l)): ∂E∓/∂C = ±(F + E∓), ∂E∓/∂d_k = -½E∓.
+
+    Exact in both branches and free of transcendentals and selects, so the backward pass
+    is a few products per entry instead of autodiff through both branches."""
+    (C,), (dC,) = primals, tangents
+    em, ep = _damped_expm1(C)
+    f = jnp.exp(-0.5 * jnp.diagonal(C))
+    F = f[:, None] * f[None, :]
+    dd = jnp.diagonal(dC)
+    half = 0.5 * (dd[:, None] + dd[None, :])
+    return (em, ep), ((F + em) * dC - em * half, -(F + ep) * dC - ep * half)
 
 
 def _shared_second_moment(pred: Predictive, W, b, mean_in, var_in):
@@ -175,7 +199,7 @@ def propagate(pred: Predictive, mean: jax.Array, var: jax.Array, u: jax.Array,
         qs, inner = jax.vmap(_output_second_moment, in_axes=(0, 0, 0, None, None))(
             pred.W, pred.b, pred.s_blocks, mean_in, var_in)
     out_mean = pred.out_mean + jnp.sum(pred.weights * qs, axis=1)
-    out_var = inner + jnp.einsum("ik,ikl,il->i", qs, pred.weight_cov, qs)
+    out_var = inner + jnp.sum(jnp.square(jnp.einsum("ijk,ik->ij", pred.weight_root, qs)), axis=1)
     if include_noise:
         out_var = out_var + pred.noise_var
     if pred.delta:

@@ -24,7 +24,8 @@ VERSION = 1
 _STATIC = ("state_dim", "control_dim", "shared", "delta")
 _ARRAYS = ("omega", "lengthscales", "noise", "signal", "x_mean", "x_std", "y_mean", "y_std",
            "gram", "phi_y", "yty", "count")
-_PRED_ARRAYS = ("W", "b", "weights", "weight_cov", "s_blocks", "out_mean", "noise_var")
+_PRED_ARRAYS = ("W", "b", "weights", "weight_cov", "weight_root", "s_blocks", "out_mean",
+                "noise_var")
 
 
 def save_model(model, path) -> None:
@@ -64,6 +65,11 @@ def load_model(cls, path):
     if header.get("format") != FORMAT or header.get("version") != VERSION:
         raise ModelFileError(f"{str(path)!r} has format {header.get('format')!r} version "
                              f"{header.get('version')!r}; expected {FORMAT!r} v{VERSION}")
+    derived = ("weight_root",)  # added after v1 files were written
+    rebuild = any(f"predictive.{k}" not in contents for k in derived)
+    if rebuild and "predictive.weight_cov" in contents:  # rebuilt from the statistics below
+        for k in derived:
+            contents.setdefault(f"predictive.{k}", np.zeros(1))
     expected = set(_ARRAYS) | {f"predictive.{k}" for k in _PRED_ARRAYS}
     missing = sorted(expected - set(contents))
     if missing:
@@ -76,6 +82,11 @@ def load_model(cls, path):
     pred = moments.Predictive(**{k: contents[f"predictive.{k}"] for k in _PRED_ARRAYS},
                               shared=static["shared"], delta=static["delta"])
     model = cls(**{k: contents[k] for k in _ARRAYS}, predictive=pred, **static)
+    if rebuild:
+        try:
+            model = model._with_posterior()
+        except (ValueError, IndexError, np.linalg.LinAlgError) as exc:
+            raise ModelFileError(f"{str(path)!r}: cannot rebuild its posterior: {exc}") from exc
     _check_shapes(model, path)
     return model
 
@@ -89,6 +100,7 @@ def _check_shapes(model, path) -> None:
             "signal": (d,), "x_mean": (d + nu,), "x_std": (d + nu,), "y_mean": (d,),
             "y_std": (d,), "gram": (g, m, m), "phi_y": (d, m), "yty": (d,), "count": ()}
     pwant = {"W": (g, n, d + nu), "b": (g, n), "weights": (d, m), "weight_cov": (d, m, m),
+             "weight_root": (d, m, m),
              "s_blocks": (d, 3, n, n), "out_mean": (d,), "noise_var": (d,)}
     for name, shape in want.items():
         if np.shape(getattr(model, name)) != shape:
