@@ -39,7 +39,13 @@ from trmbrl.learning.loop import learn
 from trmbrl.learning.realtime import RealTimeRunner
 from trmbrl.models import LGMFF, FitOptions
 from trmbrl.planning import (
-    PMPC, AheadPMPC, Belief, Box, Budget, CEMOptimizer, GradientOptimizer, QuadraticLoss,
+    PMPC,
+    Belief,
+    Box,
+    Budget,
+    CEMOptimizer,
+    GradientOptimizer,
+    QuadraticLoss,
 )
 from trmbrl.tasks.toy.task import TOY_LOOP, make_toy
 

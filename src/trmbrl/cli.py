@@ -27,8 +27,8 @@ def main(argv: list[str] | None = None) -> int:
     ``trmbrl list`` imports neither tyro, JAX, MuJoCo nor any experiment: it reads the
     registry's explicit list.
     """
-    from trmbrl.errors import TrmbrlError
     from trmbrl import compilation_cache
+    from trmbrl.errors import TrmbrlError
 
     compilation_cache.enable()  # a second process reuses the first one's XLA compiles
 

@@ -10,7 +10,14 @@ import pytest
 
 from trmbrl.errors import ConfigError
 from trmbrl.planning import (
-    PMPC, Belief, Box, Budget, CEMOptimizer, GradientOptimizer, QuadraticLoss, UncertaintyAware,
+    PMPC,
+    Belief,
+    Box,
+    Budget,
+    CEMOptimizer,
+    GradientOptimizer,
+    QuadraticLoss,
+    UncertaintyAware,
 )
 
 _spec = importlib.util.spec_from_file_location(

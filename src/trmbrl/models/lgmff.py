@@ -138,8 +138,6 @@ class LGMFF:
     @classmethod
     def _from_hyperparameters(cls, *, omega, lengthscales, noise, signal, x_mean, x_std,
                               y_mean, y_std, xn, yn, state_dim, shared, delta) -> LGMFF:
-        d = yn.shape[1]
-        m = 2 * omega.shape[1] + 1
         gram, phi_y = _statistics(xn, yn, omega, lengthscales, shared)
         model = cls(omega=omega, lengthscales=lengthscales, noise=noise, signal=signal,
                     x_mean=x_mean, x_std=x_std, y_mean=y_mean, y_std=y_std, gram=gram,

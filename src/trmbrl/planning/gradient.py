@@ -12,7 +12,7 @@ iterate it evaluated, so it never returns a worse plan than the warm start.
 from __future__ import annotations
 
 import dataclasses
-from typing import Callable
+from collections.abc import Callable
 
 import jax
 import jax.numpy as jnp

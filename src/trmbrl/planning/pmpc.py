@@ -20,7 +20,8 @@ sample count of a control space, or advancing time never recompiles ``plan``.
 from __future__ import annotations
 
 import dataclasses
-from typing import Any, Callable, NamedTuple
+from collections.abc import Callable
+from typing import Any, NamedTuple
 
 import jax
 import jax.numpy as jnp
@@ -40,7 +41,7 @@ class Belief(NamedTuple):
     var: jax.Array
 
     @classmethod
-    def observed(cls, x) -> "Belief":
+    def observed(cls, x) -> Belief:
         """Algorithm 1's p(x̂) ~ N(x_t, 0): the current observation with zero variance."""
         x = jnp.asarray(x)
         return cls(x, jnp.zeros_like(x))

@@ -2,16 +2,16 @@
 
 Each iteration draws a population of normalised control sequences around the current mean,
 clips them to [-1, 1], evaluates the H-step moment-matched predictions in vmapped blocks of
-16 (``jax.lax.map`` with ``batch_size``), and refits a diagonal Gaussian to the elite fraction. The mean starts at the
-warm start z0 (the shifted previous solution) and z0 itself is always evaluated, so the
-result is never worse than the warm start. The PRNG key is passed in (explicit state), so
-a plan is deterministic under a seed.
+16 (``jax.lax.map`` with ``batch_size``), and refits a diagonal Gaussian to the elite
+fraction. The mean starts at the warm start z0 (the shifted previous solution) and z0
+itself is always evaluated, so the result is never worse than the warm start. The PRNG
+key is passed in (explicit state), so a plan is deterministic under a seed.
 """
 
 from __future__ import annotations
 
 import dataclasses
-from typing import Callable
+from collections.abc import Callable
 
 import jax
 import jax.numpy as jnp
@@ -20,7 +20,6 @@ from trmbrl.errors import ConfigError
 from trmbrl.planning import budget as budget_lib
 from trmbrl.planning.budget import Budget
 from trmbrl.planning.pmpc import Solution
-
 
 _BLOCK = 16  # sequences evaluated together: measured best of 1-64 for D = 9, M = 65, H = 3
 
