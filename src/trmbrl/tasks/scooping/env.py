@@ -45,7 +45,7 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 
-from trmbrl.errors import ConfigError, NonFiniteError, ShapeError
+from trmbrl.errors import ConfigError, NonFiniteError, ShapeError, TrmbrlError
 from trmbrl.tasks.scooping.model import (
     NUM_ARM_JOINTS, SOURCE_CENTER, TARGET_CENTER, ScoopingConfig, build_model, in_container,
     particle_centres, settled_state,
@@ -62,8 +62,8 @@ def check_action(action, dim: int) -> np.ndarray:
     """The action as a finite float64 array of shape (dim,), or a trmbrl error naming it."""
     try:
         u = np.asarray(action, dtype=np.float64)
-    except (TypeError, ValueError) as e:
-        raise ShapeError(f"action must be {dim} numbers, got {action!r}") from e
+    except (TypeError, ValueError) as e:  # non-numeric, as check_finite reports it
+        raise TrmbrlError(f"action must be {dim} numbers, got {action!r}") from e
     if u.shape != (dim,):
         raise ShapeError(f"action must have shape ({dim},), got shape {u.shape}: {action!r}")
     if not np.all(np.isfinite(u)):
@@ -83,7 +83,7 @@ class ScoopingEnv(gym.Env):
         init_noise: std of the start joint-angle perturbation, rad (0).
         particle_reset: "never" (the mess accumulates over trials) or "trial".
         render_mode: None or "rgb_array".
-        camera: MJCF camera that ``render`` uses ("side", "front" or "top").
+        camera: MJCF camera that ``render`` uses ("front", "side" or "top").
         info_particles: also put the particle centres (P, 3) in ``info``.
         info_qpos: also put the full ``qpos`` (nq,) in ``info`` (to replay trials as video).
         **options: fields of :class:`ScoopingConfig` (e.g. ``num_particles=100``).
@@ -94,7 +94,7 @@ class ScoopingEnv(gym.Env):
     def __init__(self, config: ScoopingConfig | None = None, max_steps: int = NUM_STEPS,
                  dt: float = DT, u_max: float = 0.2, v_max: float = 3.0,
                  init_noise: float = 0.0, particle_reset: str = "never",
-                 render_mode: str | None = None, camera: str = "side",
+                 render_mode: str | None = None, camera: str = "front",
                  info_particles: bool = False, info_qpos: bool = False, **options):
         config = ScoopingConfig() if config is None else config
         try:

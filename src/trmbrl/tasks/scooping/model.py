@@ -5,20 +5,26 @@ containers (a cylindrical floor plus a ring of box walls, fixed to the world) an
 particles, sets the solver options, and settles the particles in the source container
 once per configuration (:func:`settled_state`, cached).
 
-Choices (measured with ``benchmarks/bench_scooping.py``):
+Choices (measured with ``benchmarks/bench_scooping.py``, which also runs the rejected
+variants as baselines):
 
-- **Particles** stand in for the thesis' cut drinking straws (≈ 6 mm wide, 1 cm long,
-  a few hundredths of a gram): spheres of 1 cm diameter and 0.05 g. Like the mixing
-  model's particles they have three slide joints (translation only; a straw cut slides
-  rather than rolls), and particle-particle contacts are frictionless (one constraint row)
-  while particle-spoon/container/table contacts keep friction. 300 particles fill the
-  source container about 2.5 cm deep, enough for the spoon to scoop ~10-40 at a time.
+- **Particles** stand in for the thesis' cut drinking straws (≈ 6-7 mm wide, 1-1.5 cm
+  long, a few hundredths of a gram): 250 spheres of 12 mm diameter and 0.05 g, which fill
+  the source container about 2.5 cm deep; the spoon carries ~20 of them per scoop.
+  250 x 12 mm rather than 400 x 10 mm for speed (400 x 10 mm runs at 0.6x the speed).
+- **Free joints** (particles translate and rotate), not mixing's three slide joints: a
+  particle that cannot rotate slips against the spoon's walls whenever the spoon turns
+  about the vertical axis, and the friction of that slip walks the load out of the spoon
+  during the 90° transport (slide joints: 5 transferred, 14 scattered, vs 21 and 0).
+- **Particle-particle friction** (condim 3), unlike mixing's frictionless pile: straw
+  cuts interlock, and a frictionless heap flows over the spoon's 1.5 cm rim (15 instead of
+  21 transferred); it costs 1.7x, affordable at 250 particles.
 - **Containers:** 15 cm inner diameter (issue 14), 6 cm high walls, 1 cm thick; centres
   0.30 m from the arm's base at yaw ∓45°, so the transfer is a 90° turn of the base.
 - **Solver:** CG with 30 iterations and a pyramidal cone, as in mixing; 10 ms physics step
-  (20 substeps per 0.2 s control step): the spoon moves ≤ 5 mm per substep at 0.5 m/s,
-  less than a particle radius plus half the spoon's 6 mm floor, and the walls are 1 cm thick.
-  Settling runs once at 5 ms and 50 iterations.
+  (20 substeps per 0.2 s control step): the spoon moves ≤ 3 mm per substep at its top
+  speed, less than a particle radius, and the walls are 1 cm thick. A conservative 5 ms /
+  100 iterations runs at 0.46x the speed. Settling runs once at 5 ms and 50 iterations.
 
 Units: m, kg, s, N.
 """

@@ -102,12 +102,12 @@ def _video(env: ScoopingEnv, seed: int, out_dir: pathlib.Path) -> list[str]:
     ref = env.reference.positions[: len(qpos)]
     mocap = ref[:, None, :]
     paths = []
-    for cam in ("side", "front"):
+    for cam in ("front", "top"):
         p = render_states_to_mp4(env.model, qpos, path=out_dir / f"reference_replay_{cam}.mp4",
                                  fps=5, camera=Camera(name=cam), mocap_pos=mocap)
         paths.append(str(p))
     picks = [0, 8, 14, 22, 34, 46, 52, 65]
-    frames = render_frames(env.model, qpos[picks], camera=Camera(name="side"),
+    frames = render_frames(env.model, qpos[picks], camera=Camera(name="front"),
                            mocap_pos=mocap[picks])
     sheet = np.concatenate([np.concatenate(list(frames[:4]), axis=1),
                             np.concatenate(list(frames[4:]), axis=1)], axis=0)[::2, ::2]
@@ -127,7 +127,7 @@ def main(argv=None) -> dict:
     options = {} if args.num_particles is None else {"num_particles": args.num_particles}
     rows = fresh(args.seeds, args.init_noise, **options)
     chain_rows, last = chain(args.chain, args.seeds[0], args.init_noise, **options)
-    console = Console()
+    console = Console(width=170)
     console.print(_table(f"Reference replay, fresh pile ({len(rows)} seeds)", rows, "seed"))
     console.print(_table(f"Reference replay, persistent pile (seed {args.seeds[0]})",
                          chain_rows, "trial"))

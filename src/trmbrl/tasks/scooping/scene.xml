@@ -51,7 +51,7 @@
     </body>
     <camera name="front" pos="0.95 0 0.55" xyaxes="0 1 0 -0.45 0 0.89"/>
     <camera name="side" pos="0.75 -0.75 0.6" xyaxes="0.71 0.71 0 -0.33 0.33 0.88"/>
-    <camera name="top" pos="0.25 0 1.1" xyaxes="0 -1 0 1 0 0"/>
+    <camera name="top" pos="0.22 0 0.8" xyaxes="0 -1 0 1 0 0"/>
     <body name="reference" mocap="true" pos="0.22 0 0.16">
       <site name="reference" type="sphere" size="0.008" rgba="0.1 0.8 0.2 0.8"/>
     </body>
