@@ -91,6 +91,7 @@ def _write_json(path: pathlib.Path, payload: dict) -> None:
     fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".partial")
     with os.fdopen(fd, "w") as f:
         json.dump(payload, f, indent=2)
+    os.chmod(tmp, 0o644)  # mkstemp creates it private
     os.replace(tmp, path)
 
 
