@@ -56,12 +56,17 @@ def is_success(transferred: float, reference_transfer: float,
     return bool(transferred >= share * reference_transfer)
 
 
-def trial_metrics(infos, reference_positions, reference_transfer: float) -> dict:
-    """All per-trial metrics from one trial's infos [info_0 (reset), ..., info_T].
+def trial_metrics_from_arrays(spoon, reference, force, *, target_start: int, target_end: int,
+                              outside_end: int, spoon_end: int,
+                              reference_transfer: float) -> dict:
+    """All per-trial metrics from one trial's arrays.
 
     Args:
-        infos: the reset info followed by each step's info (T + 1 dicts).
-        reference_positions: p*_k (≥ T + 1, 3), m; row k is compared with info_k.
+        spoon: bowl-centre positions p_k (T, 3), m, at the time indices k of ``reference``.
+        reference: p*_k (T, 3), m, the same time indices.
+        force: per-step wrist force (maximum over each step's substeps), (S,), N.
+        target_start, target_end: particles in the target container before and after.
+        outside_end, spoon_end: particles outside both containers / in the spoon at the end.
         reference_transfer: particles that the reference replay transfers (> 0).
 
     Returns:
@@ -69,18 +74,29 @@ def trial_metrics(infos, reference_positions, reference_transfer: float) -> dict
         ``scattered`` (outside both containers and the spoon, at the end), ``in_spoon``,
         ``success`` (bool), ``force_top5``/``force_max`` (N).
     """
+    d = top_view_distance(spoon, reference)
+    f = np.asarray(force, dtype=np.float64)
+    transferred = int(target_end - target_start)
+    return {"distance_mean": float(d.mean()), "distance_p95": float(np.percentile(d, 95)),
+            "cells_visited": cells_visited(spoon), "transferred": transferred,
+            "scattered": int(outside_end), "in_spoon": int(spoon_end),
+            "success": is_success(transferred, reference_transfer),
+            "force_top5": top_fraction_mean(f, 0.05), "force_max": float(f.max())}
+
+
+def trial_metrics(infos, reference_positions, reference_transfer: float) -> dict:
+    """:func:`trial_metrics_from_arrays` from a trial's infos [info_0 (reset), ..., info_T].
+
+    ``reference_positions`` holds p*_k (≥ T + 1, 3); row k is compared with info_k.
+    """
     if len(infos) < 2:
         raise ShapeError(f"infos must hold the reset info and at least one step, got {len(infos)}")
     spoon = np.stack([i["spoon_pos"] for i in infos])
     ref = np.asarray(reference_positions, dtype=np.float64)
     if len(ref) < len(spoon):
         raise ShapeError(f"reference has {len(ref)} poses, the trial {len(spoon)}")
-    d = top_view_distance(spoon, ref[: len(spoon)])
-    force = np.array([i["wrist_force_max"] for i in infos[1:]], dtype=np.float64)
-    transferred = int(infos[-1]["particles_target"] - infos[0]["particles_target"])
-    return {"distance_mean": float(d.mean()), "distance_p95": float(np.percentile(d, 95)),
-            "cells_visited": cells_visited(spoon), "transferred": transferred,
-            "scattered": int(infos[-1]["particles_outside"]),
-            "in_spoon": int(infos[-1]["particles_spoon"]),
-            "success": is_success(transferred, reference_transfer),
-            "force_top5": top_fraction_mean(force, 0.05), "force_max": float(force.max())}
+    return trial_metrics_from_arrays(
+        spoon, ref[: len(spoon)], [i["wrist_force_max"] for i in infos[1:]],
+        target_start=infos[0]["particles_target"], target_end=infos[-1]["particles_target"],
+        outside_end=infos[-1]["particles_outside"], spoon_end=infos[-1]["particles_spoon"],
+        reference_transfer=reference_transfer)

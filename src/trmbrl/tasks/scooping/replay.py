@@ -18,10 +18,12 @@ env's ±0.2 rad/s bound.
 from __future__ import annotations
 
 import dataclasses
+import functools
 
 import numpy as np
 
 from trmbrl.errors import ShapeError
+from trmbrl.tasks.scooping.model import ScoopingConfig
 from trmbrl.tasks.scooping.reference import ScoopReference, scoop_reference
 
 
@@ -90,3 +92,18 @@ def run_replay(env, controller: ReplayController | None = None, *, seed: int | N
     if frames:
         out["frames"] = images
     return out
+
+
+@functools.lru_cache(maxsize=8)
+def reference_transfer(config: ScoopingConfig = ScoopingConfig(),
+                       seeds: tuple[int, ...] = (0, 1, 2)) -> float:
+    """Mean particles the replay transfers from a fresh pile (each seed sets the pile's
+    settling jitter and the replay's reset seed); half of it is a successful scoop."""
+    from trmbrl.tasks.scooping.env import ScoopingEnv
+
+    moved = []
+    for seed in seeds:
+        env = ScoopingEnv(config=dataclasses.replace(config, settle_seed=int(seed)))
+        infos = run_replay(env, seed=int(seed))["infos"]
+        moved.append(infos[-1]["particles_target"] - infos[0]["particles_target"])
+    return float(np.mean(moved))
