@@ -5,7 +5,7 @@ The arm (base yaw + three pitch joints, :mod:`.kinematics`) is gravity-compensat
 u ∈ [-0.2, 0.2] rad/s is a velocity change over one 0.2 s step, the discrete acceleration
 command of Eq. 3.8, applied as in mixing relative to the *measured* velocity,
 v_cmd ← clip(q̇ + u, ±v_max), so that a blocked spoon does not wind up a hidden commanded
-velocity (see :mod:`trmbrl.envs.mixing.env`). Unlike mixing, the velocity set-point
+velocity (see :mod:`trmbrl.tasks.mixing.env`). Unlike mixing, the velocity set-point
 ramps linearly from q̇ to v_cmd over the step's 20 physics substeps of 10 ms, so the
 command is a constant acceleration u/Δt (≤ 1 rad/s²) held over the step, as a servo's
 acceleration profile does; a set-point that jumps each step would jolt the spoon (about

@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from trmbrl.errors import ConfigError, ShapeError
-from trmbrl.tasks.mixing_metrics import top_fraction_mean
+from trmbrl.tasks.mixing.metrics import top_fraction_mean
 
 CELL_M = 0.01
 SUCCESS_SHARE = 0.5

@@ -39,8 +39,8 @@ import pathlib
 import mujoco
 import numpy as np
 
-from trmbrl.envs.mixing.model import BOTTOM_Z as _MIXING_BOTTOM_Z
-from trmbrl.envs.mixing.model import MixingConfig, initial_particle_positions
+from trmbrl.tasks.mixing.scene import BOTTOM_Z as _MIXING_BOTTOM_Z
+from trmbrl.tasks.mixing.scene import MixingConfig, initial_particle_positions
 from trmbrl.errors import ConfigError
 
 ASSET = pathlib.Path(__file__).with_name("scene.xml")

@@ -19,7 +19,7 @@ contact sheet of frames) under ``--out``.
 from __future__ import annotations
 
 # chooses the headless GL backend before MuJoCo is imported
-from trmbrl.experiments.video import Camera, render_states_to_mp4, render_frames, save_png
+from trmbrl.lab.video import Camera, render_states_to_mp4, render_frames, save_png
 
 import argparse
 import dataclasses
