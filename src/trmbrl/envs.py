@@ -12,6 +12,7 @@ ENV_IDS = {
     "trmbrl/ToyArm-v0": "trmbrl.tasks.toy.env:ToyArmEnv",
     "trmbrl/Mixing-v0": "trmbrl.tasks.mixing.env:MixingEnv",
     "trmbrl/SpringBiped-v0": "trmbrl.tasks.biped.env:SpringBipedEnv",
+    "trmbrl/Scooping-v0": "trmbrl.tasks.scooping.env:ScoopingEnv",
 }
 
 

@@ -1,0 +1,177 @@
+"""The thesis' scooping claims (§3.3.4, Figs. 3.14-3.15) checked on recorded runs.
+
+Runs are grouped by method: ``fixed``, ``linear(s,t)`` and ``ours(s,t)`` with
+s, t = ln α_s, ln α_t. Trial 1 is the same random exploration for every method under a
+seed, so methods are compared *paired by seed*:
+
+- **Success:** the share of seeds per method with ≥ 6 successful scoops in 40 trials,
+  with its Wilson 95 % interval (thesis: all three methods complete over six scoops).
+- **Spread** (Fig. 3.14): per seed, the 95th percentile of the top-view distance to the
+  reference over all steps of all trials; ours < fixed and ours < linear by one-sided
+  paired Wilcoxon signed-rank tests (exact for n ≤ 25).
+- **Mess** (Fig. 3.15): particles outside both containers after the 6th successful scoop
+  (seeds that never reach 6 drop out of that pair) and after the last trial; same tests.
+
+``python -m trmbrl.tasks.scooping.claims DIR [DIR ...] --out OUT`` writes ``claims.md``,
+``claims.json`` and the Fig. 3.14/3.15 pictures; ``trmbrl plot`` adds the same section
+to a scooping sweep's ``report.md`` and the pictures to its ``figures/``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import os
+from pathlib import Path
+
+import numpy as np
+
+from trmbrl.lab import results as R
+from trmbrl.lab.stats import wilson_interval
+
+SUCCESSES = 6
+
+
+@dataclasses.dataclass(frozen=True)
+class Run:
+    """One recorded run: its seed, per-trial metrics and directory."""
+
+    seed: int
+    trials: dict
+    path: Path
+
+
+def method_label(config: dict) -> str:
+    """``fixed``, ``linear(s,t)`` or ``ours(s,t)`` for a scooping run's config dict."""
+    space = config.get("space")
+    if space == "fixed":
+        return "fixed"
+    fmt = [("-" if v is None else f"{float(v):g}") for v in (config.get("ln_alpha_s"),
+                                                             config.get("ln_alpha_t"))]
+    return f"{'ours' if space == 'uncertainty' else space}({fmt[0]},{fmt[1]})"
+
+
+def collect(run_dirs) -> dict[str, list[Run]]:
+    """Runs with trials grouped by method, one per (method, seed), sorted by seed."""
+    groups: dict[str, dict[int, Run]] = {}
+    for path in run_dirs:
+        cfg = R.read_json(Path(path) / R.CONFIG)
+        trials = R.load_trials(path)
+        if trials:
+            groups.setdefault(method_label(cfg["config"]), {})[int(cfg["seed"])] = Run(
+                int(cfg["seed"]), trials, Path(path))
+    return {k: [v[s] for s in sorted(v)] for k, v in sorted(groups.items())}
+
+
+def spread_p95(run: Run) -> float:
+    """95th percentile of the per-step top-view distance over all of a run's trials, m."""
+    d = R.load_steps(run.path).get("top_view_distance")
+    return float(np.percentile(d, 95)) if d is not None and len(d) else float("nan")
+
+
+def scattered_at_success(run: Run, k: int = SUCCESSES) -> float:
+    """Particles outside both containers after the ``k``-th successful trial (NaN: never)."""
+    hits = np.flatnonzero(np.cumsum(np.asarray(run.trials["success"], bool)) >= k)
+    return float(run.trials["scattered"][hits[0]]) if len(hits) else float("nan")
+
+
+def paired_less(a: dict[int, float], b: dict[int, float]) -> dict:
+    """One-sided Wilcoxon signed-rank test of a < b over the seeds both have (finite)."""
+    import scipy.stats as st
+
+    seeds = sorted(s for s in a if s in b and np.isfinite(a[s]) and np.isfinite(b[s]))
+    x, y = np.array([a[s] for s in seeds]), np.array([b[s] for s in seeds])
+    out = {"pairs": len(seeds), "seeds": seeds,
+           "mean_a": float(x.mean()) if len(x) else None,
+           "mean_b": float(y.mean()) if len(y) else None, "p_one_sided": None}
+    if len(seeds) >= 2 and np.any(x != y):
+        method = "exact" if len(seeds) <= 25 else "approx"
+        out["p_one_sided"] = float(st.wilcoxon(x, y, alternative="less", method=method).pvalue)
+    return out
+
+
+def analyse(groups: dict[str, list[Run]]) -> dict:
+    """All three claims over runs grouped by method (see the module docstring)."""
+    success = {}
+    for label, runs in groups.items():
+        hits = sum(int(np.sum(r.trials["success"]) >= SUCCESSES) for r in runs)
+        lo, hi = wilson_interval(hits, len(runs))
+        success[label] = {"seeds": len(runs), "reached_6": hits, "rate": hits / len(runs),
+                          "rate_ci": [lo, hi],
+                          "trials": int(min(len(r.trials["trial"]) for r in runs))}
+    per_seed = {label: {"spread_p95": {r.seed: spread_p95(r) for r in runs},
+                        "scattered_at_6": {r.seed: scattered_at_success(r) for r in runs},
+                        "scattered_final": {r.seed: float(r.trials["scattered"][-1])
+                                            for r in runs}}
+                for label, runs in groups.items()}
+    tests = {}
+    ours = [m for m in groups if m.startswith("ours")]
+    others = [m for m in groups if m == "fixed" or m.startswith("linear")]
+    for o in ours:
+        for b in others:
+            tests[f"{o} < {b}"] = {k: paired_less(per_seed[o][k], per_seed[b][k])
+                                   for k in ("spread_p95", "scattered_at_6", "scattered_final")}
+    return {"success": success, "per_seed": per_seed, "tests": tests}
+
+
+def markdown(result: dict) -> list[str]:
+    """The claims as a report section."""
+    lines = ["## Thesis claims (§3.3.4)", "",
+             f"Success: share of seeds with ≥ {SUCCESSES} successful scoops.", "",
+             "| method | seeds | trials | reached 6 | rate (95 % CI) |", "|---|---|---|---|---|"]
+    for m, s in result["success"].items():
+        lo, hi = s["rate_ci"]
+        lines.append(f"| {m} | {s['seeds']} | {s['trials']} | {s['reached_6']} | "
+                     f"{100 * s['rate']:.0f} % ({100 * lo:.0f}-{100 * hi:.0f} %) |")
+    lines += ["", "Paired by seed, one-sided Wilcoxon (a < b): spread = p95 top-view distance "
+              "over all trials [m]; scattered particles after the 6th success and at the end.",
+              "", "| a < b | metric | pairs | mean a | mean b | p |", "|---|---|---|---|---|---|"]
+    for name, t in result["tests"].items():
+        for metric, r in t.items():
+            f = (lambda v: "-" if v is None else f"{v:.4g}")
+            lines.append(f"| {name} | {metric} | {r['pairs']} | {f(r['mean_a'])} | "
+                         f"{f(r['mean_b'])} | {f(r['p_one_sided'])} |")
+    return lines
+
+
+def _report_dir(runs: list[Path]) -> Path:
+    """The sweep directory that holds ``runs`` (or the run itself), where ``trmbrl plot``
+    writes its ``figures/`` by default."""
+    base = Path(os.path.commonpath([str(p) for p in runs]))
+    for d in (base, *base.parents):
+        if R.is_sweep_dir(d):
+            return d
+    return base
+
+
+def report_section(groups: dict[str, list[Path]]) -> tuple[list[str], dict]:
+    """``PlotSpec.analysis`` hook: the claims section, plus the Fig. 3.14/3.15 pictures in
+    the sweep's ``figures/`` (the common parent of its runs)."""
+    from trmbrl.tasks.scooping import figures
+
+    runs = [p for paths in groups.values() for p in paths]
+    by_method = collect(runs)
+    result = analyse(by_method)
+    out = _report_dir(runs) / "figures"
+    paths = figures.draw_all(by_method, out)
+    return markdown(result) + ["", "Pictures: " + ", ".join(p.name for p in paths), ""], result
+
+
+def main(argv=None) -> Path:
+    ap = argparse.ArgumentParser(description="Check the thesis' scooping claims on sweeps.")
+    ap.add_argument("dirs", nargs="+", type=Path, help="sweep or run directories")
+    ap.add_argument("--out", type=Path, default=Path("claims"), help="output directory")
+    args = ap.parse_args(argv)
+    from trmbrl.tasks.scooping import figures
+
+    groups = collect([r for d in args.dirs for r in R.find_runs(d)])
+    result = analyse(groups)
+    figures.draw_all(groups, args.out)
+    R.atomic_write_json(args.out / "claims.json", result)
+    text = "\n".join(markdown(result)) + "\n"
+    print(text)
+    return R.atomic_write_bytes(args.out / "claims.md", text.encode())
+
+
+if __name__ == "__main__":
+    main()

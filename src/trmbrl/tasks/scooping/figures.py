@@ -1,0 +1,90 @@
+"""Top-view pictures of Figs. 3.14 and 3.15 from recorded scooping runs.
+
+- :func:`exploration_trajectories` (Fig. 3.14): per method, the spoon's top-view path in
+  every trial of one run (its lowest seed), the reference (black) and the two containers
+  (source dark grey, target light grey), as the thesis draws them;
+- :func:`scattered_particles` (Fig. 3.15): per method, where the particles lie after the
+  run's 6th successful scoop (or after its last trial if it never gets there), with the
+  count of those outside both containers.
+
+The per-trial curves (scattered particles and spread against the trial) are
+``trmbrl plot``'s generic ``*_vs_trial.png``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from trmbrl.lab import results as R
+from trmbrl.lab.plots import new_figure, save_figure
+from trmbrl.tasks.scooping.model import (
+    SOURCE_CENTER, TARGET_CENTER, WALL_THICKNESS, ScoopingConfig, in_container,
+)
+from trmbrl.tasks.scooping.reference import scoop_reference
+
+_EXTENT = (-0.05, 0.5, -0.4, 0.4)  # x0, x1, y0, y1 of the top view, m
+
+
+def _containers(ax, config: ScoopingConfig = ScoopingConfig()) -> None:
+    import matplotlib.patches as mpatches
+
+    r = 0.5 * config.container_diameter + 0.5 * WALL_THICKNESS
+    for centre, grey in ((SOURCE_CENTER, "0.35"), (TARGET_CENTER, "0.7")):
+        ax.add_patch(mpatches.Circle(centre, r, fill=False, lw=2.5, color=grey))
+    ax.plot([0], [0], "ks", ms=6)
+    ax.set(xlim=_EXTENT[:2], ylim=_EXTENT[2:], aspect="equal", xlabel="x [m]", ylabel="y [m]")
+
+
+def exploration_trajectories(groups: dict, out: Path) -> Path:
+    """Fig. 3.14: every trial's spoon path per method (lowest seed), over the reference."""
+    ref = scoop_reference().positions
+    fig, axes = new_figure(len(groups), width=4.0, height=4.6)
+    for ax, (method, runs) in zip(axes, groups.items()):
+        steps = R.load_steps(runs[0].path)
+        trial = np.asarray(steps["trial"])
+        trials = np.unique(trial)
+        colors = _cmap()(np.linspace(0, 1, max(len(trials), 2)))
+        for c, k in zip(colors, trials):
+            m = trial == k
+            ax.plot(steps["spoon_0"][m], steps["spoon_1"][m], color=c, lw=0.7, alpha=0.7)
+        ax.plot(ref[:, 0], ref[:, 1], "k-", lw=2, label="reference")
+        _containers(ax)
+        ax.set_title(f"{method}, seed {runs[0].seed}: {len(trials)} trials")
+    axes[0].legend(loc="lower left", fontsize=8)
+    fig.suptitle("Fig. 3.14: top-view spoon trajectories (colour: trial, early → late)")
+    return save_figure(fig, out / "fig3_14_trajectories.png")
+
+
+def _cmap():
+    import matplotlib
+
+    return matplotlib.colormaps["viridis"]
+
+
+def scattered_particles(groups: dict, out: Path, k: int = 6) -> Path:
+    """Fig. 3.15: particle positions after the k-th successful scoop per method."""
+    cfg = ScoopingConfig()
+    fig, axes = new_figure(len(groups), width=4.0, height=4.6)
+    for ax, (method, runs) in zip(axes, groups.items()):
+        run = runs[0]
+        hits = np.flatnonzero(np.cumsum(np.asarray(run.trials["success"], bool)) >= k)
+        trial = int(hits[0]) if len(hits) else int(run.trials["trial"][-1])
+        p = R.load_arrays(run.path, trial)["particles_end"]
+        inside = in_container(p, SOURCE_CENTER, cfg) | in_container(p, TARGET_CENTER, cfg)
+        ax.scatter(p[inside, 0], p[inside, 1], s=4, color="0.6")
+        ax.scatter(p[~inside, 0], p[~inside, 1], s=8, color="tab:orange")
+        _containers(ax, cfg)
+        when = f"after success {k} (trial {trial + 1})" if len(hits) else \
+            f"never {k} successes; after trial {trial + 1}"
+        ax.set_title(f"{method}, seed {run.seed}: {int((~inside).sum())} outside\n{when}",
+                     fontsize=9)
+    fig.suptitle("Fig. 3.15: particles outside both containers (orange)")
+    return save_figure(fig, out / "fig3_15_scattered.png")
+
+
+def draw_all(groups: dict, out: Path) -> list[Path]:
+    """Both pictures for runs grouped by method (:func:`.claims.collect`)."""
+    out = Path(out)
+    return [exploration_trajectories(groups, out), scattered_particles(groups, out)]
