@@ -1,0 +1,64 @@
+"""Scooping claims on small recorded runs: success counts with Wilson intervals, paired
+one-sided Wilcoxon tests against scipy on the same numbers, and the two pictures."""
+
+import numpy as np
+import pytest
+import scipy.stats as st
+
+from trmbrl.lab import results as R
+from trmbrl.lab.recorder import Recorder
+from trmbrl.lab.stats import wilson_interval
+from trmbrl.tasks.scooping import claims
+
+
+def _run(root, space, seed, successes, scattered, distances):
+    d = root / f"{space}_{seed}"
+    R.atomic_write_json(d / R.CONFIG, {"config": {"space": space, "ln_alpha_s": 5.0,
+                                                  "ln_alpha_t": 5.0}, "seed": seed})
+    rec = Recorder(d)
+    for k, (ok, sc) in enumerate(zip(successes, scattered)):
+        n = len(distances[k])
+        rec.log_trial({"success": bool(ok), "scattered": int(sc)},
+                      steps={"top_view_distance": distances[k],
+                             "spoon": np.column_stack([np.full(n, 0.2), np.zeros(n)])},
+                      arrays={"particles_end": np.array([[0.2, -0.2, 0.01], [0.5, 0.5, 0.0]])})
+    rec.flush()
+    return d
+
+
+def test_claims_on_recorded_runs(tmp_path):
+    rng = np.random.default_rng(0)
+    dirs, p95 = [], {}
+    for seed in range(6):
+        for space, scale, wins in (("fixed", 0.2, 7), ("uncertainty", 0.05, 6)):
+            dist = [rng.uniform(0, scale, 10) for _ in range(8)]
+            succ = [k < wins for k in range(8)]
+            scat = np.arange(8) * (3 if space == "fixed" else 1) + seed
+            dirs.append(_run(tmp_path, space, seed, succ, scat, dist))
+            p95[(space, seed)] = np.percentile(np.concatenate(dist), 95)
+    groups = claims.collect(dirs)
+    assert set(groups) == {"fixed", "ours(5,5)"}
+    result = claims.analyse(groups)
+    assert result["success"]["fixed"]["reached_6"] == 6
+    assert result["success"]["ours(5,5)"]["rate_ci"] == pytest.approx(list(wilson_interval(6, 6)))
+    test = result["tests"]["ours(5,5) < fixed"]
+    ours = [p95[("uncertainty", s)] for s in range(6)]
+    fixed = [p95[("fixed", s)] for s in range(6)]
+    assert test["spread_p95"]["p_one_sided"] == pytest.approx(
+        st.wilcoxon(ours, fixed, alternative="less", method="exact").pvalue)
+    # after the 6th success: trial index 5 for both (ours 5 + s, fixed 15 + s)
+    assert test["scattered_at_6"]["mean_a"] == pytest.approx(5 + 2.5)
+    assert test["scattered_at_6"]["mean_b"] == pytest.approx(15 + 2.5)
+    assert test["scattered_final"]["p_one_sided"] < 0.05
+    lines, data = claims.report_section({"a": dirs})
+    assert any("ours(5,5) < fixed" in line for line in lines)
+    assert (tmp_path / "figures" / "fig3_14_trajectories.png").exists()
+    assert (tmp_path / "figures" / "fig3_15_scattered.png").exists()
+
+
+def test_a_run_that_never_reaches_six_drops_out_of_that_pair(tmp_path):
+    a = _run(tmp_path, "uncertainty", 0, [True] * 3, [1, 2, 3], [np.zeros(4)] * 3)
+    run = claims.collect([a])["ours(5,5)"][0]
+    assert np.isnan(claims.scattered_at_success(run))
+    out = claims.paired_less({0: float("nan"), 1: 1.0}, {0: 2.0, 1: 3.0})
+    assert out["pairs"] == 1 and out["p_one_sided"] is None
