@@ -99,7 +99,8 @@ def main(argv=None) -> dict:
     base = rows[0]
     for r in rows:
         r["speedup_vs_default_cpu"] = r["replay"]["rtf_cpu"] / base["replay"]["rtf_cpu"]
-    rows[0]["meets_target"] = min(rows[0]["replay"]["rtf_cpu"], rows[0]["random"]["rtf_cpu"]) >= SPEED_TARGET
+    slowest = min(rows[0]["replay"]["rtf_cpu"], rows[0]["random"]["rtf_cpu"])
+    rows[0]["meets_target"] = slowest >= SPEED_TARGET
     out = {"cpu": pin, "load_average_1min": load, "cores": os.cpu_count(),
            "mujoco": mujoco.__version__, "speed_target_rtf": SPEED_TARGET, "rows": rows}
     if args.json:

@@ -126,9 +126,11 @@ def markdown(result: dict) -> list[str]:
     lines += ["", "Paired by seed, one-sided Wilcoxon (a < b): spread = p95 top-view distance "
               "over all trials [m]; scattered particles after the 6th success and at the end.",
               "", "| a < b | metric | pairs | mean a | mean b | p |", "|---|---|---|---|---|---|"]
+    def f(v):
+        return "-" if v is None else f"{v:.4g}"
+
     for name, t in result["tests"].items():
         for metric, r in t.items():
-            f = (lambda v: "-" if v is None else f"{v:.4g}")
             lines.append(f"| {name} | {metric} | {r['pairs']} | {f(r['mean_a'])} | "
                          f"{f(r['mean_b'])} | {f(r['p_one_sided'])} |")
     return lines

@@ -101,7 +101,8 @@ class ScoopingEnv(gym.Env):
             config = dataclasses.replace(config, **options)
         except TypeError as e:
             names = [f.name for f in dataclasses.fields(ScoopingConfig)]
-            raise ConfigError(f"unknown Scooping option in {sorted(options)}; valid: {names}") from e
+            raise ConfigError(f"unknown Scooping option in {sorted(options)}; "
+                              f"valid: {names}") from e
         substeps = dt / config.timestep
         if abs(substeps - round(substeps)) > 1e-9 or round(substeps) < 1:
             raise ConfigError(f"dt={dt} is not a multiple of timestep={config.timestep}")
@@ -195,7 +196,8 @@ class ScoopingEnv(gym.Env):
         options = {} if options is None else dict(options)
         unknown = set(options) - {"reset_particles"}
         if unknown:
-            raise ConfigError(f"unknown reset option(s) {sorted(unknown)}; valid: ['reset_particles']")
+            raise ConfigError(f"unknown reset option(s) {sorted(unknown)}; "
+                              f"valid: ['reset_particles']")
         n = NUM_ARM_JOINTS
         if self._fresh or self.particle_reset == "trial" or options.get("reset_particles", False):
             qpos, qvel, warm = settled_state(self.config, self._q0)

@@ -180,7 +180,8 @@ def build_model(config: ScoopingConfig) -> mujoco.MjModel:
             for axis in np.eye(3):
                 body.add_joint(type=mujoco.mjtJoint.mjJNT_SLIDE, axis=axis.tolist())
         body.add_geom(name=f"particle{i}", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[r, 0, 0],
-                      mass=config.particle_mass, contype=1, conaffinity=1, condim=config.particle_condim,
+                      mass=config.particle_mass, contype=1, conaffinity=1,
+                      condim=config.particle_condim,
                       friction=[config.friction, 0.005, 1e-4], rgba=[0.95, 0.75, 0.25, 1])
     return spec.compile()
 

@@ -35,9 +35,10 @@ _DEG = math.pi / 180.0
 
 # (time s, value) keyframes per coordinate; between two keyframes the coordinate follows
 # a minimum-jerk segment. The dip stops the nose ~1 cm above the container floor (the
-# bowl floor is then 2.5 cm up, inside the pile); the drag levels it to -10° at 1.8 cm. The phases overlap: the spoon levels while it starts to rise,
-# the base starts turning as the lift ends, and the pour tilt starts during the turn
-# (it passes the particles' 27° sliding angle, friction 0.5, after the turn has ended).
+# bowl floor is then 2.5 cm up, inside the pile); the drag levels it to -10° at 1.8 cm.
+# The phases overlap: the spoon levels while it starts to rise, the base starts turning
+# as the lift ends, and the pour tilt starts during the turn (it passes the particles'
+# 27° sliding angle, friction 0.5, after the turn has ended).
 KEYFRAMES = {
     "yaw": ((0.0, CONTAINER_YAW[0]), (5.2, CONTAINER_YAW[0]), (8.6, CONTAINER_YAW[1]),
             (10.6, CONTAINER_YAW[1]), (13.0, 0.5 * CONTAINER_YAW[1])),
