@@ -24,7 +24,7 @@ from trmbrl.tasks.scooping.model import (
 )
 from trmbrl.tasks.scooping.reference import scoop_reference
 
-_EXTENT = (-0.05, 0.5, -0.4, 0.4)  # x0, x1, y0, y1 of the top view, m
+_EXTENT = (-0.3, 0.65, -0.6, 0.6)  # x0, x1, y0, y1 of the top view, m (the reach is 0.62 m)
 
 
 def _containers(ax, config: ScoopingConfig = ScoopingConfig()) -> None:
