@@ -24,7 +24,7 @@ from trmbrl.tasks.scooping.model import (
 )
 from trmbrl.tasks.scooping.reference import scoop_reference
 
-_EXTENT = (-0.3, 0.65, -0.6, 0.6)  # x0, x1, y0, y1 of the top view, m (the reach is 0.62 m)
+_EXTENT = (-0.3, 0.65, -0.6, 0.6)  # x0, x1, y0, y1 of the top view, m (the reach is 0.53 m)
 
 
 def _containers(ax, config: ScoopingConfig = ScoopingConfig()) -> None:
