@@ -8,8 +8,9 @@ v_cmd ← clip(q̇ + u, ±v_max), so that a blocked spoon does not wind up a hid
 velocity (see :mod:`trmbrl.tasks.mixing.env`). Unlike mixing, the velocity set-point
 ramps linearly from q̇ to v_cmd over the step's 20 physics substeps of 10 ms, so the
 command is a constant acceleration u/Δt (≤ 1 rad/s²) held over the step, as a servo's
-acceleration profile does; a set-point that jumps each step would jolt the spoon (about
-7 m/s² at the bowl for a 0.2 rad/s jump of the base) and throw the particles out of it.
+acceleration profile does; a set-point that jumps each step jolts the spoon (peak bowl
+acceleration 3.3 m/s² instead of 0.25 m/s² over the reference replay, at 10 ms
+resolution) and throws the particles out of it.
 Torque-limited MuJoCo velocity actuators track the set-point.
 
 The particles persist from one trial to the next, as on hardware where the mess
