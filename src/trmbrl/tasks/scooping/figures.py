@@ -20,7 +20,8 @@ import numpy as np
 from trmbrl.lab import results as R
 from trmbrl.lab.plots import new_figure, save_figure
 from trmbrl.tasks.scooping.model import (
-    SOURCE_CENTER, TARGET_CENTER, WALL_THICKNESS, ScoopingConfig, in_container,
+    FLOOR_Z, SOURCE_CENTER, TARGET_CENTER, WALL_HEIGHT, WALL_THICKNESS, ScoopingConfig,
+    in_container,
 )
 from trmbrl.tasks.scooping.reference import scoop_reference
 
@@ -82,6 +83,33 @@ def scattered_particles(groups: dict, out: Path, k: int = 6) -> Path:
                      fontsize=9)
     fig.suptitle("Fig. 3.15: particles outside both containers (orange)")
     return save_figure(fig, out / "fig3_15_scattered.png")
+
+
+def reference_views(out: Path) -> Path:
+    """The reference from the top and from the front (cf. Fig. 3.13), coloured by phase,
+    with the spoon pitch against time."""
+    from trmbrl.tasks.scooping import kinematics
+    from trmbrl.tasks.scooping.reference import PHASES
+
+    ref = scoop_reference()
+    t = np.arange(ref.num_steps + 1) * ref.dt
+    fig, (top, front, pitch) = new_figure(3, width=4.2, height=4.0)
+    colors = _cmap()(np.linspace(0, 1, len(PHASES)))
+    for c, (name, t0, t1) in zip(colors, PHASES):
+        m = (t >= t0 - 1e-9) & (t <= t1 + 1e-9)
+        p = ref.positions[m]
+        top.plot(p[:, 0], p[:, 1], "o-", color=c, ms=3, label=name)
+        front.plot(p[:, 1], p[:, 2], "o-", color=c, ms=3)
+        pitch.plot(t[m], np.degrees(kinematics.spoon_pitch(ref.joints[m])), "o-", color=c, ms=3)
+    _containers(top)
+    top.set(xlim=(0.0, 0.45), ylim=(-0.35, 0.35), title="top view")
+    top.legend(fontsize=7, loc="center left")
+    front.set(xlabel="y [m]", ylabel="z [m]", title="front view (bowl centre)")
+    front.axhline(FLOOR_Z + WALL_HEIGHT, color="0.5", ls="--", lw=1, label="container rim")
+    front.legend(fontsize=7)
+    pitch.set(xlabel="time [s]", ylabel="spoon pitch φ [deg]", title="pitch (nose up > 0)")
+    fig.suptitle("Scoop-and-pour reference: 65 steps x 0.2 s")
+    return save_figure(fig, Path(out) / "reference_trajectory.png")
 
 
 def draw_all(groups: dict, out: Path) -> list[Path]:

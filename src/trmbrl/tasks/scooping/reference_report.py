@@ -143,6 +143,9 @@ def main(argv=None) -> dict:
                "fresh": rows, "chain": chain_rows, "summary": summary}
     if args.out is not None:
         _write_json(args.out / "reference_replay.json", payload)
+        from trmbrl.tasks.scooping.figures import reference_views
+
+        console.print(f"reference views: {reference_views(args.out)}")
         if args.video:
             payload["video"] = _video(last["env"], args.seeds[0], args.out)
             console.print(f"video: {payload['video']}")
