@@ -15,7 +15,8 @@ from trmbrl.envs import ENV_IDS
 from trmbrl.errors import TrmbrlError
 
 # small but complete settings, so the contract runs in seconds (the env defaults are larger)
-OPTIONS = {"trmbrl/Mixing-v0": {"num_particles": 20}}
+OPTIONS = {"trmbrl/Mixing-v0": {"num_particles": 20},
+           "trmbrl/Scooping-v0": {"num_particles": 20}}
 
 
 @pytest.fixture(scope="module", params=sorted(ENV_IDS))
@@ -28,7 +29,8 @@ def _make(env_id):
 
 
 def test_every_env_is_covered():
-    assert set(ENV_IDS) == {"trmbrl/ToyArm-v0", "trmbrl/Mixing-v0", "trmbrl/SpringBiped-v0"}
+    assert set(ENV_IDS) == {"trmbrl/ToyArm-v0", "trmbrl/Mixing-v0", "trmbrl/SpringBiped-v0",
+                            "trmbrl/Scooping-v0"}
     assert set(OPTIONS) <= set(ENV_IDS)
 
 
