@@ -37,11 +37,10 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
+from _cpu import pin_one_core  # benchmarks/_cpu.py, next to this script
 from trmbrl.tasks.scooping.env import ScoopingEnv
 from trmbrl.tasks.scooping.model import ScoopingConfig
 from trmbrl.tasks.scooping.replay import ReplayController
-
-from _cpu import pin_one_core  # benchmarks/_cpu.py, next to this script
 
 SPEED_TARGET = 3.0
 
@@ -68,10 +67,15 @@ def _trial(env: ScoopingEnv, policy) -> dict:
         ncon.append(env.data.ncon)
         vmax = max(vmax, float(np.abs(env.data.qvel[4:]).max(initial=0.0)))
     sim = env.max_steps * env.dt
-    return {"rtf_wall": sim / wall_s, "rtf_cpu": sim / cpu_s, "contacts": float(np.mean(ncon)),
-            "transferred": info["particles_target"] - start_target,
-            "scattered": info["particles_outside"], "max_particle_dof_speed": vmax,
-            "finite": bool(np.isfinite(env.data.qpos).all())}
+    return {
+        "rtf_wall": sim / wall_s,
+        "rtf_cpu": sim / cpu_s,
+        "contacts": float(np.mean(ncon)),
+        "transferred": info["particles_target"] - start_target,
+        "scattered": info["particles_outside"],
+        "max_particle_dof_speed": vmax,
+        "finite": bool(np.isfinite(env.data.qpos).all()),
+    }
 
 
 def measure(name: str, config: ScoopingConfig) -> dict:
@@ -83,8 +87,7 @@ def measure(name: str, config: ScoopingConfig) -> dict:
     rng = np.random.default_rng(0)
     rep = _trial(env, replay.act)
     rnd = _trial(env, lambda obs, k: rng.uniform(-0.2, 0.2, 4))
-    return {"case": name, **dataclasses.asdict(config), "settle_s": settle_s,
-            "replay": rep, "random": rnd}
+    return {"case": name, **dataclasses.asdict(config), "settle_s": settle_s, "replay": rep, "random": rnd}
 
 
 def main(argv=None) -> dict:
@@ -101,31 +104,67 @@ def main(argv=None) -> dict:
         r["speedup_vs_default_cpu"] = r["replay"]["rtf_cpu"] / base["replay"]["rtf_cpu"]
     slowest = min(rows[0]["replay"]["rtf_cpu"], rows[0]["random"]["rtf_cpu"])
     rows[0]["meets_target"] = slowest >= SPEED_TARGET
-    out = {"cpu": pin, "load_average_1min": load, "cores": os.cpu_count(),
-           "mujoco": mujoco.__version__, "speed_target_rtf": SPEED_TARGET, "rows": rows}
+    out = {
+        "cpu": pin,
+        "load_average_1min": load,
+        "cores": os.cpu_count(),
+        "mujoco": mujoco.__version__,
+        "speed_target_rtf": SPEED_TARGET,
+        "rows": rows,
+    }
     if args.json:
         print(json.dumps(out, indent=2))
         return out
-    t = Table(title=f"Scooping-v0 real-time factor ({pin}; load average {load:.1f} on "
-                    f"{os.cpu_count()} cores; 65-step trials; target >= {SPEED_TARGET:g}x "
-                    f"for the default)")
-    for col in ("case", "particles", "d [mm]", "dofs", "condim", "dt [ms]", "iters",
-                "contacts (replay)", "replay RTF wall", "replay RTF cpu", "random RTF wall",
-                "random RTF cpu", "cpu ratio", "transferred", "scattered", "finite"):
+    t = Table(
+        title=f"Scooping-v0 real-time factor ({pin}; load average {load:.1f} on "
+        f"{os.cpu_count()} cores; 65-step trials; target >= {SPEED_TARGET:g}x "
+        f"for the default)"
+    )
+    for col in (
+        "case",
+        "particles",
+        "d [mm]",
+        "dofs",
+        "condim",
+        "dt [ms]",
+        "iters",
+        "contacts (replay)",
+        "replay RTF wall",
+        "replay RTF cpu",
+        "random RTF wall",
+        "random RTF cpu",
+        "cpu ratio",
+        "transferred",
+        "scattered",
+        "finite",
+    ):
         t.add_column(col)
     for r in rows:
         rp, rn = r["replay"], r["random"]
-        t.add_row(r["case"], str(r["num_particles"]), f"{1e3 * r['particle_diameter']:g}",
-                  str(r["particle_dofs"]), str(r["particle_condim"]),
-                  f"{1e3 * r['timestep']:g}", str(r["iterations"]), f"{rp['contacts']:.0f}",
-                  f"{rp['rtf_wall']:.2f}x", f"{rp['rtf_cpu']:.2f}x", f"{rn['rtf_wall']:.2f}x",
-                  f"{rn['rtf_cpu']:.2f}x", f"{r['speedup_vs_default_cpu']:.2f}",
-                  str(rp["transferred"]), str(rp["scattered"]),
-                  str(rp["finite"] and rn["finite"]))
+        t.add_row(
+            r["case"],
+            str(r["num_particles"]),
+            f"{1e3 * r['particle_diameter']:g}",
+            str(r["particle_dofs"]),
+            str(r["particle_condim"]),
+            f"{1e3 * r['timestep']:g}",
+            str(r["iterations"]),
+            f"{rp['contacts']:.0f}",
+            f"{rp['rtf_wall']:.2f}x",
+            f"{rp['rtf_cpu']:.2f}x",
+            f"{rn['rtf_wall']:.2f}x",
+            f"{rn['rtf_cpu']:.2f}x",
+            f"{r['speedup_vs_default_cpu']:.2f}",
+            str(rp["transferred"]),
+            str(rp["scattered"]),
+            str(rp["finite"] and rn["finite"]),
+        )
     Console(width=200).print(t)
     verdict = "met" if rows[0]["meets_target"] else "MISSED"
-    print(f"default: {verdict} (min CPU-time RTF of replay and random = "
-          f"{min(rows[0]['replay']['rtf_cpu'], rows[0]['random']['rtf_cpu']):.2f}x)")
+    print(
+        f"default: {verdict} (min CPU-time RTF of replay and random = "
+        f"{min(rows[0]['replay']['rtf_cpu'], rows[0]['random']['rtf_cpu']):.2f}x)"
+    )
     return out
 
 

@@ -5,7 +5,10 @@ import pytest
 
 from trmbrl.errors import ConfigError, ShapeError
 from trmbrl.tasks.scooping.metrics import (
-    cells_visited, is_success, top_view_distance, trial_metrics,
+    cells_visited,
+    is_success,
+    top_view_distance,
+    trial_metrics,
 )
 
 

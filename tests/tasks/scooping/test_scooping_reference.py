@@ -7,7 +7,12 @@ import pytest
 from trmbrl.errors import ConfigError
 from trmbrl.tasks.scooping import kinematics
 from trmbrl.tasks.scooping.model import (
-    FLOOR_Z, SOURCE_CENTER, TARGET_CENTER, WALL_HEIGHT, ScoopingConfig, in_container,
+    FLOOR_Z,
+    SOURCE_CENTER,
+    TARGET_CENTER,
+    WALL_HEIGHT,
+    ScoopingConfig,
+    in_container,
 )
 from trmbrl.tasks.scooping.reference import NUM_STEPS, scoop_reference
 

@@ -10,7 +10,10 @@ from trmbrl.lab.recorder import NullRecorder
 from trmbrl.learning import LoopConfig, TrialLog
 from trmbrl.tasks.scooping import kinematics
 from trmbrl.tasks.scooping.experiments import (
-    ScoopingRunConfig, _trial_record, mujoco_model, run_scooping,
+    ScoopingRunConfig,
+    _trial_record,
+    mujoco_model,
+    run_scooping,
 )
 from trmbrl.tasks.scooping.reference import scoop_reference
 from trmbrl.tasks.scooping.task import make_scooping, pose_tracking

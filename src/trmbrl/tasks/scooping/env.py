@@ -42,14 +42,24 @@ from __future__ import annotations
 
 import dataclasses
 
-import gymnasium as gym
-import mujoco
-import numpy as np
+from trmbrl.gl import choose_backend
 
-from trmbrl.errors import ConfigError, NonFiniteError, ShapeError, TrmbrlError
+choose_backend()  # before MuJoCo is imported: headless render()
+
+import gymnasium as gym  # noqa: E402
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+
+from trmbrl.errors import ConfigError, check_action
 from trmbrl.tasks.scooping.model import (
-    NUM_ARM_JOINTS, SOURCE_CENTER, TARGET_CENTER, ScoopingConfig, build_model, in_container,
-    particle_centres, settled_state,
+    NUM_ARM_JOINTS,
+    SOURCE_CENTER,
+    TARGET_CENTER,
+    ScoopingConfig,
+    build_model,
+    in_container,
+    particle_centres,
+    settled_state,
 )
 from trmbrl.tasks.scooping.reference import DT, NUM_STEPS, scoop_reference
 
@@ -57,19 +67,6 @@ from trmbrl.tasks.scooping.reference import DT, NUM_STEPS, scoop_reference
 # |y| <= 0.025 m, top at z = -0.08 m) and up to 2.5 cm above it, with 5 mm slack.
 _SPOON_BOX_LO = np.array([0.035, -0.030, -0.080])
 _SPOON_BOX_HI = np.array([0.105, 0.030, -0.055])
-
-
-def check_action(action, dim: int) -> np.ndarray:
-    """The action as a finite float64 array of shape (dim,), or a trmbrl error naming it."""
-    try:
-        u = np.asarray(action, dtype=np.float64)
-    except (TypeError, ValueError) as e:  # non-numeric, as check_finite reports it
-        raise TrmbrlError(f"action must be {dim} numbers, got {action!r}") from e
-    if u.shape != (dim,):
-        raise ShapeError(f"action must have shape ({dim},), got shape {u.shape}: {action!r}")
-    if not np.all(np.isfinite(u)):
-        raise NonFiniteError(f"action must be finite, got {action!r}")
-    return u
 
 
 class ScoopingEnv(gym.Env):

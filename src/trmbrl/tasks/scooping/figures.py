@@ -20,7 +20,12 @@ import numpy as np
 from trmbrl.lab import results as R
 from trmbrl.lab.plots import new_figure, save_figure
 from trmbrl.tasks.scooping.model import (
-    FLOOR_Z, SOURCE_CENTER, TARGET_CENTER, WALL_HEIGHT, WALL_THICKNESS, ScoopingConfig,
+    FLOOR_Z,
+    SOURCE_CENTER,
+    TARGET_CENTER,
+    WALL_HEIGHT,
+    WALL_THICKNESS,
+    ScoopingConfig,
     in_container,
 )
 from trmbrl.tasks.scooping.reference import scoop_reference

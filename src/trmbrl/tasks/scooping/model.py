@@ -36,12 +36,16 @@ import functools
 import math
 import pathlib
 
-import mujoco
-import numpy as np
+from trmbrl.gl import choose_backend
 
+choose_backend()  # before MuJoCo is imported: headless render()
+
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+
+from trmbrl.errors import ConfigError
 from trmbrl.tasks.mixing.scene import BOTTOM_Z as _MIXING_BOTTOM_Z
 from trmbrl.tasks.mixing.scene import MixingConfig, initial_particle_positions
-from trmbrl.errors import ConfigError
 
 ASSET = pathlib.Path(__file__).with_name("scene.xml")
 NUM_ARM_JOINTS = 4

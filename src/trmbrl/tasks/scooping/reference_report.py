@@ -18,9 +18,6 @@ contact sheet of frames) under ``--out``.
 
 from __future__ import annotations
 
-# chooses the headless GL backend before MuJoCo is imported
-from trmbrl.lab.video import Camera, render_states_to_mp4, render_frames, save_png
-
 import argparse
 import dataclasses
 import json
@@ -33,6 +30,7 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
+from trmbrl.lab.video import Camera, render_frames, render_states_to_mp4, save_png
 from trmbrl.tasks.scooping.env import ScoopingEnv
 from trmbrl.tasks.scooping.metrics import trial_metrics
 from trmbrl.tasks.scooping.replay import run_replay
