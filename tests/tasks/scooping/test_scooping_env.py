@@ -139,3 +139,18 @@ def test_options_are_validated():
         ScoopingEnv(num_particles=0, particle_reset="sometimes")
     with pytest.raises(ConfigError, match="multiple"):
         ScoopingEnv(num_particles=0, dt=0.205)
+
+
+def test_a_particle_on_the_table_does_not_roll_away():
+    env = ScoopingEnv(num_particles=3)
+    env.reset(seed=0)
+    p = env.particle_positions()
+    p[0] = [0.45, 0.0, 0.0065]  # resting on the table, outside both containers
+    set_particle_centres(env.config, env.data.qpos, p)
+    env.data.qvel[4:10] = [0.5, 0, 0, 0, 0, 0]  # flung sideways at 0.5 m/s
+    mujoco.mj_forward(env.model, env.data)
+    for _ in range(10):
+        env.step(np.zeros(4))
+    # rolling friction stops it within centimetres; without it, it rolls 0.7 m in these 2 s
+    assert abs(env.particle_positions()[0, 0] - 0.45) < 0.06
+    assert np.linalg.norm(env.data.qvel[4:7]) < 1e-3

@@ -84,8 +84,11 @@ def scattered_particles(groups: dict, out: Path, k: int = 6) -> Path:
         _containers(ax, cfg)
         when = f"after success {k} (trial {trial + 1})" if len(hits) else \
             f"never {k} successes; after trial {trial + 1}"
-        ax.set_title(f"{method}, seed {run.seed}: {int((~inside).sum())} outside\n{when}",
-                     fontsize=9)
+        x0, x1, y0, y1 = _EXTENT
+        beyond = int((~inside & ((p[:, 0] < x0) | (p[:, 0] > x1) | (p[:, 1] < y0)
+                                 | (p[:, 1] > y1))).sum())
+        ax.set_title(f"{method}, seed {run.seed}: {int((~inside).sum())} outside "
+                     f"({beyond} beyond this view)\n{when}", fontsize=9)
     fig.suptitle("Fig. 3.15: particles outside both containers (orange)")
     return save_figure(fig, out / "fig3_15_scattered.png")
 

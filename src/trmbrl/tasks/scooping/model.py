@@ -19,6 +19,8 @@ variants as baselines):
 - **Particle-particle friction** (condim 3), unlike mixing's frictionless pile: straw
   cuts interlock, and a frictionless heap flows over the spoon's 1.5 cm rim (15 instead of
   21 transferred); it costs 1.7x, affordable at 250 particles.
+- **Table:** rolling friction (condim 6, 5 mm): a straw cut that lands on the table
+  stays within a few cm, where a free sphere would roll on for metres.
 - **Containers:** 15 cm inner diameter (issue 14), 6 cm high walls, 1 cm thick; centres
   0.30 m from the arm's base at yaw ∓45°, so the transfer is a 90° turn of the base.
 - **Solver:** CG with 30 iterations and a pyramidal cone, as in mixing; 10 ms physics step

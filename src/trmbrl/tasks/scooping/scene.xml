@@ -18,8 +18,10 @@
   <worldbody>
     <light pos="0 0 1.2" dir="0 0 -1" castshadow="false"/>
     <light pos="0.6 -0.6 0.9" dir="-0.5 0.5 -0.7" castshadow="false" diffuse="0.4 0.4 0.4"/>
+    <!-- rolling friction (condim 6): a straw cut that lands on the table stays near where it
+         lands; a frictionless-rolling sphere would roll on for metres -->
     <geom name="table" type="plane" size="0.8 0.8 0.1" contype="1" conaffinity="1"
-          rgba="0.92 0.92 0.92 1"/>
+          condim="6" friction="0.5 0.005 0.005" rgba="0.92 0.92 0.92 1"/>
     <geom name="pedestal" type="cylinder" fromto="0 0 0 0 0 0.12" size="0.035"
           contype="0" conaffinity="0" rgba="0.3 0.3 0.3 1"/>
     <body name="turret" pos="0 0 0.14" gravcomp="1">
