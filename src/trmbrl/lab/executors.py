@@ -197,6 +197,17 @@ class LocalExecutor:
         codes = {pid: p.exitcode for pid, p in dict(procs).items()}
         return {pid: c for pid, c in codes.items() if c not in (None, 0, -signal.SIGTERM)}
 
+    def _reap_old_workers(self, timeout: float = 10.0) -> None:
+        # A surviving worker still holds its run directory's lock until it exits; a redo
+        # submitted before that would find the directory in use and fail.
+        procs = list((getattr(self._pool, "_processes", None) or {}).values())
+        for p in procs:
+            if p.exitcode is None:
+                p.terminate()
+        deadline = time.monotonic() + timeout
+        for p in procs:
+            p.join(max(0.0, deadline - time.monotonic()))
+
     @staticmethod
     def _crash_reason(task: RunTask, crashed: dict[int, int]) -> str | None:
         if R.run_status(task.run_dir) != "running":
@@ -246,6 +257,7 @@ class LocalExecutor:
             if broken:
                 broken += list(pending.values())
                 crashed = self._crashed_workers()
+                self._reap_old_workers()
                 pool = self._fresh_pool()
                 pending = {}
                 for task in broken:
