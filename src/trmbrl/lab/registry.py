@@ -29,6 +29,7 @@ from trmbrl.lab.config import check_config_class, undocumented_fields, unknown_k
 
 _TOY = "trmbrl.tasks.toy.experiments"
 _MIXING = "trmbrl.tasks.mixing.experiments"
+_GYM = "trmbrl.tasks.gymnasium"
 #: name -> (module that registers it, description): the built-in experiments.
 EXPERIMENTS: dict[str, tuple[str, str]] = {
     "demo_quadratic": ("trmbrl.lab.demo_quadratic", "Tiny seeded learning task (point mass "
@@ -38,6 +39,8 @@ EXPERIMENTS: dict[str, tuple[str, str]] = {
     "fig3_7": (_MIXING, "Mixing: fixed vs linear changing vs ours, top-5 % force, K_s "
                "(Fig. 3.7)."),
     "fig3_8": (_MIXING, "Mixing: max stick force per location over the bowl (Fig. 3.8)."),
+    "pendulum": (f"{_GYM}.pendulum.experiments", "Gymnasium Pendulum-v1 swing-up learnt "
+                 "from scratch; interactions to |θ| < 0.2 rad (issue 17)."),
     "toy_tracking": (_TOY, "2-DoF MuJoCo arm learns to track a 0.1 m circle (LGM-FF + ahead "
                      "pMPC, Alg. 1)."),
 }

@@ -32,6 +32,13 @@ class LoopConfig:
     """Hyperparameter initialisations per LGM-FF fit (evidence maximisation)."""
     seed: int = 0
     """Seeds env resets, exploration, model fits and the planner (a run's seed replaces it)."""
+    exploration_steps: int = 0
+    """Step limit of the exploration trials; 0 uses ``max_steps`` (a short first trial
+    spends fewer interactions on random controls)."""
+    online_every: int = 0
+    """Beyond the thesis (which refits between trials only): every k steps within a trial,
+    add the trial's newest samples to its phase's model with ``update`` (exact posterior
+    update, no hyperparameter refit); 0 disables."""
     explore_in: Literal["standard", "control_space"] = "standard"
     """Where exploration controls are drawn: the standard space U, so the first trial is the
     same for every control space under a seed, or the state-dependent space itself."""
@@ -45,6 +52,10 @@ class LoopConfig:
             v = getattr(self, name)
             if not (isinstance(v, int) and v >= 1):
                 raise ConfigError(f"LoopConfig.{name} must be an int >= 1, got {v!r}")
+        for name in ("exploration_steps", "online_every"):
+            v = getattr(self, name)
+            if not (isinstance(v, int) and v >= 0):
+                raise ConfigError(f"LoopConfig.{name} must be an int >= 0, got {v!r}")
 
     @classmethod
     def from_dict(cls, d: dict) -> "LoopConfig":

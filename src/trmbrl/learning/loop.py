@@ -154,7 +154,10 @@ def run_trial(task: Task, models: Mapping[Hashable, Any], spaces: Mapping[Hashab
     ctl = ControlStep(task, models, spaces, key, rng, config.explore_in)
     log = StepLog(task)
     ob = ctl.observe(*env.reset(seed=int(rng.integers(2**31))))
-    for t in range(config.max_steps):
+    steps = config.exploration_steps if (trial < config.exploration_trials and
+                                         config.exploration_steps) else config.max_steps
+    seen = {label: len(data) for label, data in datasets.items()}  # what the models hold
+    for t in range(steps):
         plan = ctl.plan(ob, t)
         action = ctl.act(ob, plan.u)
         obs, reward, terminated, truncated, info = env.step(action)
@@ -163,12 +166,25 @@ def run_trial(task: Task, models: Mapping[Hashable, Any], spaces: Mapping[Hashab
         if ob.phase not in datasets:
             datasets[ob.phase] = Dataset(ob.x.shape[0], task.phases[ob.phase].control_dim)
         datasets[ob.phase].add(ob.x, plan.u, target, trial)
+        if config.online_every and (t + 1) % config.online_every == 0:
+            _update_online(ctl, datasets, seen)
         log.record(ob, plan, action, target, reward, nxt.info)
         ob = nxt
         if terminated or truncated or (task.terminate is not None
                                        and task.terminate(ob.x, ob.info)):
             break
     return log.finish()
+
+
+def _update_online(ctl: ControlStep, datasets: dict[Hashable, Dataset],
+                   seen: dict[Hashable, int]) -> None:
+    """Add each modelled phase's samples since its last update to its model (``update``)."""
+    for label, data in datasets.items():
+        start = seen.get(label, 0)
+        if ctl.explores(label) or len(data) == start:
+            continue
+        ctl.models[label] = ctl.models[label].update(data.inputs[start:], data.targets[start:])
+        seen[label] = len(data)
 
 
 def learn(task: Task, config: LoopConfig | None = None, *,
