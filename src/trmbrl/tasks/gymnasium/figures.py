@@ -1,0 +1,115 @@
+"""Cost and success against environment interactions, with the peer's published number.
+
+``python -m trmbrl.tasks.gymnasium.figures RUNS_DIR --peer 100 --out DIR`` reads every run
+under RUNS_DIR (a sweep or run directories of one Gymnasium experiment), groups them by
+setting and writes:
+
+- ``interactions.png``: left, each seed's per-episode cost against the interactions
+  collected by that episode's end; right, the fraction of seeds solved against the
+  interactions to success (each seed's ``settle_at``), with the peer's number drawn as a
+  vertical reference line;
+- ``interactions.md`` and ``interactions.json``: the interactions to success per seed and
+  setting, and how many seeds are within the peer's number.
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+from trmbrl.lab import results as R
+from trmbrl.lab.plots import new_figure, save_figure
+
+
+def gather(directory: str | Path) -> dict[str, dict[int, dict[str, np.ndarray]]]:
+    """setting -> seed -> per-trial columns of every finished run under ``directory``."""
+    out: dict[str, dict[int, dict]] = defaultdict(dict)
+    for run in R.find_runs(directory):
+        cfg = R.read_json(run / R.CONFIG)
+        trials = R.load_trials(run)
+        if trials:
+            out[cfg.get("setting", "base")][int(cfg["seed"])] = trials
+    return dict(out)
+
+
+def to_success(trials: dict[str, np.ndarray]) -> float:
+    """Interactions to the first success of one run (NaN if it never succeeded)."""
+    ok = np.asarray(trials["success"], dtype=bool)
+    return float(np.asarray(trials["settle_at"])[np.argmax(ok)]) if ok.any() else float("nan")
+
+
+def summarise(groups, peer: float) -> dict[str, dict]:
+    """Per setting: interactions to success per seed, solved count, within-peer count."""
+    table = {}
+    for setting, runs in sorted(groups.items()):
+        per_seed = {seed: to_success(t) for seed, t in sorted(runs.items())}
+        vals = np.array(list(per_seed.values()))
+        table[setting] = {"interactions_to_success": per_seed, "seeds": len(vals),
+                          "solved": int(np.isfinite(vals).sum()),
+                          "within_peer": int(np.sum(vals <= peer)),
+                          "median": float(np.nanmedian(vals)) if np.isfinite(vals).any()
+                          else float("nan")}
+    return table
+
+
+def draw(groups, peer: float, out: Path, *, title: str, cost: str = "cost",
+         cost_label: str = "mean cost per step (Gymnasium's -reward)") -> Path:
+    """Write ``interactions.png`` (see the module docstring)."""
+    fig, (ax_c, ax_s) = new_figure(2, width=5.5, height=3.8)
+    colors = {}
+    for i, (setting, runs) in enumerate(sorted(groups.items())):
+        color = colors.setdefault(setting, f"C{i}")
+        for j, (seed, t) in enumerate(sorted(runs.items())):
+            ax_c.plot(t["interactions"], t[cost], "o-", color=color, alpha=0.5, lw=1,
+                      label=setting if j == 0 else None)
+        vals = np.sort([to_success(t) for t in runs.values()])
+        n = len(vals)
+        solved = vals[np.isfinite(vals)]
+        ax_s.step(np.r_[0.0, solved], np.r_[0.0, np.arange(1, len(solved) + 1) / n],
+                  where="post", color=color, label=f"{setting} ({len(solved)}/{n} seeds)")
+    for ax in (ax_c, ax_s):
+        ax.axvline(peer, color="k", ls="--", lw=1, label=f"peer: {peer:g} interactions")
+        ax.set_xlabel("environment interactions (from scratch, exploration included)")
+    ax_c.set(ylabel=cost_label, title=f"{title}: cost per episode")
+    ax_s.set(ylabel="fraction of seeds solved", ylim=(-0.03, 1.03),
+             title=f"{title}: interactions to success")
+    ax_c.legend(fontsize=8)
+    ax_s.legend(fontsize=8, loc="lower right")
+    return save_figure(fig, out / "interactions.png")
+
+
+def write_table(table: dict, peer: float, out: Path, title: str) -> Path:
+    """``interactions.md`` and ``interactions.json``."""
+    lines = [f"# {title}: interactions to success per seed", "",
+             f"Peer's number: {peer:g} interactions. NaN: not solved within the run's budget.",
+             "", "| setting | seeds solved | within peer | median | per seed |",
+             "|---|---|---|---|---|"]
+    for setting, row in table.items():
+        per = ", ".join(f"{s}: {v:g}" for s, v in row["interactions_to_success"].items())
+        lines.append(f"| {setting} | {row['solved']}/{row['seeds']} | {row['within_peer']}/"
+                     f"{row['seeds']} | {row['median']:g} | {per} |")
+    R.atomic_write_json(out / "interactions.json", {"peer": peer, "settings": table})
+    path = out / "interactions.md"
+    R.atomic_write_bytes(path, ("\n".join(lines) + "\n").encode())
+    return path
+
+
+def main(argv=None) -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("runs", type=Path)
+    p.add_argument("--peer", type=float, required=True, help="the peer's interactions")
+    p.add_argument("--out", type=Path, required=True)
+    p.add_argument("--title", default="Pendulum-v1")
+    args = p.parse_args(argv)
+    groups = gather(args.runs)
+    args.out.mkdir(parents=True, exist_ok=True)
+    table = summarise(groups, args.peer)
+    print(draw(groups, args.peer, args.out, title=args.title))
+    print(write_table(table, args.peer, args.out, args.title))
+
+
+if __name__ == "__main__":
+    main()
