@@ -1,6 +1,6 @@
 """``pendulum``: learn the ``Pendulum-v1`` swing-up from scratch (issue 17, thesis §5.2).
 
-A random first trial of 30 steps (1.5 s), then full 200-step episodes of ahead pMPC on the
+A random first trial of 30 steps (1.5 s), then full 200-step episodes (at most 2) of ahead pMPC on the
 LGM-FF model, refit between trials and (by default) updated online every 10 steps. The run
 stops at the first episode that succeeds (|θ| < 0.2 rad over its last 50 steps). Recorded
 per trial: Gymnasium's return and mean cost, success, the interactions before the trial
@@ -45,16 +45,17 @@ class PendulumConfig:
     (the run's seed wins)."""
     space: Literal["box", "uncertainty", "fixed", "linear"] = "box"
     """Control space: the box U = [-2, 2] N·m or uncertainty-aware (Eq. 3.5-3.7)."""
-    horizon: int = 20
+    horizon: int = 15
     """H of the pMPC, steps of 0.05 s."""
-    iterations: int = 20
+    iterations: int = 10
     """Gradient (Adam) iterations per plan."""
     ln_alpha_s: float | None = 6.0
     """ln α_s of Eq. 3.6 (thesis: 6)."""
     ln_alpha_t: float | None = 6.0
     """ln α_t of Eq. 3.7 (thesis: 6)."""
     velocity_weight: float = 0.01
-    """w_θ̇ of the upright objective."""
+    """w_θ̇ of the upright objective (a tenth of Gymnasium's ratio: a fast swing through the
+    bottom is cheap within the short horizon)."""
     stop_on_success: bool = True
     """End the run at its first successful episode."""
 

@@ -8,7 +8,8 @@
 
 The env is the unmodified ``gym.make("Pendulum-v1")`` (dt = 0.05 s, 200-step episodes).
 The planner is ahead pMPC (n = 1) with the gradient optimiser; its horizon H must see a
-swing-up's worth of the future (default 20 steps = 1 s). The model learns
+swing's worth of the future (default 15 steps = 0.75 s; 10 warm-started Adam
+iterations per step). The model learns
 Δx = x_{t+1} - x_t (``delta_targets``): with dt = 0.05 s the state changes little per step.
 """
 
@@ -28,12 +29,12 @@ EPISODE_STEPS = 200
 #: Algorithm 1 settings: a 30-step random first trial (1.5 s), then full 200-step episodes
 #: with the model updated online every 10 steps (beyond the thesis; ``online_every=0``
 #: gives the thesis' between-trial refits only).
-PENDULUM_LOOP = LoopConfig(trials=4, max_steps=EPISODE_STEPS, exploration_trials=1,
+PENDULUM_LOOP = LoopConfig(trials=3, max_steps=EPISODE_STEPS, exploration_trials=1,
                            exploration_steps=30, num_frequencies=32, delta_targets=True,
-                           online_every=10)
+                           fit_restarts=1, online_every=10)
 
 
-def make_pendulum(*, space: str = "box", horizon: int = 20, iterations: int = 20,
+def make_pendulum(*, space: str = "box", horizon: int = 15, iterations: int = 10,
                   ln_alpha_s: float | None = 6.0, ln_alpha_t: float | None = 6.0,
                   velocity_weight: float = 0.01, loop: LoopConfig = PENDULUM_LOOP,
                   render_mode: str | None = None) -> Task:
