@@ -8,6 +8,7 @@
   </asset>
   <worldbody>
     <light pos="0 -3 4" dir="0 1 -1"/>
+    <camera name="front" pos="0 -3.6 0" xyaxes="1 0 0 0 0 1" fovy="45"/>
     <geom name="wall" type="plane" size="2 2 0.01" pos="0 0.1 0" zaxis="0 -1 0" material="grid"/>
     <body name="pivot" pos="0 0 0">
       <geom type="cylinder" size="0.05 0.05" zaxis="0 1 0" rgba=".2 .2 .2 1"/>
