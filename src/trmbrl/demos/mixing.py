@@ -1,6 +1,7 @@
 """Short contact-safe MBRL demo on the mixing task (thesis §3.3.3), for ``make run``.
 
-It runs the ``fig3_7`` experiment at a reduced size (3 trials, one seed) for the "fixed" control space (contact-unsafe MBRL) and ours (uncertainty-aware,
+It runs the ``fig3_7`` experiment at a reduced size (3 trials, one seed) for the "fixed"
+control space (contact-unsafe MBRL) and ours (uncertainty-aware,
 ln α_s = ln α_t = 6), then writes next to the raw results:
 
 - the standard ``trmbrl plot`` figures and ``report.md``;
@@ -12,8 +13,8 @@ ln α_s = ln α_t = 6), then writes next to the raw results:
 
 It keeps the thesis' 900 particles: the difference between the control spaces is in trial 2,
 the first one driven by a model, and with 200 particles the pile is so shallow that the
-model is already certain there (K_s ≈ 1, no difference to see). Measured here: trial-2
-top-5 % force 38.2 N fixed vs 34.0 N ours (mean K_s 0.75), both at 1.8 cm in trial 3.
+model is already certain there (K_s ≈ 1, no difference to see). The numbers it prints are
+in ``key_numbers.json``; the README quotes a measured run.
 
 Usage: ``python -m trmbrl.demos.mixing [--particles 900] [--trials 3] [--workers 2]``.
 """
@@ -23,11 +24,8 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import os
 import shutil
 from pathlib import Path
-
-os.environ.setdefault("MUJOCO_GL", "egl")  # before MuJoCo is first imported (headless video)
 
 import numpy as np
 

@@ -19,8 +19,8 @@ is logged (:class:`TrialLog`, NumPy arrays), so every figure can be redrawn.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Hashable, Mapping
-from typing import Any, Callable
+from collections.abc import Callable, Hashable, Mapping
+from typing import Any
 
 import jax
 import numpy as np
@@ -42,7 +42,8 @@ class TrialLog:
         states: observed x_t, (T, D).
         controls: pMPC controls u_t, (T, U); U is the widest phase's, narrower phases'
             entries are NaN-padded.
-        next_states: observed x_{t+1}, (T, D).
+        next_states: the sample's target x_{t+1}, (T, D): the observed next state, in the
+            phase and roles of time t (``Task.target_info``) where the task has them.
         predicted_mean, predicted_var: the model's one-step prediction of x_{t+1} from
             N(x_t, 0) and u_t, (T, D) each (NaN in exploration trials).
         lo, hi: bounds of the control space that u_t was chosen in, (T, U).
@@ -164,7 +165,8 @@ def run_trial(task: Task, models: Mapping[Hashable, Any], spaces: Mapping[Hashab
         nxt = ctl.observe(obs, info)
         target = ctl.target(ob, nxt)
         if ob.phase not in datasets:
-            datasets[ob.phase] = Dataset(ob.x.shape[0], task.phases[ob.phase].control_dim)
+            datasets[ob.phase] = Dataset(ob.x.shape[0], task.phases[ob.phase].control_dim,
+                                         phase=ob.phase)
         datasets[ob.phase].add(ob.x, plan.u, target, trial)
         if config.online_every and (t + 1) % config.online_every == 0:
             _update_online(ctl, datasets, seen)
@@ -190,7 +192,8 @@ def _update_online(ctl: ControlStep, datasets: dict[Hashable, Dataset],
 def learn(task: Task, config: LoopConfig | None = None, *,
           on_trial_end: Callable[[int, TrialLog, dict], None] | None = None,
           fit: Callable[[np.ndarray, np.ndarray, jax.Array], Any] | None = None,
-          stop: Callable[[int, TrialLog], bool] | None = None) -> LearningResult:
+          stop: Callable[[int, TrialLog], bool] | None = None,
+          run: Callable[..., TrialLog] | None = None) -> LearningResult:
     """Run Algorithm 1 on ``task`` for ``config.trials`` trials (or until ``stop`` says so).
 
     Before each trial every phase's model is refit on that phase's samples (Eq. 4.13) and
@@ -205,8 +208,11 @@ def learn(task: Task, config: LoopConfig | None = None, *,
         fit: ``(X, Y, key) -> model`` used for every phase; default: a warm-started
             :func:`default_fit` per phase.
         stop: ``(trial_index, trial_log) -> bool`` ends learning early when True.
+        run: how a trial runs, with :func:`run_trial`'s signature (default: simulated steps;
+            :meth:`RealTimeRunner.learn` passes a wall-clock trial).
     """
     config = task.loop if config is None else config
+    run = run_trial if run is None else run
     fits = {label: (default_fit(config) if fit is None else fit) for label in task.labels}
     rng = np.random.default_rng(config.seed)
     key = jax.random.key(config.seed)
@@ -222,8 +228,8 @@ def learn(task: Task, config: LoopConfig | None = None, *,
         spaces = {label: phase.space if label not in datasets else
                   phase.space.for_trial(max(1, len(datasets[label])))
                   for label, phase in task.phases.items()}
-        log = run_trial(task, models, spaces, datasets, trial=trial, config=config,
-                        key=k_plan, rng=rng)
+        log = run(task, models, spaces, datasets, trial=trial, config=config, key=k_plan,
+                  rng=rng)
         logs.append(log)
         if on_trial_end is not None:
             on_trial_end(trial, log, dict(models))

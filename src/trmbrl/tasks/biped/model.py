@@ -41,8 +41,8 @@ renderer shows both; nothing moves in y):
   ``implicitfast`` integrator, Newton solver, pyramidal friction cones, contact solref
   (2.5 ms, 1) = the stiffest MuJoCo allows at this timestep, solimp (0.99, 0.999, 1 mm).
   At 2.5 ms the model blew up under random bang-bang ±6 rad/s commands; at 1.25 ms it did
-  not (4 seeds x 10 s), 5 cm drops penetrate < 1 mm, and the env runs at ~40-75x real
-  time on one core (benchmarks/bench_biped.py).
+  not (4 seeds x 10 s) and 5 cm drops penetrate < 1 mm (speed: benchmarks/bench_biped.py
+  and the README).
 
 The total mass is ``mass`` (11.25 kg, Table 4.1): light legs (0.45 kg each), the rest in
 the torso, whose centre of mass sits at the hip (an explicit inertial; the torso box is
@@ -54,8 +54,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from trmbrl.tasks.biped import kinematics as kin
 from trmbrl.errors import ConfigError
+from trmbrl.tasks.biped import kinematics as kin
 
 LEGS = ("left", "right")
 
@@ -176,7 +176,8 @@ def _rotor(cfg: BipedModelConfig, leg: int, name: str, rng_deg, extra_mass: floa
     inertia = 1e-6 + extra_mass * (0.5 * kin.L_LEVER) ** 2
     com = 0.5 * kin.L_LEVER if extra_mass else 0.0
     out = [f'<body name="rotor{name}_{side}"{rotor_q}>',
-           f'<inertial pos="{com:.6g} 0 0" mass="{mass:.10g}" diaginertia="{_f(inertia, inertia, inertia)}"/>']
+           f'<inertial pos="{com:.6g} 0 0" mass="{mass:.10g}" '
+           f'diaginertia="{_f(inertia, inertia, inertia)}"/>']
     if not cfg.lock_motors:
         limited = "true" if cfg.motor_stops else "false"
         lo, hi = (math.radians(v) for v in rng_deg)
