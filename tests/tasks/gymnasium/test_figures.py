@@ -2,8 +2,8 @@
 
 import numpy as np
 
-from trmbrl.lab.recorder import Recorder
 from trmbrl.lab import results as R
+from trmbrl.lab.recorder import Recorder
 from trmbrl.tasks.gymnasium import figures
 
 

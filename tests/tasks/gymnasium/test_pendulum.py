@@ -1,7 +1,6 @@
 """Pendulum-v1 task: state, objective and metrics against independent computations, and a
 short end-to-end smoke run of the experiment on the unmodified Gymnasium env."""
 
-import dataclasses
 
 import gymnasium as gym
 import jax.numpy as jnp

@@ -62,7 +62,7 @@ def draw(groups, peer: float, out: Path, *, title: str, cost: str = "cost",
     colors = {}
     for i, (setting, runs) in enumerate(sorted(groups.items())):
         color = colors.setdefault(setting, f"C{i}")
-        for j, (seed, t) in enumerate(sorted(runs.items())):
+        for j, (_seed, t) in enumerate(sorted(runs.items())):
             ax_c.plot(t["interactions"], t[cost], "o-", color=color, alpha=0.5, lw=1,
                       label=setting if j == 0 else None)
         vals = np.sort([to_success(t) for t in runs.values()])
