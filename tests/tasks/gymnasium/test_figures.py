@@ -33,3 +33,22 @@ def test_interactions_to_success_per_seed_and_peer_count(tmp_path):
     assert figures.draw(groups, 100, out, title="t").stat().st_size > 0
     md = figures.write_table(table, 100, out, "t").read_text()
     assert "| box | 2/3 | 1/3 | 195.5 |" in md
+
+
+def test_model_error_is_the_rms_of_the_logged_one_step_prediction(tmp_path):
+    rec = Recorder(tmp_path)
+    rng = np.random.default_rng(0)
+    nxt, pred = rng.normal(size=(20, 3)), rng.normal(size=(20, 3))
+    var = np.full((20, 3), 0.04)
+    rec.log_trial({"success": False}, arrays={"exploration": np.asarray(True),
+                                              "next_states": nxt, "predicted_mean": pred,
+                                              "predicted_var": var})
+    rec.log_trial({"success": False}, arrays={"exploration": np.asarray(False),
+                                              "next_states": nxt, "predicted_mean": pred,
+                                              "predicted_var": var})
+    rec.flush()
+    rows = figures.model_error(tmp_path)
+    assert [r["trial"] for r in rows] == [1]  # the exploration trial has no model
+    expect = [np.sqrt(np.mean((pred[:, i] - nxt[:, i]) ** 2)) for i in range(3)]
+    np.testing.assert_allclose(rows[0]["rms"], expect)
+    np.testing.assert_allclose(rows[0]["std"], 0.2)

@@ -9,7 +9,9 @@ setting and writes:
   interactions to success (each seed's ``settle_at``), with the peer's number drawn as a
   vertical reference line;
 - ``interactions.md`` and ``interactions.json``: the interactions to success per seed and
-  setting, and how many seeds are within the peer's number.
+  setting, how many seeds are within the peer's number, and per model-based episode the
+  one-step model error (RMS of the predicted mean against the outcome, per state entry)
+  next to the predicted standard deviation: what bounds a missed target.
 """
 
 from __future__ import annotations
@@ -39,6 +41,20 @@ def to_success(trials: dict[str, np.ndarray]) -> float:
     """Interactions to the first success of one run (NaN if it never succeeded)."""
     ok = np.asarray(trials["success"], dtype=bool)
     return float(np.asarray(trials["settle_at"])[np.argmax(ok)]) if ok.any() else float("nan")
+
+
+def model_error(run_dir: str | Path) -> list[dict]:
+    """Per model-based trial of a run: RMS one-step error and mean predicted std per entry."""
+    rows = []
+    trials = R.load_trials(run_dir)
+    for k in np.asarray(trials.get("trial", []), dtype=int):
+        a = R.load_arrays(run_dir, int(k))
+        if bool(a["exploration"]):
+            continue
+        err = a["predicted_mean"] - a["next_states"]
+        rows.append({"trial": int(k), "rms": np.sqrt(np.mean(err**2, axis=0)).tolist(),
+                     "std": np.mean(np.sqrt(a["predicted_var"]), axis=0).tolist()})
+    return rows
 
 
 def summarise(groups, peer: float) -> dict[str, dict]:
@@ -97,6 +113,22 @@ def write_table(table: dict, peer: float, out: Path, title: str) -> Path:
     return path
 
 
+def write_model_error(directory: str | Path, out: Path) -> Path:
+    """``model_error.md``: the one-step model error of every model-based episode."""
+    lines = ["# One-step model error per model-based episode", "",
+             "RMS of (predicted mean - outcome) and mean predicted std, per state entry.", "",
+             "| run | trial | RMS | predicted std |", "|---|---|---|---|"]
+    for run in R.find_runs(directory):
+        for row in model_error(run):
+            fmt = ", ".join
+            lines.append(f"| {run.relative_to(directory)} | {row['trial']} | "
+                         f"{fmt(f'{v:.3g}' for v in row['rms'])} | "
+                         f"{fmt(f'{v:.3g}' for v in row['std'])} |")
+    path = out / "model_error.md"
+    R.atomic_write_bytes(path, ("\n".join(lines) + "\n").encode())
+    return path
+
+
 def main(argv=None) -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("runs", type=Path)
@@ -109,6 +141,7 @@ def main(argv=None) -> None:
     table = summarise(groups, args.peer)
     print(draw(groups, args.peer, args.out, title=args.title))
     print(write_table(table, args.peer, args.out, args.title))
+    print(write_model_error(args.runs, args.out))
 
 
 if __name__ == "__main__":
