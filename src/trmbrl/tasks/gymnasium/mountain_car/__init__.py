@@ -1,0 +1,1 @@
+"""``MountainCarContinuous-v0`` with an action repeat of 5: state, objective, task."""
