@@ -27,13 +27,15 @@ from trmbrl.lab.plots import new_figure, save_figure
 
 
 def gather(directory: str | Path) -> dict[str, dict[int, dict[str, np.ndarray]]]:
-    """setting -> seed -> per-trial columns of every finished run under ``directory``."""
+    """setting -> seed -> per-trial columns of every run under ``directory``; a single run
+    (setting ``base``) is labelled by the folder that holds it."""
     out: dict[str, dict[int, dict]] = defaultdict(dict)
     for run in R.find_runs(directory):
         cfg = R.read_json(run / R.CONFIG)
         trials = R.load_trials(run)
         if trials:
-            out[cfg.get("setting", "base")][int(cfg["seed"])] = trials
+            setting = cfg.get("setting", "base")
+            out[run.parent.name if setting == "base" else setting][int(cfg["seed"])] = trials
     return dict(out)
 
 
@@ -76,6 +78,8 @@ def draw(groups, peer: float, out: Path, *, title: str, cost: str = "cost",
     """Write ``interactions.png`` (see the module docstring)."""
     fig, (ax_c, ax_s) = new_figure(2, width=5.5, height=3.8)
     colors = {}
+    budget = max(float(np.max(t["interactions"])) for runs in groups.values()
+                 for t in runs.values())
     for i, (setting, runs) in enumerate(sorted(groups.items())):
         color = colors.setdefault(setting, f"C{i}")
         for j, (_seed, t) in enumerate(sorted(runs.items())):
@@ -84,7 +88,8 @@ def draw(groups, peer: float, out: Path, *, title: str, cost: str = "cost",
         vals = np.sort([to_success(t) for t in runs.values()])
         n = len(vals)
         solved = vals[np.isfinite(vals)]
-        ax_s.step(np.r_[0.0, solved], np.r_[0.0, np.arange(1, len(solved) + 1) / n],
+        frac = np.arange(1, len(solved) + 1) / n
+        ax_s.step(np.r_[0.0, solved, budget], np.r_[0.0, frac, frac[-1] if n and len(frac) else 0],
                   where="post", color=color, label=f"{setting} ({len(solved)}/{n} seeds)")
     for ax in (ax_c, ax_s):
         ax.axvline(peer, color="k", ls="--", lw=1, label=f"peer: {peer:g} interactions")
