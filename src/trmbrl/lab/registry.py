@@ -30,6 +30,7 @@ from trmbrl.lab.config import check_config_class, undocumented_fields, unknown_k
 _TOY = "trmbrl.tasks.toy.experiments"
 _MIXING = "trmbrl.tasks.mixing.experiments"
 _SCOOPING = "trmbrl.tasks.scooping.experiments"
+_GYM = "trmbrl.tasks.gymnasium"
 #: name -> (module that registers it, description): the built-in experiments.
 EXPERIMENTS: dict[str, tuple[str, str]] = {
     "demo_quadratic": ("trmbrl.lab.demo_quadratic", "Tiny seeded learning task (point mass "
@@ -43,6 +44,8 @@ EXPERIMENTS: dict[str, tuple[str, str]] = {
                 "linear changing vs ours (Fig. 3.14)."),
     "fig3_15": (_SCOOPING, "Scooping: scattered particles after the 6th successful scoop "
                 "(Fig. 3.15)."),
+    "pendulum": (f"{_GYM}.pendulum.experiments", "Gymnasium Pendulum-v1 swing-up learnt "
+                 "from scratch; interactions to |θ| < 0.2 rad (issue 17)."),
     "toy_tracking": (_TOY, "2-DoF MuJoCo arm learns to track a 0.1 m circle (LGM-FF + ahead "
                      "pMPC, Alg. 1)."),
 }
