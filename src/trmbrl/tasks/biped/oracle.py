@@ -1,0 +1,301 @@
+"""The oracle: pMPC with the true simulator as the model (issue 12, item 0; thesis §4.3.3).
+
+Before anything is learnt, this planner answers "can the gait, the PD holds and the
+references of ch. 4 walk at all, if the model were perfect?". It plans exactly as the
+thesis' pMPC does (Eq. 4.24), but predicts with copies of the MuJoCo state
+(``mujoco.mj_copyData``) instead of an LGM-FF:
+
+* horizon H = 3; loss Σ_{k=2}^{H+1} ℓ(ẑ_k) over the states after each planned control;
+* per-phase controls and losses: DS u = φ̇_sup with ℓ_DS = -exp(-|E* - 1ᵀE|) (Eq. 4.29-4.30);
+  SS u = [φ̇_swg, ψ̇_swg] with ℓ_SS of Eq. 4.31, whose swing references S_L, S_ψ are
+  evaluated at each *predicted* ψ^w_sup (Eq. 4.20-4.21);
+* the energy-state-aware space u ∈ [u*(ŝ_k) - δ, u*(ŝ_k) + δ] ∩ [-6, 6] (Eq. 4.32-4.38),
+  with u* re-evaluated at every predicted state ŝ_k (Eq. 4.24's U'_k);
+* the joints pMPC does not drive are PD-held by :func:`trmbrl.envs.biped.scripted`'s holds:
+  in DS the swing (front) leg's φ at L_stan and both ψ for the stride and the torso (the
+  thesis' line 945 names φ_sup as held, but φ̇_sup is the DS control, Eq. 4.29, so the
+  swing leg's φ is the one held, SPEC §6); in SS the support leg at L_stan and ψ_sup for
+  the -5° torso pitch (R^SS).
+
+The phase and the leg roles of the planning time t are kept over the whole horizon, as a
+learnt per-phase model would (Eq. 4.13): its predictions are in time t's roles. With a
+perfect model, ahead planning (§2.3.2) equals planning from the observation, so the
+oracle plans from the observation.
+
+The optimiser is a sampling one over the small control spaces: a grid of offsets that are
+constant over the horizon (in units of δ), then a few cross-entropy (CEM) rounds over the
+per-step offsets, warm-started from the previous plan. It stands in for the thesis'
+gradient optimiser; only the model and the spaces matter for the question asked here.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from trmbrl.envs.biped import SpringBipedEnv
+from trmbrl.envs.biped import gait as gt
+from trmbrl.envs.biped import kinematics as kin
+from trmbrl.envs.biped.phases import DS, SS, PhaseState
+from trmbrl.envs.biped.pd import action_from_roles, leg_command
+from trmbrl.envs.biped.scripted import ScriptedConfig, scripted_action
+from trmbrl.errors import ConfigError
+
+#: Support-foot force above which the foot counts as planted [N] (the DS→SS threshold).
+LOADED = 5.0
+
+#: pMPC control dimension per phase (Eq. 4.29, 4.31).
+CONTROL_DIM = {DS: 1, SS: 2}
+
+
+# ---------------------------------------------------------------- per-phase task pieces
+def theoretical(info: dict, phase: int, p: gt.GaitParams) -> np.ndarray:
+    """u* of Eq. 4.33-4.36 at the state in ``info`` (roles of ``info``), shape (U,)."""
+    if phase == DS:
+        phi_dot, _ = gt.ds_kick_velocity(info["energy"], info["phi_sup"], p)
+        return np.array([float(phi_dot)])
+    _, phi_ref, psi_w_ref = gt.swing_reference(info["psi_w_sup"], p)
+    return np.array(gt.ss_velocities(phi_ref, psi_w_ref, info["phi_swg"], info["psi_w_swg"], p),
+                    dtype=np.float64)
+
+
+def stage_loss(info: dict, phase: int, p: gt.GaitParams) -> float:
+    """ℓ_DS of Eq. 4.30 or ℓ_SS of Eq. 4.31 at the (predicted) state in ``info``."""
+    if phase == DS:
+        return -float(np.exp(-abs(gt.target_energy(p) - float(np.sum(info["energy"])))))
+    _, phi_ref, psi_w_ref = gt.swing_reference(info["psi_w_sup"], p)
+    return (-0.5 * float(np.exp(-abs(phi_ref - info["phi_swg"])))
+            - 0.5 * float(np.exp(-abs(psi_w_ref - info["psi_w_swg"]))))
+
+
+def act(u, info: dict, phase: int, cfg: ScriptedConfig, length_hold: str = "link",
+        pitch_ff: bool = False, kick_floor: float | None = None) -> np.ndarray:
+    """The env action (4,) for the pMPC control ``u`` of ``phase`` plus the PD holds.
+
+    The holds are the No-pMPC controller's; ``u`` replaces the rates pMPC drives.
+    ``length_hold`` "actuator" holds the held leg's φ on the motor side (springs passive).
+    """
+    u = np.asarray(u, dtype=np.float64)
+    _, r = scripted_action({**info, "phase": phase}, cfg)
+    if length_hold == "actuator":
+        held = "phi_dot_swg" if phase == DS else "phi_dot_sup"
+        leg = info["swing"] if phase == DS else info["support"]
+        phi_act = kin.inner_angle(*info["theta_act"][leg])
+        r[held] = float(np.clip(cfg.hold.kp * (cfg.gait.phi_stance - phi_act), -cfg.limit, cfg.limit))
+    if pitch_ff:
+        # the support leg turns over its foot at ψ̇^w = -Ṗ_T/L; ψ must follow it to keep θ_T
+        ff = -info["pt_dot"] / max(kin.leg_length(info["phi_sup"]), 0.1)
+        if info["foot_force"][info["support"]] < LOADED:
+            ff = 0.0  # the foot is not planted: the leg does not turn over it
+        r["psi_dot_sup"] = float(np.clip(r["psi_dot_sup"] + ff, -cfg.limit, cfg.limit))
+        if phase == DS:
+            r["psi_dot_swg"] = float(np.clip(r["psi_dot_swg"] + ff, -cfg.limit, cfg.limit))
+    if phase == DS:
+        r["phi_dot_sup"] = float(u[0])
+        if kick_floor is not None:  # never command φ_sup past the floor within one step
+            r["phi_dot_sup"] = max(r["phi_dot_sup"], cfg.gait.alpha * (kick_floor - info["phi_sup"]))
+    else:
+        r["phi_dot_swg"], r["psi_dot_swg"] = float(u[0]), float(u[1])
+    sup = leg_command(r["phi_dot_sup"], r["psi_dot_sup"], cfg.limit)
+    swg = leg_command(r["phi_dot_swg"], r["psi_dot_swg"], cfg.limit)
+    return action_from_roles(info["support"], sup, swg)
+
+
+# ---------------------------------------------------------------- the true model
+class TrueModel(SpringBipedEnv):
+    """A scratch copy of the simulator that rolls a snapshot forward with frozen roles.
+
+    It subclasses the env to reuse its physics stepping and its readings, but never
+    updates the phase: predictions stay in the roles of the planning time.
+    """
+
+    def load(self, src: SpringBipedEnv, phase: PhaseState) -> None:
+        """Copy ``src``'s MuJoCo state and force reading; freeze ``phase``."""
+        mujoco.mj_copyData(self.data, self.model, src.data)
+        self._force = src._force.copy()
+        self._phase = phase
+
+    def advance(self, action: np.ndarray) -> dict:
+        """One control step of ``action`` (4,); returns the info in the frozen roles."""
+        lim = self.config.model.motor_vel_limit
+        self.data.ctrl[:] = np.clip(action, -lim, lim)
+        self._substeps(self.config.substeps)
+        return self._observe()[1]
+
+    def observe_in(self, phase: PhaseState) -> dict:
+        """The current reading expressed in the roles of ``phase`` (for role-swap targets)."""
+        kept = self._phase
+        self._phase = phase
+        info = self._observe()[1]
+        self._phase = kept
+        return info
+
+
+@dataclass(frozen=True)
+class OracleConfig:
+    """Settings of the oracle planner.
+
+    Attributes:
+        horizon: H (3, §4.3.4).
+        delta: δ of Eq. 4.37-4.38 [rad/s] (1.2 in simulation).
+        limit: the actuator box [rad/s] (±6, §4.3.1).
+        grid: offsets per control dimension of the constant-offset grid (odd, so 0 is in).
+        cem_rounds, cem_samples, cem_elites: cross-entropy refinement over per-step offsets.
+        seed: seed of the CEM draws.
+        holds: the PD holds (and gait) of the joints pMPC does not drive.
+        space: "energy" (u* ± δ, ours) or "box" (the standard pMPC box, ±limit).
+    """
+
+    horizon: int = 3
+    delta: float = 1.2
+    limit: float = 6.0
+    grid: int = 5
+    cem_rounds: int = 2
+    cem_samples: int = 16
+    cem_elites: int = 4
+    seed: int = 0
+    holds: ScriptedConfig = field(default_factory=ScriptedConfig)
+    space: str = "energy"
+    length_hold: str = "link"
+    pitch_ff: bool = False
+    kick_floor: float | None = None
+
+    def __post_init__(self):
+        if self.horizon < 1:
+            raise ConfigError(f"horizon must be ≥ 1, got {self.horizon!r}")
+        if self.grid < 1 or self.grid % 2 == 0:
+            raise ConfigError(f"grid must be a positive odd count, got {self.grid!r}")
+        if self.space not in ("energy", "box"):
+            raise ConfigError(f"space must be 'energy' or 'box', got {self.space!r}")
+        if not 0 < self.cem_elites <= self.cem_samples:
+            raise ConfigError(f"need 0 < cem_elites ≤ cem_samples, got "
+                              f"{self.cem_elites!r}, {self.cem_samples!r}")
+
+
+class Oracle:
+    """pMPC on the true simulator (module docstring). One instance per env config."""
+
+    def __init__(self, env: SpringBipedEnv, config: OracleConfig = OracleConfig()):
+        self.config = config
+        self.model = TrueModel(env.config)
+        self._rng = np.random.default_rng(config.seed)
+        self._warm: dict[int, np.ndarray] = {}
+        self.evaluations = 0
+
+    # bounds of U'_k at a predicted state
+    def _bounds(self, info: dict, phase: int) -> tuple[np.ndarray, np.ndarray]:
+        c = self.config
+        n = CONTROL_DIM[phase]
+        if c.space == "box":
+            return np.full(n, -c.limit), np.full(n, c.limit)
+        u_star = np.clip(theoretical(info, phase, c.holds.gait), -c.limit, c.limit)
+        return np.clip(u_star - c.delta, -c.limit, c.limit), np.clip(u_star + c.delta, -c.limit,
+                                                                      c.limit)
+
+    def rollout(self, env: SpringBipedEnv, info: dict, offsets: np.ndarray
+                ) -> tuple[float, np.ndarray, list[dict]]:
+        """Loss, controls (H, U) and predicted infos of one offset sequence in [-1, 1].
+
+        The control of step k is lo_k + (offset_k + 1)/2 (hi_k - lo_k), with U'_k's bounds
+        evaluated at the predicted state ŝ_k.
+        """
+        c, phase = self.config, env.phase
+        self.model.load(env, phase)
+        g, cur = c.holds.gait, info
+        loss, us, preds = 0.0, [], []
+        for k in range(c.horizon):
+            lo, hi = self._bounds(cur, phase.phase)
+            u = lo + 0.5 * (offsets[k] + 1.0) * (hi - lo)
+            cur = self.model.advance(act(u, cur, phase.phase, c.holds, c.length_hold, c.pitch_ff, c.kick_floor))
+            loss += stage_loss(cur, phase.phase, g)
+            us.append(u)
+            preds.append(cur)
+        self.evaluations += 1
+        return loss, np.array(us), preds
+
+    def plan(self, env: SpringBipedEnv, info: dict) -> tuple[np.ndarray, float]:
+        """The first control û_1 (U,) of the best sequence found, and its loss."""
+        c, ph = self.config, env.phase.phase
+        n, h = CONTROL_DIM[ph], c.horizon
+        levels = np.linspace(-1.0, 1.0, c.grid)
+        cands = [np.tile(np.array(o), (h, 1)) for o in itertools.product(levels, repeat=n)]
+        if ph in self._warm:  # the previous plan, shifted by one step
+            w = self._warm[ph]
+            cands.append(np.concatenate([w[1:], w[-1:]]))
+        scored = [(self.rollout(env, info, o)[0], o) for o in cands]
+        best_loss, best = min(scored, key=lambda s: s[0])
+        mean, std = best, np.full((h, n), 0.5)
+        for _ in range(c.cem_rounds):
+            draws = np.clip(mean + std * self._rng.standard_normal((c.cem_samples, h, n)), -1, 1)
+            round_ = [(self.rollout(env, info, o)[0], o) for o in draws]
+            round_.append((best_loss, best))
+            round_.sort(key=lambda s: s[0])
+            elites = np.array([o for _, o in round_[:c.cem_elites]])
+            if round_[0][0] < best_loss:
+                best_loss, best = round_[0]
+            mean, std = elites.mean(axis=0), elites.std(axis=0) + 0.05
+        self._warm = {ph: best}
+        _, us, _ = self.rollout(env, info, best)
+        return us[0], best_loss
+
+
+# ---------------------------------------------------------------- episodes and data
+@dataclass
+class Transition:
+    """One logged control step: the phase, roles and states at t, and z_{t+1} in t's roles."""
+
+    phase: int
+    support: int
+    u: np.ndarray
+    info: dict
+    next_info: dict  # reading at t+1 expressed in time t's roles
+    loss: float
+
+
+def run_episode(env: SpringBipedEnv, oracle: Oracle | None = None, *, seed: int | None = 0,
+                max_steps: int = 2400, policy=None) -> tuple[list[Transition], dict]:
+    """One trial with the oracle (or ``policy(env, info) -> u``, e.g. u* for No pMPC).
+
+    Returns the transitions and the final info (termination, distance, steps).
+    """
+    if oracle is None and policy is None:
+        raise ConfigError("give an oracle or a policy")
+    holds = oracle.config.holds if oracle is not None else ScriptedConfig()
+    length_hold = oracle.config.length_hold if oracle is not None else "link"
+    pitch_ff = oracle.config.pitch_ff if oracle is not None else False
+    kick_floor = oracle.config.kick_floor if oracle is not None else None
+    _, info = env.reset(seed=seed)
+    scratch = oracle.model if oracle is not None else TrueModel(env.config)
+    log: list[Transition] = []
+    for _ in range(max_steps):
+        phase = env.phase
+        if oracle is not None:
+            u, loss = oracle.plan(env, info)
+        else:
+            u, loss = np.asarray(policy(env, info), dtype=np.float64), float("nan")
+        _, _, term, trunc, new = env.step(act(u, info, phase.phase, holds, length_hold, pitch_ff, kick_floor))
+        if new.get("termination") == "unstable":
+            info = new
+            break
+        if env.phase.support != phase.support:  # role swap: target in time t's roles
+            scratch.load(env, env.phase)
+            nxt = scratch.observe_in(phase)
+        else:
+            nxt = new
+        log.append(Transition(phase.phase, phase.support, u, info, nxt, loss))
+        info = new
+        if term or trunc:
+            break
+    return log, info
+
+
+def theoretical_policy(env: SpringBipedEnv, info: dict) -> np.ndarray:
+    """u* itself (Eq. 4.33-4.36): the "No pMPC" controls in the per-phase spaces."""
+    return theoretical(info, env.phase.phase, gt.GaitParams())
+
+
+__all__ = ["CONTROL_DIM", "Oracle", "OracleConfig", "Transition", "TrueModel", "act",
+           "run_episode", "stage_loss", "theoretical", "theoretical_policy"]
