@@ -31,6 +31,7 @@ gradient optimiser; only the model and the spaces matter for the question asked 
 from __future__ import annotations
 
 import itertools
+import math
 from dataclasses import dataclass, field
 
 import mujoco
@@ -255,10 +256,27 @@ class Transition:
     loss: float
 
 
+def target_energy_start(env: SpringBipedEnv, info: dict) -> dict:
+    """Give the reset stance the forward hip speed at which 1ᵀE = E* (a diagnostic start).
+
+    From rest the first DS must supply E* - 1ᵀE ≈ 2.7 J, and u* (Eq. 4.33-4.34) then asks
+    for a kick of ≈ 5 rad/s; starting with the target energy separates "can it start?"
+    from "can it keep walking?".
+    """
+    p = gt.GaitParams()
+    deficit = gt.target_energy(p) - float(np.sum(info["energy"]))
+    speed = math.sqrt(max(2.0 * deficit / p.mass, 0.0))
+    qvel = env.data.qvel.copy()
+    qvel[env.model.joint("root_x").dofadr[0]] = speed
+    return env.set_state(env.data.qpos.copy(), qvel, env.phase)[1]
+
+
 def run_episode(env: SpringBipedEnv, oracle: Oracle | None = None, *, seed: int | None = 0,
-                max_steps: int = 2400, policy=None) -> tuple[list[Transition], dict]:
+                max_steps: int = 2400, policy=None, moving_start: bool = False
+                ) -> tuple[list[Transition], dict]:
     """One trial with the oracle (or ``policy(env, info) -> u``, e.g. u* for No pMPC).
 
+    ``moving_start`` starts at the target energy (:func:`target_energy_start`).
     Returns the transitions and the final info (termination, distance, steps).
     """
     if oracle is None and policy is None:
@@ -268,6 +286,8 @@ def run_episode(env: SpringBipedEnv, oracle: Oracle | None = None, *, seed: int 
     pitch_ff = oracle.config.pitch_ff if oracle is not None else False
     kick_floor = oracle.config.kick_floor if oracle is not None else None
     _, info = env.reset(seed=seed)
+    if moving_start:
+        info = target_energy_start(env, info)
     scratch = oracle.model if oracle is not None else TrueModel(env.config)
     log: list[Transition] = []
     for _ in range(max_steps):
