@@ -29,7 +29,7 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
-from trmbrl.envs.biped import SpringBipedEnv
+from trmbrl.tasks.biped.env import SpringBipedEnv
 from trmbrl.tasks.biped.oracle import Oracle, OracleConfig, run_episode
 from trmbrl.tasks.biped import oracle_errors as oe
 

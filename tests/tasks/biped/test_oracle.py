@@ -8,9 +8,9 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from trmbrl.envs.biped import SpringBipedEnv
-from trmbrl.envs.biped import gait as gt
-from trmbrl.envs.biped.phases import DS, SS, PhaseState
+from trmbrl.tasks.biped.env import SpringBipedEnv
+from trmbrl.tasks.biped import gait as gt
+from trmbrl.tasks.biped.phases import DS, SS, PhaseState
 from trmbrl.errors import ConfigError
 from trmbrl.models.lgmff import LGMFF
 from trmbrl.tasks.biped import oracle as orc

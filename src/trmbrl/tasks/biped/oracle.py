@@ -11,7 +11,7 @@ thesis' pMPC does (Eq. 4.24), but predicts with copies of the MuJoCo state
   evaluated at each *predicted* ψ^w_sup (Eq. 4.20-4.21);
 * the energy-state-aware space u ∈ [u*(ŝ_k) - δ, u*(ŝ_k) + δ] ∩ [-6, 6] (Eq. 4.32-4.38),
   with u* re-evaluated at every predicted state ŝ_k (Eq. 4.24's U'_k);
-* the joints pMPC does not drive are PD-held by :func:`trmbrl.envs.biped.scripted`'s holds:
+* the joints pMPC does not drive are PD-held by :func:`trmbrl.tasks.biped.scripted`'s holds:
   in DS the swing (front) leg's φ at L_stan and both ψ for the stride and the torso (the
   thesis' line 945 names φ_sup as held, but φ̇_sup is the DS control, Eq. 4.29, so the
   swing leg's φ is the one held, SPEC §6); in SS the support leg at L_stan and ψ_sup for
@@ -37,12 +37,12 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from trmbrl.envs.biped import SpringBipedEnv
-from trmbrl.envs.biped import gait as gt
-from trmbrl.envs.biped import kinematics as kin
-from trmbrl.envs.biped.phases import DS, SS, PhaseState
-from trmbrl.envs.biped.pd import action_from_roles, leg_command
-from trmbrl.envs.biped.scripted import ScriptedConfig, scripted_action
+from trmbrl.tasks.biped.env import SpringBipedEnv
+from trmbrl.tasks.biped import gait as gt
+from trmbrl.tasks.biped import kinematics as kin
+from trmbrl.tasks.biped.phases import DS, SS, PhaseState
+from trmbrl.tasks.biped.pd import action_from_roles, leg_command
+from trmbrl.tasks.biped.scripted import ScriptedConfig, scripted_action
 from trmbrl.errors import ConfigError
 
 #: Support-foot force above which the foot counts as planted [N] (the DS→SS threshold).

@@ -28,13 +28,13 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from trmbrl.envs.biped import energies
-from trmbrl.envs.biped import gait as gt
-from trmbrl.envs.biped.phases import DS, SS
+from trmbrl.tasks.biped import energies
+from trmbrl.tasks.biped import gait as gt
+from trmbrl.tasks.biped.phases import DS, SS
 from trmbrl.errors import InsufficientDataError
 from trmbrl.models import moments
 from trmbrl.models.lgmff import LGMFF
-from trmbrl.states.biped import EnergyState, StandardState, TDE2State
+from trmbrl.tasks.biped.states import EnergyState, StandardState, TDE2State
 
 STATES = {"energy-9": EnergyState(), "tde2-13": TDE2State(), "standard-16": StandardState()}
 
