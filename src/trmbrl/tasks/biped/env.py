@@ -202,10 +202,20 @@ class SpringBipedEnv(gym.Env):
         if bad or not np.isfinite(self.data.qpos).all():
             self._bad_count = self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number
             obs = np.zeros(len(OBS_NAMES))
-            return obs, 0.0, True, False, {"termination": "unstable", "success": False}
+            # the last good reading, so that a state can still be formed from (obs, info)
+            return obs, 0.0, True, False, {**self._last_info, "termination": "unstable",
+                                           "success": False}
         forces = self._forces()
+        before = self._phase
         self._phase = update_phase(self._phase, forces, self.config.thresholds)
         obs, info = self._observe()
+        if self._phase.support != before.support:
+            # the same reading in the roles of the step before the swap: a learnt model's
+            # target x_{t+1} is expressed in time t's roles (Eq. 4.13)
+            self._phase, after = before, self._phase
+            info["previous_roles"] = self._observe()[1]
+            self._phase = after
+            self._last_info = info
         reward = float(self.data.qpos[self._qadr["root_x"]]) - x0
         terminated = info["termination"] is not None
         truncated = (not terminated) and self.data.time >= self.config.max_episode_time - 1e-9
@@ -290,6 +300,7 @@ class SpringBipedEnv(gym.Env):
             "foot_pos": feet, "foot_force": forces,
             "termination": reason, "success": reason == "goal", "distance": float(hip[0]),
         }
+        self._last_info = info
         return obs, info
 
     # ---- rendering -----------------------------------------------------------------

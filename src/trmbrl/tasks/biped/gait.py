@@ -103,14 +103,18 @@ def ss_velocities(phi_ref, psi_w_ref, phi_swg, psi_w_swg, p: GaitParams = GaitPa
 
 
 def smooth_step(x, start, end):
-    """Sigmoid-shaped quintic ramp: 0 for x ≤ start, 1 for x ≥ end, C² in between."""
-    t = np.clip((np.asarray(x) - start) / (end - start), 0.0, 1.0)
+    """Sigmoid-shaped quintic ramp: 0 for x ≤ start, 1 for x ≥ end, C² in between.
+
+    NumPy or JAX arrays (jit-able, so the planner's losses can call the references).
+    """
+    xp = kin._np(x)
+    t = xp.clip((xp.asarray(x) - start) / (end - start), 0.0, 1.0)
     return t * t * t * (t * (6.0 * t - 15.0) + 10.0)
 
 
 def swing_progress(psi_w_sup, p: GaitParams = GaitParams()):
     """Progress s of the SS sweep: 0 when ψ^w_sup = +θ_s/2 (support leg in front), 1 at -θ_s/2."""
-    return (0.5 * p.theta_stride - np.asarray(psi_w_sup)) / p.theta_stride
+    return (0.5 * p.theta_stride - kin._np(psi_w_sup).asarray(psi_w_sup)) / p.theta_stride
 
 
 def swing_reference(psi_w_sup, p: GaitParams = GaitParams()):
@@ -131,7 +135,7 @@ def swing_reference(psi_w_sup, p: GaitParams = GaitParams()):
     lift = smooth_step(s, 0.0, 0.25) - smooth_step(s, p.settle - 0.3, p.settle)
     length = p.l_stance - (p.l_stance - p.l_lift) * lift
     turn = smooth_step(s, 0.05, p.settle)
-    psi_w = np.asarray(psi_w_sup) + p.theta_stride * (2.0 * turn - 1.0)
+    psi_w = kin._np(psi_w_sup).asarray(psi_w_sup) + p.theta_stride * (2.0 * turn - 1.0)
     return length, kin.phi_from_length(length), psi_w
 
 

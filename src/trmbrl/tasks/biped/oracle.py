@@ -39,14 +39,10 @@ import numpy as np
 
 from trmbrl.tasks.biped.env import SpringBipedEnv
 from trmbrl.tasks.biped import gait as gt
-from trmbrl.tasks.biped import kinematics as kin
+from trmbrl.tasks.biped.control import Holds, phase_action
 from trmbrl.tasks.biped.phases import DS, SS, PhaseState
-from trmbrl.tasks.biped.pd import action_from_roles, leg_command
-from trmbrl.tasks.biped.scripted import ScriptedConfig, scripted_action
+from trmbrl.tasks.biped.scripted import ScriptedConfig
 from trmbrl.errors import ConfigError
-
-#: Support-foot force above which the foot counts as planted [N] (the DS→SS threshold).
-LOADED = 5.0
 
 #: pMPC control dimension per phase (Eq. 4.29, 4.31).
 CONTROL_DIM = {DS: 1, SS: 2}
@@ -74,35 +70,8 @@ def stage_loss(info: dict, phase: int, p: gt.GaitParams) -> float:
 
 def act(u, info: dict, phase: int, cfg: ScriptedConfig, length_hold: str = "link",
         pitch_ff: bool = False, kick_floor: float | None = None) -> np.ndarray:
-    """The env action (4,) for the pMPC control ``u`` of ``phase`` plus the PD holds.
-
-    The holds are the No-pMPC controller's; ``u`` replaces the rates pMPC drives.
-    ``length_hold`` "actuator" holds the held leg's φ on the motor side (springs passive).
-    """
-    u = np.asarray(u, dtype=np.float64)
-    _, r = scripted_action({**info, "phase": phase}, cfg)
-    if length_hold == "actuator":
-        held = "phi_dot_swg" if phase == DS else "phi_dot_sup"
-        leg = info["swing"] if phase == DS else info["support"]
-        phi_act = kin.inner_angle(*info["theta_act"][leg])
-        r[held] = float(np.clip(cfg.hold.kp * (cfg.gait.phi_stance - phi_act), -cfg.limit, cfg.limit))
-    if pitch_ff:
-        # the support leg turns over its foot at ψ̇^w = -Ṗ_T/L; ψ must follow it to keep θ_T
-        ff = -info["pt_dot"] / max(kin.leg_length(info["phi_sup"]), 0.1)
-        if info["foot_force"][info["support"]] < LOADED:
-            ff = 0.0  # the foot is not planted: the leg does not turn over it
-        r["psi_dot_sup"] = float(np.clip(r["psi_dot_sup"] + ff, -cfg.limit, cfg.limit))
-        if phase == DS:
-            r["psi_dot_swg"] = float(np.clip(r["psi_dot_swg"] + ff, -cfg.limit, cfg.limit))
-    if phase == DS:
-        r["phi_dot_sup"] = float(u[0])
-        if kick_floor is not None:  # never command φ_sup past the floor within one step
-            r["phi_dot_sup"] = max(r["phi_dot_sup"], cfg.gait.alpha * (kick_floor - info["phi_sup"]))
-    else:
-        r["phi_dot_swg"], r["psi_dot_swg"] = float(u[0]), float(u[1])
-    sup = leg_command(r["phi_dot_sup"], r["psi_dot_sup"], cfg.limit)
-    swg = leg_command(r["phi_dot_swg"], r["psi_dot_swg"], cfg.limit)
-    return action_from_roles(info["support"], sup, swg)
+    """The env action (4,) for pMPC control ``u`` plus the PD holds (:mod:`.control`)."""
+    return phase_action(u, info, phase, Holds(cfg, length_hold, pitch_ff, kick_floor))
 
 
 # ---------------------------------------------------------------- the true model

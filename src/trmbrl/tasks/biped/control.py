@@ -1,0 +1,108 @@
+"""How a per-phase pMPC control becomes the biped's 4-dim action (thesis §4.3.3, R^DS/R^SS).
+
+pMPC drives u^DS = φ̇_sup (the kick, Eq. 4.29) in double support and u^SS = [φ̇_swg, ψ̇_swg]
+(the swing, Eq. 4.31) in single support. The joints it does not drive are PD-held, by the
+holds of :mod:`trmbrl.tasks.biped.scripted` (the No-pMPC controller) with three changes
+that the oracle (``scripts/biped_oracle.py``, docs/results/biped/oracle.md) showed to be
+needed for walking even with a perfect model; each stands on a requirement of the thesis:
+
+* ``length_hold="actuator"`` — "PD controllers hold the support leg length" (R^SS; in DS
+  the swing leg's, R^DS). Holding the *link* φ (spring included) with a velocity-source
+  motor extends the motor whenever the series spring compresses: the hold pumps energy
+  into the spring (1ᵀE grew from 55 to 68 J within one SS) and the robot bounces off its
+  support leg (both feet off the ground > 50 % of the time). Holding the motor side at
+  the stance angle leaves the series spring passive.
+* ``pitch_ff`` — R^SS: the torso at -5°, held through ψ_sup. With a planted foot the
+  support leg turns over it at ψ̇^w_sup = -Ṗ_T / L_sup (≈ -1 rad/s), and a P-only hold
+  lags this ramp by ψ̇^w / k_p ≈ 11° (θ_T ≈ -17°, measured). The hold now tracks the
+  moving target (a velocity-output PD with the target's rate as feedforward), only while
+  the support foot is loaded.
+* ``kick_floor`` — the kick never commands φ_sup past this angle within one step
+  (5°): beyond φ = 0 the knee inverts, the leg *shortens* again and the lifted foot
+  re-touches, which the force detector reads as a touchdown behind the hip.
+
+The line-945 reading (SPEC §6): in DS the thesis lists φ_sup among the PD-held joints,
+but φ̇_sup is the DS control, so the swing (front) leg's φ is the one held at L_stan.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from trmbrl.errors import ConfigError
+from trmbrl.tasks.biped import kinematics as kin
+from trmbrl.tasks.biped.pd import action_from_roles, leg_command
+from trmbrl.tasks.biped.phases import DS
+from trmbrl.tasks.biped.scripted import ScriptedConfig, scripted_action
+
+#: Support-foot force above which the foot counts as planted [N] (the DS→SS threshold).
+LOADED = 5.0
+
+
+@dataclass(frozen=True)
+class Holds:
+    """The PD holds of the joints pMPC does not drive (module docstring).
+
+    Attributes:
+        scripted: gains and gait of the No-pMPC holds.
+        length_hold: "actuator" (motor side, springs passive) or "link" (spring included).
+        pitch_ff: feed the support leg's rotation over its foot forward in the torso hold.
+        kick_floor: smallest φ_sup the DS kick may command [rad], or None.
+    """
+
+    scripted: ScriptedConfig = field(default_factory=ScriptedConfig)
+    length_hold: str = "actuator"
+    pitch_ff: bool = True
+    kick_floor: float | None = math.radians(5.0)
+
+    def __post_init__(self):
+        if self.length_hold not in ("actuator", "link"):
+            raise ConfigError(f"length_hold must be 'actuator' or 'link', got {self.length_hold!r}")
+
+
+#: The holds of the thesis text read literally (link-side hold, P-only torso hold).
+LITERAL = Holds(length_hold="link", pitch_ff=False, kick_floor=None)
+
+
+def phase_action(u, info: dict, phase: int, holds: Holds = Holds()) -> np.ndarray:
+    """The env action (4,) [rad/s] for pMPC control ``u`` of ``phase`` plus the PD holds.
+
+    Args:
+        u: (1,) φ̇_sup in DS, (2,) [φ̇_swg, ψ̇_swg] in SS [rad/s].
+        info: the env's info (roles of this step).
+        phase: ``DS`` or ``SS``.
+    """
+    cfg = holds.scripted
+    u = np.asarray(u, dtype=np.float64)
+    if u.shape != ((1,) if phase == DS else (2,)):
+        raise ConfigError(f"the {'DS' if phase == DS else 'SS'} control has shape "
+                          f"{(1,) if phase == DS else (2,)}, got {u.shape}")
+    _, r = scripted_action({**info, "phase": phase}, cfg)
+    if holds.length_hold == "actuator":
+        held = "phi_dot_swg" if phase == DS else "phi_dot_sup"
+        leg = info["swing"] if phase == DS else info["support"]
+        phi_act = kin.inner_angle(*np.asarray(info["theta_act"])[leg])
+        r[held] = float(np.clip(cfg.hold.kp * (cfg.gait.phi_stance - phi_act), -cfg.limit,
+                                cfg.limit))
+    if holds.pitch_ff and info["foot_force"][info["support"]] >= LOADED:
+        # the support leg turns over its planted foot at ψ̇^w = -Ṗ_T/L; ψ follows to keep θ_T
+        ff = -info["pt_dot"] / max(float(kin.leg_length(info["phi_sup"])), 0.1)
+        r["psi_dot_sup"] = float(np.clip(r["psi_dot_sup"] + ff, -cfg.limit, cfg.limit))
+        if phase == DS:
+            r["psi_dot_swg"] = float(np.clip(r["psi_dot_swg"] + ff, -cfg.limit, cfg.limit))
+    if phase == DS:
+        r["phi_dot_sup"] = float(u[0])
+        if holds.kick_floor is not None:  # never command φ_sup past the floor within one step
+            r["phi_dot_sup"] = max(r["phi_dot_sup"],
+                                   cfg.gait.alpha * (holds.kick_floor - info["phi_sup"]))
+    else:
+        r["phi_dot_swg"], r["psi_dot_swg"] = float(u[0]), float(u[1])
+    sup = leg_command(r["phi_dot_sup"], r["psi_dot_sup"], cfg.limit)
+    swg = leg_command(r["phi_dot_swg"], r["psi_dot_swg"], cfg.limit)
+    return action_from_roles(info["support"], sup, swg)
+
+
+__all__ = ["Holds", "LITERAL", "LOADED", "phase_action"]
