@@ -29,6 +29,7 @@ from trmbrl.lab.config import check_config_class, undocumented_fields, unknown_k
 
 _TOY = "trmbrl.tasks.toy.experiments"
 _MIXING = "trmbrl.tasks.mixing.experiments"
+_BIPED = "trmbrl.tasks.biped.experiments"
 #: name -> (module that registers it, description): the built-in experiments.
 EXPERIMENTS: dict[str, tuple[str, str]] = {
     "demo_quadratic": ("trmbrl.lab.demo_quadratic", "Tiny seeded learning task (point mass "
@@ -38,6 +39,12 @@ EXPERIMENTS: dict[str, tuple[str, str]] = {
     "fig3_7": (_MIXING, "Mixing: fixed vs linear changing vs ours, top-5 % force, K_s "
                "(Fig. 3.7)."),
     "fig3_8": (_MIXING, "Mixing: max stick force per location over the bowl (Fig. 3.8)."),
+    "fig4_7": (_BIPED, "Biped: energy 9-dim vs TDE2 13-dim vs standard 16-dim state, "
+               "success vs sample time (Fig. 4.7)."),
+    "fig4_9": (_BIPED, "Biped: No pMPC vs standard pMPC (box) vs energy-aware space "
+               "(Fig. 4.9)."),
+    "table4_3": (_BIPED, "Biped: time per pMPC iteration for 9/13/16-dim states "
+                 "(Table 4.3)."),
     "toy_tracking": (_TOY, "2-DoF MuJoCo arm learns to track a 0.1 m circle (LGM-FF + ahead "
                      "pMPC, Alg. 1)."),
 }
