@@ -142,6 +142,7 @@ def test_exploration_trial_fills_one_dataset_per_phase():
     assert np.all(np.nan_to_num(hi - lo, nan=2.4) <= 2.4 + 1e-6)
 
 
+@pytest.mark.slow  # two evidence fits: ~30 s idle, minutes on a loaded machine
 def test_refitter_updates_equal_a_posterior_refit():
     rng = np.random.default_rng(0)
     X = rng.normal(size=(120, 3))
