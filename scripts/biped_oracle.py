@@ -108,7 +108,11 @@ def main(argv=None) -> None:
         if len(eps) < 2:
             con.print("model errors need ≥ 2 episodes (train and test)")
         else:
-            result["errors"] = errors_table(con, eps[:-1], eps[-1:], args.errors_variant)
+            # test on the longest episode (most held-out transitions), train on the others
+            test = int(np.argmax([len(e) for e in eps]))
+            train = [e for i, e in enumerate(eps) if i != test]
+            result["errors_test_seed"] = test
+            result["errors"] = errors_table(con, train, [eps[test]], args.errors_variant)
             atomic_json(args.out / "oracle.json", result)
     con.print(f"-> {args.out / 'oracle.json'}")
 
