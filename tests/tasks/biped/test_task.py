@@ -16,7 +16,7 @@ from trmbrl.tasks.biped import objective as ob
 from trmbrl.tasks.biped import oracle as orc
 from trmbrl.tasks.biped.env import SpringBipedEnv
 from trmbrl.tasks.biped.phases import DS, SS
-from trmbrl.tasks.biped.states import EnergyState, StandardState
+from trmbrl.tasks.biped.states import EnergyState, StandardState, TDE2ElasticState
 from trmbrl.tasks.biped.task import (BIPED_LOOP, Refitter, StallRule, make_biped, make_space,
                                      target_info)
 
@@ -59,8 +59,10 @@ def test_standard_energy_moments_match_monte_carlo(infos):
 
 
 def test_losses_at_zero_variance_equal_eqs_4_30_and_4_31(infos):
+    states = (("energy", EnergyState()), ("standard", StandardState()),
+              ("tde2-elastic", TDE2ElasticState()))
     for info in infos[::7]:
-        for name, st in (("energy", EnergyState()), ("standard", StandardState())):
+        for name, st in states:
             s = _belief(st(None, info))
             ds = float(ob.DSLoss(ob.EnergyView(name))(s, None, 0.0))
             assert ds == pytest.approx(orc.stage_loss(info, DS, P), abs=2e-5)

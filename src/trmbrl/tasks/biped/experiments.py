@@ -42,8 +42,9 @@ ENDINGS = ("goal", "fall", "backward", "unstable", "stall", "time limit")
 class BipedRunConfig:
     """Settings of one biped learning run (defaults: thesis §4.3.3-4.3.5)."""
 
-    state: Literal["energy", "tde2", "standard"] = "energy"
-    """Robot state: energy 9-dim (Eq. 4.41), TDE2 13-dim (Eq. 4.40), standard 16-dim (4.39)."""
+    state: Literal["energy", "tde2", "tde2-elastic", "standard"] = "energy"
+    """Robot state: energy 9-dim (Eq. 4.41), TDE2 13-dim (Eq. 4.40), TDE2 as line 1014 reads
+    it (13-dim, Θ_S replaced by E_S), standard 16-dim (Eq. 4.39)."""
     space: Literal["energy", "box", "none"] = "energy"
     """pMPC control space: energy-aware u* ± δ (ours), box ±6 (standard pMPC), or none
     (No pMPC: u* applied directly, no learning)."""
@@ -60,6 +61,8 @@ class BipedRunConfig:
     """End a trial after this long without a phase change [s] (our stall rule)."""
     reset_noise: float = 0.01
     """Uniform actuator-angle perturbation at each reset [rad]."""
+    wall_clock_s: float | None = None
+    """Also stop each plan after this many seconds (real-time use); None: iterations only."""
     holds: Literal["fixed", "literal"] = "fixed"
     """PD holds: the oracle-validated ones (tasks/biped/control.py) or the thesis text read
     literally (link-side length hold, P-only torso hold)."""
@@ -112,7 +115,7 @@ def _run_learning(config: BipedRunConfig, seed: int, rec: Recorder) -> None:
 
     loop = dataclasses.replace(config.loop, seed=seed)
     task = make_biped(state=config.state, space=config.space,
-                      iterations=config.iterations or None,
+                      iterations=config.iterations or None, wall_clock_s=config.wall_clock_s,
                       holds=Holds() if config.holds == "fixed" else LITERAL,
                       reset_noise=config.reset_noise, stall_s=config.stall_s, loop=loop)
     view = ob.EnergyView(config.state)
@@ -213,7 +216,7 @@ def run_timing(config: TimingConfig, seed: int, rec: Recorder) -> dict:
     from trmbrl.tasks.biped.task import make_biped
 
     out = {}
-    for state in ITERATIONS:
+    for state in ("energy", "tde2", "standard"):
         loop = dataclasses.replace(BIPED_LOOP, seed=seed, trials=2, max_steps=config.samples,
                                    exploration_trials=1)
         task = make_biped(state=state, iterations=config.iterations, loop=loop)

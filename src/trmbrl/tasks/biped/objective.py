@@ -2,12 +2,13 @@
 
 The planner's state is s = [μ, σ²] (2D,) of one of the three robot states
 (:mod:`trmbrl.tasks.biped.states`): ``energy`` 9-dim [Θ, θ_T, E] (Eq. 4.41), ``tde2``
-13-dim [Θ, θ_T, Θ̇, E] (Eq. 4.40), ``standard`` 16-dim [Θ, θ_T, Θ̇, P_z, Ṗ_R, Ṗ_T, Θ_S]
+13-dim [Θ, θ_T, Θ̇, E] (Eq. 4.40; ``tde2-elastic`` is line 1014's reading,
+[Θ, θ_T, Θ̇, P_z, Ṗ_R, Ṗ_T, E_S]), ``standard`` 16-dim [Θ, θ_T, Θ̇, P_z, Ṗ_R, Ṗ_T, Θ_S]
 (Eq. 4.39). All start with Θ = [φ_swg, ψ_swg, φ_sup, ψ_sup] and θ_T.
 
 **Energy from each state's own entries.** For ``energy``/``tde2``, 1ᵀE is the sum of the
 four E entries: Gaussian with mean Σμ and variance Σσ² (the belief is diagonal). For
-``standard`` it is m|g|P_z + ½mṖ_R² + ½m sign(Ṗ_T)Ṗ_T² + ½kΣΘ_S²; each term's mean and
+``standard`` (and ``tde2-elastic``, whose E_S is an entry) it is m|g|P_z + ½mṖ_R² + ½m sign(Ṗ_T)Ṗ_T² + ½kΣΘ_S²; each term's mean and
 variance are exact Gaussian moments (E[v²] = μ² + σ², Var[v²] = 4μ²σ² + 2σ⁴,
 E[v|v|] = (μ² + σ²)(2Φ(μ/σ) - 1) + 2μσφ(μ/σ), E[v⁴] = μ⁴ + 6μ²σ² + 3σ⁴), summed as
 independent, and 1ᵀE is then taken as Gaussian with those two moments.
@@ -43,9 +44,10 @@ from trmbrl.tasks.biped import kinematics as kin
 from trmbrl.tasks.biped.energies import SPRING_K
 
 #: state name -> dimension (Eq. 4.41, 4.40, 4.39).
-STATE_DIMS = {"energy": 9, "tde2": 13, "standard": 16}
+STATE_DIMS = {"energy": 9, "tde2": 13, "tde2-elastic": 13, "standard": 16}
 PHI_SWG, PSI_SWG, PHI_SUP, PSI_SUP, THETA_T = range(5)
 _P_Z, _PR, _PT, _SPRINGS = 9, 10, 11, slice(12, 16)  # standard state entries
+_E_S = 12  # tde2-elastic
 _TINY = 1e-12
 
 
@@ -108,17 +110,21 @@ class EnergyView:
     def moments(self, s):
         """(E[E_g], E[sign(Ṗ_T)E_T], E[1ᵀE], Var[1ᵀE]) of belief ``s`` [J], [J²]."""
         mu, var = self.split(s)
-        if self.state != "standard":
+        if self.state in ("energy", "tde2"):
             e_mu, e_var = mu[-4:], var[-4:]
             return e_mu[0], e_mu[2], jnp.sum(e_mu), jnp.sum(e_var)
         m, g = self.gait.mass, self.gait.gravity
         e_g, v_g = m * g * mu[_P_Z], (m * g) ** 2 * var[_P_Z]
         r2, r2v = _sq_moments(mu[_PR], var[_PR])
         t2, t2v = _signed_sq_moments(mu[_PT], var[_PT])
-        s2, s2v = _sq_moments(mu[_SPRINGS], var[_SPRINGS])
         half_m, half_k = 0.5 * m, 0.5 * self.stiffness
-        mean = e_g + half_m * (r2 + t2) + half_k * jnp.sum(s2)
-        variance = v_g + half_m ** 2 * (r2v + t2v) + half_k ** 2 * jnp.sum(s2v)
+        if self.state == "tde2-elastic":  # E_S is an entry of its own (line 1014)
+            e_s, v_s = mu[_E_S], var[_E_S]
+        else:
+            s2, s2v = _sq_moments(mu[_SPRINGS], var[_SPRINGS])
+            e_s, v_s = half_k * jnp.sum(s2), half_k ** 2 * jnp.sum(s2v)
+        mean = e_g + half_m * (r2 + t2) + e_s
+        variance = v_g + half_m ** 2 * (r2v + t2v) + v_s
         return e_g, half_m * t2, mean, variance
 
 

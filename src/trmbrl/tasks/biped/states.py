@@ -100,6 +100,26 @@ class TDE2State(_Physical):
 
 
 @dataclass(frozen=True)
+class TDE2ElasticState(_Physical):
+    """TDE2 read by line 1014 ("only the spring's elastic energy"), shape (13,).
+
+    [Θ, θ_T, Θ̇, P_z, Ṗ_R, Ṗ_T, E_S]: the standard state of Eq. (4.39) with the four spring
+    deflections replaced by their elastic energy E_S (Eq. 4.6). Also 13 entries, and 1ᵀE
+    can still be formed from them (m|g|P_z + ½mṖ_R² + ½m sign(Ṗ_T)Ṗ_T² + E_S).
+    """
+
+    names: ClassVar[tuple[str, ...]] = (*THETA_NAMES, "theta_T", *THETA_DOT_NAMES, "P_z",
+                                        "Pdot_R", "Pdot_T", "E_S")
+
+    def __call__(self, observation: Any, info: dict | None = None) -> np.ndarray:
+        info = _need(info, (*_BASE_KEYS, *THETA_DOT_NAMES, *_ENERGY_KEYS))
+        out = np.concatenate([_theta(info), [info["torso_pitch"]], _theta_dot(info),
+                              [info["com_height"], info["pr_dot"], info["pt_dot"]],
+                              self.energy(info)[3:]])
+        return check_finite("TDE2ElasticState", out)
+
+
+@dataclass(frozen=True)
 class EnergyState(_Physical):
     """Energy-state, Eq. (4.25)/(4.41): [Θ, θ_T, E], shape (9,)."""
 
@@ -111,4 +131,4 @@ class EnergyState(_Physical):
         return check_finite("EnergyState", out)
 
 
-__all__ = ["EnergyState", "StandardState", "TDE2State", "THETA_NAMES", "ENERGY_NAMES"]
+__all__ = ["EnergyState", "StandardState", "TDE2ElasticState", "TDE2State", "THETA_NAMES", "ENERGY_NAMES"]

@@ -1,7 +1,9 @@
 """The biped as a two-phase :class:`~trmbrl.learning.Task` (thesis §4.2-4.3, Eq. 4.13).
 
-* **State**: ``energy`` 9-dim (Eq. 4.41, ours), ``tde2`` 13-dim (Eq. 4.40) or ``standard``
-  16-dim (Eq. 4.39), from :mod:`trmbrl.tasks.biped.states`.
+* **State**: ``energy`` 9-dim (Eq. 4.41, ours), ``tde2`` 13-dim (Eq. 4.40, the default
+  reading of TDE2), ``tde2-elastic`` 13-dim (line 1014's "only the spring's elastic
+  energy": Eq. 4.39 with Θ_S replaced by E_S) or ``standard`` 16-dim (Eq. 4.39), from
+  :mod:`trmbrl.tasks.biped.states`.
 * **Phases** "DS" and "SS", from the env's force detector (DS→SS at ≤ 5 N, SS→DS at
   ≥ 20 N), each with its own LGM-FF (M = 65), loss, space, ahead pMPC (H = 3, n = 1) and
   PD holds (:mod:`.objective`, :mod:`.control`). At a role swap the training target is
@@ -35,16 +37,17 @@ from trmbrl.planning.control_spaces import Box, EnergyStateAware
 from trmbrl.tasks.biped import objective as ob
 from trmbrl.tasks.biped.control import Holds, phase_action
 from trmbrl.tasks.biped.phases import DS, SS
-from trmbrl.tasks.biped.states import EnergyState, StandardState, TDE2State
+from trmbrl.tasks.biped.states import EnergyState, StandardState, TDE2ElasticState, TDE2State
 
 #: Algorithm 1 settings: trials until the sample budget; 60 s per trial at most; M = 65.
 BIPED_LOOP = LoopConfig(trials=10_000, max_steps=2400, num_frequencies=32,
                         explore_in="control_space")
 #: Iterations that fit in 25 ms at Table 4.3's per-iteration times.
-ITERATIONS = {"energy": 43, "tde2": 30, "standard": 25}
+ITERATIONS = {"energy": 43, "tde2": 30, "tde2-elastic": 30, "standard": 25}
 #: Target sample duration (§4.3.5) [s].
 SAMPLE_BUDGET_S = 480.0
-STATES = {"energy": EnergyState, "tde2": TDE2State, "standard": StandardState}
+STATES = {"energy": EnergyState, "tde2": TDE2State, "tde2-elastic": TDE2ElasticState,
+          "standard": StandardState}
 LOG_KEYS = ("distance", "energy", "com_vel", "torso_pitch", "foot_force", "phase", "time")
 LABELS = {DS: "DS", SS: "SS"}
 
@@ -133,7 +136,7 @@ def make_biped(*, state: str = "energy", space: str = "energy", iterations: int 
     """Build the biped task.
 
     Args:
-        state: "energy" (9), "tde2" (13) or "standard" (16).
+        state: "energy" (9), "tde2" (13), "tde2-elastic" (13) or "standard" (16).
         space: "energy" (ours) or "box" (standard pMPC).
         iterations: gradient iterations per plan; None uses :data:`ITERATIONS`.
         wall_clock_s: also stop each plan after this many seconds (real-time use).
