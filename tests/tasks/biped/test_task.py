@@ -159,3 +159,17 @@ def test_refitter_updates_equal_a_posterior_refit():
                                np.asarray(reference.predict(X[:5])[0]), rtol=1e-5, atol=1e-6)
     fit(np.concatenate([X, X]), np.concatenate([Y, Y]), jax.random.key(2))
     assert fit.full_fits == 2  # doubled since the last full fit: a full refit
+
+
+def test_pooled_success_bins_trials_by_sample_time_before_them():
+    from trmbrl.tasks.biped.claims import pooled
+
+    trials = [{"sample_time_start": t, "success": s, "distance": d}
+              for t, s, d in [(0, False, 1), (50, False, 2), (130, True, 20), (150, True, 20),
+                              (300, False, 5)]]
+    r = pooled(trials)
+    by = {(b["from_s"], b["to_s"]): (b["k"], b["n"]) for b in r["bins"]}
+    assert by[(0.0, 30.0)] == (0, 1) and by[(30.0, 60.0)] == (0, 1)
+    assert by[(120.0, 240.0)] == (2, 2) and by[(240.0, 480.0)] == (0, 1)
+    assert (r["after_120s"]["k"], r["after_120s"]["n"]) == (2, 3)
+    assert not r["after_120s"]["claim_holds"]

@@ -30,6 +30,7 @@ from trmbrl.errors import ConfigError
 from trmbrl.lab.recorder import Recorder
 from trmbrl.lab.registry import PlotSpec, register
 from trmbrl.learning.config import LoopConfig
+from trmbrl.tasks.biped.claims import report_section
 from trmbrl.tasks.biped.control import LITERAL, Holds
 from trmbrl.tasks.biped.task import BIPED_LOOP, ITERATIONS, SAMPLE_BUDGET_S
 
@@ -182,7 +183,7 @@ def run_biped(config: BipedRunConfig, seed: int, rec: Recorder) -> dict:
 
 
 _PLOT = PlotSpec(metrics=("distance", "energy_err_1step", "ds_share"), time_column="sample_time",
-                 success_column="success", headline="distance")
+                 success_column="success", headline="distance", analysis=report_section)
 _COMMON = dict(env_id=ENV_ID, mujoco_model=mujoco_model, plot=_PLOT,
                wall_clock_keys=("plan_time*",), default_seeds=30)
 register("fig4_7", BipedRunConfig, default_grid=("state=energy,tde2,standard",),
