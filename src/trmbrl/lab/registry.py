@@ -31,6 +31,7 @@ _TOY = "trmbrl.tasks.toy.experiments"
 _MIXING = "trmbrl.tasks.mixing.experiments"
 _SCOOPING = "trmbrl.tasks.scooping.experiments"
 _GYM = "trmbrl.tasks.gymnasium"
+_BIPED = "trmbrl.tasks.biped.experiments"
 #: name -> (module that registers it, description): the built-in experiments.
 EXPERIMENTS: dict[str, tuple[str, str]] = {
     "demo_quadratic": ("trmbrl.lab.demo_quadratic", "Tiny seeded learning task (point mass "
@@ -46,6 +47,12 @@ EXPERIMENTS: dict[str, tuple[str, str]] = {
                 "(Fig. 3.15)."),
     "pendulum": (f"{_GYM}.pendulum.experiments", "Gymnasium Pendulum-v1 swing-up learnt "
                  "from scratch; interactions to |θ| < 0.2 rad (issue 17)."),
+    "fig4_7": (_BIPED, "Biped: energy 9-dim vs TDE2 13-dim vs standard 16-dim state, "
+               "success vs sample time (Fig. 4.7)."),
+    "fig4_9": (_BIPED, "Biped: No pMPC vs standard pMPC (box) vs energy-aware space "
+               "(Fig. 4.9)."),
+    "table4_3": (_BIPED, "Biped: time per pMPC iteration for 9/13/16-dim states "
+                 "(Table 4.3)."),
     "toy_tracking": (_TOY, "2-DoF MuJoCo arm learns to track a 0.1 m circle (LGM-FF + ahead "
                      "pMPC, Alg. 1)."),
 }

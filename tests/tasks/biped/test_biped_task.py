@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from trmbrl.learning import ControlStep, LoopConfig, learn
-from trmbrl.planning import Budget, GradientOptimizer
 from trmbrl.tasks.biped import gait
+from trmbrl.tasks.biped.control import LITERAL
 from trmbrl.tasks.biped.objective import DSLoss, SSLoss
 from trmbrl.tasks.biped.roles import role_readings
 from trmbrl.tasks.biped.scripted import scripted_action, scripted_control
@@ -23,7 +23,8 @@ _spec = importlib.util.spec_from_file_location(
 _lg = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(_lg)
 
-TASK = make_biped(optimizer=GradientOptimizer(Budget(iterations=3), learning_rate=0.1))
+# the literal holds are the scripted No-pMPC controller's own PD holds
+TASK = make_biped(iterations=3, holds=LITERAL)
 
 
 def test_scripted_no_pmpc_controllers_drive_a_trial_through_both_phases():

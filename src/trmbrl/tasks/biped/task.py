@@ -1,23 +1,26 @@
-"""Biped walking as a two-phase :class:`~trmbrl.learning.Task` (thesis §4.2.4, §4.3.3).
+"""The biped as a two-phase :class:`~trmbrl.learning.Task` (thesis §4.2-4.3, Eq. 4.13).
 
-=====  =========================  ===================  =======================================
-phase  pMPC control u             loss                 held by PD (``Phase.act``)
-=====  =========================  ===================  =======================================
-DS     [φ̇_sup] (Eq. 4.29)        Eq. 4.30 (energy)    ψ_sup, ψ_swg (stride, torso), φ_swg
-SS     [φ̇_swg, ψ̇_swg]           Eq. 4.31 (swing)     φ_sup (L_stan), ψ_sup (torso at -5°)
-=====  =========================  ===================  =======================================
-
-Each phase maps its u to the env's 4 actuator commands through its PD holds
-(:func:`~trmbrl.tasks.biped.scripted.ds_action` / ``ss_action``), has its own model
-(Eq. 4.13: the loop fits each on that phase's samples) and its own control space. The
-phase and the leg roles come from the env's detector (``info["phase"]``, ``info["support"]``).
-A sample taken across a phase switch keeps the roles of time t for its target
-(``target_info``, via :func:`~trmbrl.tasks.biped.roles.role_readings`), so the support
-leg of x_t is the support leg of its target even though the roles swap at DS → SS.
-
-The state is the energy state of Eq. 4.25 (:class:`EnergyState`). The control spaces
-default to the actuator box, u ∈ [-6, 6] rad/s per entry; the energy-state-aware space of
-Eq. 4.32 (:class:`~trmbrl.planning.EnergyStateAware`) plugs in per phase (``spaces=``).
+* **State**: ``energy`` 9-dim (Eq. 4.41, ours), ``tde2`` 13-dim (Eq. 4.40, the default
+  reading of TDE2), ``tde2-elastic`` 13-dim (line 1014's "only the spring's elastic
+  energy": Eq. 4.39 with Θ_S replaced by E_S) or ``standard`` 16-dim (Eq. 4.39), from
+  :mod:`trmbrl.tasks.biped.states`.
+* **Phases** "DS" and "SS", from the env's force detector (DS→SS at ≤ 5 N, SS→DS at
+  ≥ 20 N), each with its own LGM-FF (M = 65), loss, space, ahead pMPC (H = 3, n = 1) and
+  PD holds (:mod:`.objective`, :mod:`.control`). At a role swap the training target is
+  the env's reading in time t's roles (``info["previous_roles"]``).
+* **Spaces**: ``energy`` = EnergyStateAware u*(ŝ_k) ± δ (δ = 1.2 rad/s) clipped to ±6,
+  evaluated at every predicted state (Eq. 4.32-4.38); ``box`` = standard pMPC, ±6 rad/s
+  (line 1045).
+* **Planning budget**: simulated runs are not bound to the clock, so each state gets the
+  iterations that fit in 25 ms at the thesis' per-iteration times (Table 4.3: 0.58 /
+  0.83 / 0.99 ms → 43 / 30 / 25); ``wall_clock_s`` adds a real-time budget instead.
+* **Trials** (§4.3.4): end at 20 m, P_z ≤ 0.35 m or Ṗ_x ≤ -0.75 m/s (the env), or by our
+  stall rule: no phase change for ``stall_s`` (10 s), so standing still cannot spend the
+  sample budget. Trial 1 explores without a model, uniformly in the method's own space
+  (``explore_in="control_space"``: u* ± δ for ours, the box for standard pMPC).
+* **Refits** (:class:`Refitter`): full evidence refits when a phase's data has grown by
+  ``refit_growth`` (50 %) since the last one, exact posterior updates
+  (``LGMFF.update``, fixed hyperparameters) otherwise.
 """
 
 from __future__ import annotations
@@ -25,71 +28,153 @@ from __future__ import annotations
 import dataclasses
 from typing import Any
 
+import numpy as np
+
+from trmbrl.errors import ConfigError
 from trmbrl.learning import LoopConfig, Phase, Task
-from trmbrl.planning import Box
-from trmbrl.tasks.biped.objective import DSLoss, SSLoss
-from trmbrl.tasks.biped.phases import PHASE_NAMES
-from trmbrl.tasks.biped.roles import role_readings
-from trmbrl.tasks.biped.scripted import ScriptedConfig, ds_action, ss_action
-from trmbrl.tasks.biped.states import EnergyState
+from trmbrl.planning import Budget, GradientOptimizer
+from trmbrl.planning.control_spaces import Box, EnergyStateAware
+from trmbrl.tasks.biped import objective as ob
+from trmbrl.tasks.biped.control import Holds, phase_action
+from trmbrl.tasks.biped.phases import DS, SS
+from trmbrl.tasks.biped.states import EnergyState, StandardState, TDE2ElasticState, TDE2State
 
-#: Algorithm 1 settings of the biped (40 Hz, 2400 steps = the 60 s episode limit).
-BIPED_LOOP = LoopConfig(trials=10, max_steps=2400, num_frequencies=32)
-LOG_KEYS = ("distance", "com_height", "support")
+#: Algorithm 1 settings: trials until the sample budget; 60 s per trial at most; M = 65.
+BIPED_LOOP = LoopConfig(trials=10_000, max_steps=2400, num_frequencies=32,
+                        explore_in="control_space")
+#: Iterations that fit in 25 ms at Table 4.3's per-iteration times.
+ITERATIONS = {"energy": 43, "tde2": 30, "tde2-elastic": 30, "standard": 25}
+#: Target sample duration (§4.3.5) [s].
+SAMPLE_BUDGET_S = 480.0
+STATES = {"energy": EnergyState, "tde2": TDE2State, "tde2-elastic": TDE2ElasticState,
+          "standard": StandardState}
+LOG_KEYS = ("distance", "energy", "com_vel", "torso_pitch", "foot_force", "phase", "time")
+LABELS = {DS: "DS", SS: "SS"}
 
 
-def phase_of(x, info: dict) -> str:
-    """"DS" or "SS" from the env's contact-force detector."""
-    del x
-    return PHASE_NAMES[int(info["phase"])]
+class StallRule:
+    """Ends a trial when the phase has not changed for ``seconds`` of simulated time."""
+
+    def __init__(self, seconds: float = 10.0):
+        if seconds <= 0:
+            raise ConfigError(f"stall_s must be > 0, got {seconds!r}")
+        self.seconds = seconds
+        self._last = (None, 0.0, -1.0)  # (phase, time of the last change, last time seen)
+
+    def __call__(self, x, info) -> bool:
+        phase, changed, seen = self._last
+        t = float(info["time"])
+        if t < seen or phase != info["phase"]:  # a new trial, or a phase change
+            changed = t
+        self._last = (info["phase"], changed, t)
+        return t - changed >= self.seconds
 
 
-def make_biped(*, spaces: dict[str, Any] | None = None, scripted: ScriptedConfig = ScriptedConfig(),
-               horizon: int = 3, optimizer: Any = None, loop: LoopConfig = BIPED_LOOP,
-               **env_options) -> Task:
-    """Build the two-phase biped task.
+class Refitter:
+    """``fit(X, Y, key)`` for :func:`~trmbrl.learning.learn`: full refits or updates.
+
+    One instance serves both phases (their inputs differ in width, D+1 vs D+2), keeping a
+    model per phase. A full evidence refit, warm-started from the phase's previous
+    hyperparameters, runs when the phase's data has grown by ``growth`` since the last
+    full fit; otherwise the new samples enter by ``LGMFF.update`` (exact, no search).
+    """
+
+    def __init__(self, config: LoopConfig, growth: float = 0.5):
+        if growth < 0:
+            raise ConfigError(f"refit_growth must be >= 0, got {growth!r}")
+        self.config, self.growth = config, growth
+        self._state: dict[int, tuple[Any, int, int]] = {}  # width -> (model, n_full, n)
+        self.full_fits = 0
+
+    def __call__(self, X, Y, key):
+        from trmbrl.models import LGMFF, FitOptions
+
+        width, n = X.shape[1], len(X)
+        model, n_full, n_seen = self._state.get(width, (None, 0, 0))
+        if model is None or n >= (1.0 + self.growth) * n_full:
+            model = LGMFF.fit(X, Y, num_frequencies=self.config.num_frequencies, key=key,
+                              options=FitOptions(restarts=self.config.fit_restarts),
+                              init=model)
+            n_full = n
+            self.full_fits += 1
+        elif n > n_seen:
+            model = model.update(X[n_seen:], Y[n_seen:])
+        self._state[width] = (model, n_full, n)
+        return model
+
+
+def target_info(info_next: dict, info_t: dict) -> dict:
+    """t+1's reading in the roles of time t (the env adds it at a swap)."""
+    if info_next.get("support", info_t["support"]) != info_t["support"]:
+        return info_next["previous_roles"]
+    return info_next
+
+
+def make_space(phase: int, state: str = "energy", space: str = "energy", delta: float = 1.2,
+               limit: float = 6.0):
+    """The control space of ``phase`` for ``state`` (module docstring)."""
+    ob.check_state(state)
+    dim = 1 if phase == DS else 2
+    if space == "box":
+        return Box.create(-limit, limit, dim)
+    if space != "energy":
+        raise ConfigError(f"unknown biped space {space!r}; valid: 'energy', 'box'")
+    theo = ob.DSTheoretical(ob.EnergyView(state)) if phase == DS else ob.SSTheoretical()
+    return EnergyStateAware.create(-limit, limit, delta=np.full(dim, delta), theoretical=theo)
+
+
+def make_loss(phase: int, state: str = "energy"):
+    """ℓ_DS (Eq. 4.30) or ℓ_SS (Eq. 4.31) for ``state``, expected over the belief."""
+    dim = ob.check_state(state)
+    return ob.DSLoss(ob.EnergyView(state)) if phase == DS else ob.SSLoss(dim=dim)
+
+
+def make_biped(*, state: str = "energy", space: str = "energy", iterations: int | None = None,
+               wall_clock_s: float | None = None, holds: Holds = Holds(),
+               reset_noise: float = 0.01, stall_s: float = 10.0, steps_ahead: int = 1,
+               learning_rate: float = 0.1, loop: LoopConfig = BIPED_LOOP) -> Task:
+    """Build the biped task.
 
     Args:
-        spaces: phase -> control space (default: the ±6 rad/s box, 1-dim DS, 2-dim SS).
-        scripted: PD gains and gait parameters of the holds (§4.3.3).
-        horizon: pMPC horizon H of both phases.
-        optimizer: pMPC optimiser (default: gradient, 20 iterations).
+        state: "energy" (9), "tde2" (13), "tde2-elastic" (13) or "standard" (16).
+        space: "energy" (ours) or "box" (standard pMPC).
+        iterations: gradient iterations per plan; None uses :data:`ITERATIONS`.
+        wall_clock_s: also stop each plan after this many seconds (real-time use).
+        holds: PD holds of the joints pMPC does not drive.
+        reset_noise: half-width of the uniform actuator-angle perturbation at reset [rad].
+        stall_s: stall rule [s].
+        steps_ahead: n of the ahead pMPC (thesis: 1).
+        learning_rate: Adam step of the gradient optimiser (normalised units).
         loop: loop settings.
-        **env_options: :class:`~trmbrl.tasks.biped.env.SpringBipedEnv` overrides.
     """
-    from trmbrl.tasks.biped.config import make_config
+    from trmbrl.tasks.biped.env import SpringBipedEnv
 
-    cfg = make_config(None, **env_options)
-    limit = scripted.limit
-    spaces = {"DS": Box.create(-limit, limit, 1), "SS": Box.create(-limit, limit, 2),
-              **(spaces or {})}
-    model = cfg.model
+    ob.check_state(state)
+    n_iter = iterations or ITERATIONS[state]
+    budget = Budget(iterations=n_iter, time_s=wall_clock_s)
+    phases = {}
+    for phase in (DS, SS):
+        def act(u, observation, info, _phase=phase):
+            return phase_action(u, info, _phase, holds)
 
-    def act(action_fn):
-        return lambda u, obs, info: action_fn(u, info, scripted)[0]
-
-    phases = {
-        "DS": Phase.create(DSLoss(scripted.gait), spaces["DS"], horizon=horizon,
-                           optimizer=optimizer, act=act(ds_action)),
-        "SS": Phase.create(SSLoss(scripted.gait), spaces["SS"], horizon=horizon,
-                           optimizer=optimizer, act=act(ss_action)),
-    }
+        phases[LABELS[phase]] = Phase.create(
+            make_loss(phase, state), make_space(phase, state, space), horizon=3,
+            steps_ahead=steps_ahead, act=act,
+            optimizer=GradientOptimizer(budget, learning_rate=learning_rate))
 
     def env():
-        from trmbrl.tasks.biped.env import SpringBipedEnv
+        return SpringBipedEnv(reset_noise=reset_noise,
+                              max_episode_time=loop.max_steps * 0.025 + 1.0)
 
-        return SpringBipedEnv(cfg)
-
-    def target_info(info_next: dict, info_t: dict) -> dict:
-        # Eq. 4.13: the target keeps the phase and leg roles of time t
-        roles = role_readings(info_next, info_t["support"], model.mass, model.gravity,
-                              model.spring_stiffness)
-        return {**info_next, **roles, "phase": info_t["phase"]}
-
-    return Task(env, EnergyState(), phases, phase_of=phase_of, loop=loop, log_keys=LOG_KEYS,
+    return Task(env, STATES[state](), phases, phase_of=lambda x, info: LABELS[info["phase"]],
+                loop=loop, log_keys=LOG_KEYS, terminate=StallRule(stall_s),
                 target_info=target_info)
 
 
-def with_loop(task: Task, **changes) -> Task:
-    """``task`` with some loop settings changed."""
-    return dataclasses.replace(task, loop=dataclasses.replace(task.loop, **changes))
+def with_seed(loop: LoopConfig, seed: int) -> LoopConfig:
+    """``loop`` with the run's seed."""
+    return dataclasses.replace(loop, seed=seed)
+
+
+__all__ = ["BIPED_LOOP", "ITERATIONS", "LOG_KEYS", "Refitter", "SAMPLE_BUDGET_S", "StallRule",
+           "make_biped", "make_loss", "make_space", "target_info", "with_seed"]
