@@ -79,10 +79,12 @@ def _drop(env: SpringBipedEnv, height: float, x: float, sim_s: float = 1.0) -> d
         mujoco.mj_step(m, d)
         if d.ncon:
             deepest = max(deepest, float(-d.contact.dist[: d.ncon].min()))
-    stable = d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number == 0 and bool(
-        np.isfinite(d.qpos).all())
-    return {"max_penetration_m": deepest, "stable": stable,
-            "final_hip_z_m": float(d.qpos[env._qadr["root_z"]]) - ground}
+    stable = d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number == 0 and bool(np.isfinite(d.qpos).all())
+    return {
+        "max_penetration_m": deepest,
+        "stable": stable,
+        "final_hip_z_m": float(d.qpos[env._qadr["root_z"]]) - ground,
+    }
 
 
 def main(argv=None) -> dict:
@@ -104,46 +106,86 @@ def main(argv=None) -> dict:
         row["bare_mj_step_rtf"] = statistics.median(_rtf_bare(env, args.sim_s) for _ in range(args.repeats))
         for ctrl in ("zero", "scripted"):
             row[f"env_rtf_{ctrl}"] = statistics.median(
-                _rtf_env(env, args.sim_s, ctrl) for _ in range(args.repeats))
+                _rtf_env(env, args.sim_s, ctrl) for _ in range(args.repeats)
+            )
         row["env_us_per_control_step"] = 1e6 * env.config.control_dt / row["env_rtf_zero"]
         row["meets_target"] = row["env_rtf_scripted"] >= SPEED_TARGET
         speed.append(row)
     drops = []
-    for name, kw in (("flat", {}), ("uneven 0-10 mm", {"terrain": {"kind": "uneven"}}),
-                     ("uneven 0-15 mm", {"terrain": {"kind": "uneven", "max_height": 0.015}})):
+    for name, kw in (
+        ("flat", {}),
+        ("uneven 0-10 mm", {"terrain": {"kind": "uneven"}}),
+        ("uneven 0-15 mm", {"terrain": {"kind": "uneven", "max_height": 0.015}}),
+    ):
         env = SpringBipedEnv(**kw)
         x = 0.0 if name == "flat" else 3.0  # past the flat start of uneven terrain
         for h in (0.05, 0.10):
             r = {"terrain": name, "drop_m": h, **_drop(env, h, x)}
-            r["meets_target"] = r["stable"] and (r["max_penetration_m"] <= PENETRATION_TARGET
-                                                 if name == "flat" else True)
+            r["meets_target"] = r["stable"] and (
+                r["max_penetration_m"] <= PENETRATION_TARGET if name == "flat" else True
+            )
             drops.append(r)
-    out = {"cpu": pin, "mujoco": mujoco.__version__, "speed_target_rtf": SPEED_TARGET,
-           "penetration_target_m": PENETRATION_TARGET, "speed": speed, "drops": drops}
+    out = {
+        "cpu": pin,
+        "mujoco": mujoco.__version__,
+        "speed_target_rtf": SPEED_TARGET,
+        "penetration_target_m": PENETRATION_TARGET,
+        "speed": speed,
+        "drops": drops,
+    }
     if args.json:
         print(json.dumps(out, indent=2))
         return out
     con = Console()
-    t = Table(title=f"SpringBiped-v0 real-time factor ({pin}, {args.sim_s:g} s sim, "
-                    f"median of {args.repeats}; target >= {SPEED_TARGET:g}x)")
-    for col in ("case", "dt [ms]", "substeps", "bare mj_step", "env.step (zero)",
-                "env.step + No-pMPC", "us / control step", "target"):
+    t = Table(
+        title=f"SpringBiped-v0 real-time factor ({pin}, {args.sim_s:g} s sim, "
+        f"median of {args.repeats}; target >= {SPEED_TARGET:g}x)"
+    )
+    for col in (
+        "case",
+        "dt [ms]",
+        "substeps",
+        "bare mj_step",
+        "env.step (zero)",
+        "env.step + No-pMPC",
+        "us / control step",
+        "target",
+    ):
         t.add_column(col)
     for r in speed:
-        t.add_row(r["case"], f"{1e3 * r['timestep_s']:.3g}", str(r["substeps"]),
-                  f"{r['bare_mj_step_rtf']:.0f}x", f"{r['env_rtf_zero']:.0f}x",
-                  f"{r['env_rtf_scripted']:.0f}x", f"{r['env_us_per_control_step']:.0f}",
-                  "met" if r["meets_target"] else "MISSED")
+        t.add_row(
+            r["case"],
+            f"{1e3 * r['timestep_s']:.3g}",
+            str(r["substeps"]),
+            f"{r['bare_mj_step_rtf']:.0f}x",
+            f"{r['env_rtf_zero']:.0f}x",
+            f"{r['env_rtf_scripted']:.0f}x",
+            f"{r['env_us_per_control_step']:.0f}",
+            "met" if r["meets_target"] else "MISSED",
+        )
     con.print(t)
-    t = Table(title=f"Drop tests, motors still, 1 s (target: stable, flat penetration <= "
-                    f"{1e3 * PENETRATION_TARGET:g} mm)")
-    for col in ("terrain", "drop [cm]", "max penetration [mm]", "stable", "hip height after 1 s [m]",
-                "target"):
+    t = Table(
+        title=f"Drop tests, motors still, 1 s (target: stable, flat penetration <= "
+        f"{1e3 * PENETRATION_TARGET:g} mm)"
+    )
+    for col in (
+        "terrain",
+        "drop [cm]",
+        "max penetration [mm]",
+        "stable",
+        "hip height after 1 s [m]",
+        "target",
+    ):
         t.add_column(col)
     for r in drops:
-        t.add_row(r["terrain"], f"{100 * r['drop_m']:g}", f"{1e3 * r['max_penetration_m']:.2f}",
-                  str(r["stable"]), f"{r['final_hip_z_m']:.3f}",
-                  "met" if r["meets_target"] else "MISSED")
+        t.add_row(
+            r["terrain"],
+            f"{100 * r['drop_m']:g}",
+            f"{1e3 * r['max_penetration_m']:.2f}",
+            str(r["stable"]),
+            f"{r['final_hip_z_m']:.3f}",
+            "met" if r["meets_target"] else "MISSED",
+        )
     con.print(t)
     return out
 

@@ -73,12 +73,19 @@ def measure(name: str, config: MixingConfig, sim_s: float) -> dict:
         ncon.append(env.data.ncon)
     sim = steps * env.dt
     return {
-        "case": name, "num_particles": config.num_particles,
-        "timestep_s": config.timestep, "iterations": config.iterations,
-        "settle_s": settle_s, "rtf_wall": sim / wall_s, "rtf_cpu": sim / cpu_s,
-        "ms_per_control_step": 1e3 * wall_s / steps, "mean_contacts": float(np.mean(ncon)),
-        "max_wall_penetration_m": worst[0], "max_bottom_penetration_m": worst[1],
-        "max_particle_speed_mps": worst[2], "finite": bool(np.isfinite(env.data.qpos).all()),
+        "case": name,
+        "num_particles": config.num_particles,
+        "timestep_s": config.timestep,
+        "iterations": config.iterations,
+        "settle_s": settle_s,
+        "rtf_wall": sim / wall_s,
+        "rtf_cpu": sim / cpu_s,
+        "ms_per_control_step": 1e3 * wall_s / steps,
+        "mean_contacts": float(np.mean(ncon)),
+        "max_wall_penetration_m": worst[0],
+        "max_bottom_penetration_m": worst[1],
+        "max_particle_speed_mps": worst[2],
+        "finite": bool(np.isfinite(env.data.qpos).all()),
     }
 
 
@@ -90,34 +97,71 @@ def main(argv=None) -> dict:
     ap.add_argument("--json", action="store_true", help="print JSON instead of a table")
     args = ap.parse_args(argv)
     pin = pin_one_core()
-    rows = [measure(f"default, {n} particles", MixingConfig(num_particles=n), args.sim_s)
-            for n in args.counts]
+    rows = [
+        measure(f"default, {n} particles", MixingConfig(num_particles=n), args.sim_s) for n in args.counts
+    ]
     if not args.no_baseline:
-        rows.append(measure("baseline: free joints, 40 CG iterations, 900",
-                            MixingConfig(particle_dofs=6, iterations=40), args.sim_s))
-        rows.append(measure("baseline: free joints, 5 ms, 100 CG iterations, 900",
-                            MixingConfig(timestep=0.005, iterations=100, particle_dofs=6),
-                            args.sim_s))
+        rows.append(
+            measure(
+                "baseline: free joints, 40 CG iterations, 900",
+                MixingConfig(particle_dofs=6, iterations=40),
+                args.sim_s,
+            )
+        )
+        rows.append(
+            measure(
+                "baseline: free joints, 5 ms, 100 CG iterations, 900",
+                MixingConfig(timestep=0.005, iterations=100, particle_dofs=6),
+                args.sim_s,
+            )
+        )
     for r in rows:
         r["meets_target"] = r["rtf_cpu"] >= SPEED_TARGET if r["num_particles"] == 900 else None
-    out = {"cpu": pin, "mujoco": mujoco.__version__, "speed_target_rtf": SPEED_TARGET,
-           "sim_s": args.sim_s, "rows": rows}
+    out = {
+        "cpu": pin,
+        "mujoco": mujoco.__version__,
+        "speed_target_rtf": SPEED_TARGET,
+        "sim_s": args.sim_s,
+        "rows": rows,
+    }
     if args.json:
         print(json.dumps(out, indent=2))
         return out
-    t = Table(title=f"Mixing-v0 real-time factor ({pin}, {args.sim_s:g} s random exploration; "
-                    f"target >= {SPEED_TARGET:g}x at 900 particles)")
-    for col in ("case", "dt [ms]", "iters", "contacts", "settle [s]", "RTF wall", "RTF cpu",
-                "ms / step", "wall pen. [mm]", "bottom pen. [mm]", "max v [m/s]", "target"):
+    t = Table(
+        title=f"Mixing-v0 real-time factor ({pin}, {args.sim_s:g} s random exploration; "
+        f"target >= {SPEED_TARGET:g}x at 900 particles)"
+    )
+    for col in (
+        "case",
+        "dt [ms]",
+        "iters",
+        "contacts",
+        "settle [s]",
+        "RTF wall",
+        "RTF cpu",
+        "ms / step",
+        "wall pen. [mm]",
+        "bottom pen. [mm]",
+        "max v [m/s]",
+        "target",
+    ):
         t.add_column(col)
     for r in rows:
         target = {True: "met", False: "MISSED", None: "-"}[r["meets_target"]]
-        t.add_row(r["case"], f"{1e3 * r['timestep_s']:g}", str(r["iterations"]),
-                  f"{r['mean_contacts']:.0f}", f"{r['settle_s']:.1f}", f"{r['rtf_wall']:.2f}x",
-                  f"{r['rtf_cpu']:.2f}x", f"{r['ms_per_control_step']:.0f}",
-                  f"{1e3 * r['max_wall_penetration_m']:.1f}",
-                  f"{1e3 * r['max_bottom_penetration_m']:.1f}",
-                  f"{r['max_particle_speed_mps']:.2f}", target)
+        t.add_row(
+            r["case"],
+            f"{1e3 * r['timestep_s']:g}",
+            str(r["iterations"]),
+            f"{r['mean_contacts']:.0f}",
+            f"{r['settle_s']:.1f}",
+            f"{r['rtf_wall']:.2f}x",
+            f"{r['rtf_cpu']:.2f}x",
+            f"{r['ms_per_control_step']:.0f}",
+            f"{1e3 * r['max_wall_penetration_m']:.1f}",
+            f"{1e3 * r['max_bottom_penetration_m']:.1f}",
+            f"{r['max_particle_speed_mps']:.2f}",
+            target,
+        )
     Console().print(t)
     return out
 

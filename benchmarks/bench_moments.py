@@ -95,11 +95,14 @@ def bench_rollouts(dims, reps):
         X, Y = synthetic(400, d, seed=d)
         for shared in (False, True):
             model = LGMFF.with_hyperparameters(
-                X, Y, lengthscales=1.5, noise=0.05, signal=1.0, num_frequencies=N_FREQ,
-                shared_features=shared)
+                X, Y, lengthscales=1.5, noise=0.05, signal=1.0, num_frequencies=N_FREQ, shared_features=shared
+            )
             loss = make_loss(model, d)
-            args = (jnp.asarray(X[0, :d]), jnp.zeros(d),
-                    jnp.asarray(np.random.default_rng(0).uniform(-1, 1, (H, U))))
+            args = (
+                jnp.asarray(X[0, :d]),
+                jnp.zeros(d),
+                jnp.asarray(np.random.default_rng(0).uniform(-1, 1, (H, U))),
+            )
             cases.append((d, shared, model, loss, args, X))
     rows = []
     for d, shared, model, loss, args, X in cases:
@@ -107,25 +110,29 @@ def bench_rollouts(dims, reps):
         vg = jax.jit(jax.value_and_grad(loss, argnums=2))
         t_eval = timed(lambda: f(*args).block_until_ready(), reps)
         t_grad = timed(lambda: vg(*args)[0].block_until_ready(), reps)
-        rows.append({"D": d, "features": "shared" if shared else "per-output",
-                     "eval_us": 1e6 * statistics.median(t_eval),
-                     "eval_min_us": 1e6 * min(t_eval),
-                     "value_grad_min_us": 1e6 * min(t_grad),
-                     "eval_p99_us": 1e6 * float(np.percentile(t_eval, 99)),
-                     "value_grad_us": 1e6 * statistics.median(t_grad)})
+        rows.append(
+            {
+                "D": d,
+                "features": "shared" if shared else "per-output",
+                "eval_us": 1e6 * statistics.median(t_eval),
+                "eval_min_us": 1e6 * min(t_eval),
+                "value_grad_min_us": 1e6 * min(t_grad),
+                "eval_p99_us": 1e6 * float(np.percentile(t_eval, 99)),
+                "value_grad_us": 1e6 * statistics.median(t_grad),
+            }
+        )
     for row, (d, shared, model, loss, args, X) in zip(rows, cases):
         batch = jnp.asarray(np.random.default_rng(1).uniform(-1, 1, (256, H, U)))
         fb = jax.jit(jax.vmap(loss, in_axes=(None, None, 0)))
-        t_batch = timed(lambda: fb(args[0], args[1], batch).block_until_ready(),
-                        max(5, reps // 50))
+        t_batch = timed(lambda: fb(args[0], args[1], batch).block_until_ready(), max(5, reps // 50))
         row["batch256_eval_per_s"] = 256 / statistics.median(t_batch)
-        fm = jax.jit(lambda z: jax.lax.map(lambda c: loss(args[0], args[1], c), z,
-                                           batch_size=16))
+        fm = jax.jit(lambda z: jax.lax.map(lambda c: loss(args[0], args[1], c), z, batch_size=16))
         t_map = timed(lambda: fm(batch).block_until_ready(), max(5, reps // 50))
         row["batch256_map16_eval_per_s"] = 256 / statistics.median(t_map)
         if not shared:
-            ref = timed(lambda: rollout_reference(model, np.asarray(X[0, :d]), np.zeros(d),
-                                                  np.asarray(args[2])), 5)
+            ref = timed(
+                lambda: rollout_reference(model, np.asarray(X[0, :d]), np.zeros(d), np.asarray(args[2])), 5
+            )
             row["numpy_reference_us"] = 1e6 * statistics.median(ref)
             row["speedup_vs_numpy"] = row["numpy_reference_us"] / row["eval_us"]
     return rows
@@ -178,8 +185,11 @@ class ExactGP:
         out_m, out_v = np.empty(d), np.empty(d)
         for a in range(d):
             lam = self.lam[a]
-            q = self.alpha2[a] / np.sqrt(np.prod(sig / lam + 1.0)) * np.exp(
-                -0.5 * np.sum(nu**2 / (sig + lam), axis=1))
+            q = (
+                self.alpha2[a]
+                / np.sqrt(np.prod(sig / lam + 1.0))
+                * np.exp(-0.5 * np.sum(nu**2 / (sig + lam), axis=1))
+            )
             mean_a = self.beta[a] @ q
             log_k = np.log(self.alpha2[a]) - 0.5 * np.sum(nu**2 / lam, axis=1)
             R = 2.0 * sig / lam + 1.0
@@ -251,8 +261,15 @@ def bench_exact_gp(sizes=(500, 2000, 19200), d=9):
             t0 = time.perf_counter()
             gp.rollout(X[0, :d], np.zeros(d), controls)
             t.append(time.perf_counter() - t0)
-        rows.append({"N": n, "rollout_s_min": min(t), "rollout_s_median": statistics.median(t),
-                     "reps": reps, "solved": n <= 2000})
+        rows.append(
+            {
+                "N": n,
+                "rollout_s_min": min(t),
+                "rollout_s_median": statistics.median(t),
+                "reps": reps,
+                "solved": n <= 2000,
+            }
+        )
     return rows
 
 
@@ -290,12 +307,21 @@ def bench_fit_processes(reps=2):
         with tempfile.TemporaryDirectory() as cache:
             env = dict(os.environ, TRMBRL_COMPILATION_CACHE=cache)
             env.pop("JAX_COMPILATION_CACHE_DIR", None)
-            runs = [subprocess.run([sys.executable, "-c", code], env=env, check=True,
-                                   capture_output=True, text=True).stdout.split()
-                    for _ in range(2)]
+            runs = [
+                subprocess.run(
+                    [sys.executable, "-c", code], env=env, check=True, capture_output=True, text=True
+                ).stdout.split()
+                for _ in range(2)
+            ]
         first, second = (list(map(float, r)) for r in runs)
-        rows.append({"first_process_s": first[0], "second_process_s": second[0],
-                     "new_n_same_process_s": second[1], "import_s": second[2]})
+        rows.append(
+            {
+                "first_process_s": first[0],
+                "second_process_s": second[0],
+                "new_n_same_process_s": second[1],
+                "import_s": second[2],
+            }
+        )
     return {k: min(r[k] for r in rows) for k in rows[0]}
 
 
@@ -304,19 +330,32 @@ def main(argv=None) -> int:
     ap.add_argument("--json", action="store_true", help="print JSON instead of tables")
     ap.add_argument("--quick", action="store_true", help="smaller sizes, fewer repetitions")
     ap.add_argument("--x64", action="store_true", help="run rollouts in float64")
-    ap.add_argument("--pin", type=int, default=None, metavar="CORE",
-                    help="pin the process to one core (steadier latency on small VMs)")
+    ap.add_argument(
+        "--pin",
+        type=int,
+        default=None,
+        metavar="CORE",
+        help="pin the process to one core (steadier latency on small VMs)",
+    )
     ap.add_argument("--skip-fit", action="store_true", help="no fitting benchmarks")
     ap.add_argument("--skip-gp", action="store_true", help="no exact-GP peer baseline")
-    ap.add_argument("--gp-sizes", type=int, nargs="*", default=[500, 2000, 19200],
-                    metavar="N", help="training set sizes of the exact-GP baseline")
+    ap.add_argument(
+        "--gp-sizes",
+        type=int,
+        nargs="*",
+        default=[500, 2000, 19200],
+        metavar="N",
+        help="training set sizes of the exact-GP baseline",
+    )
     args = ap.parse_args(argv)
     if args.x64:
         jax.config.update("jax_enable_x64", True)
     sizes = (1000, 5000) if args.quick else (1000, 5000, 20000)
     reps = 200 if args.quick else 2000
     result = {
-        "host": platform.node(), "cpus": os.cpu_count(), "jax": jax.__version__,
+        "host": platform.node(),
+        "cpus": os.cpu_count(),
+        "jax": jax.__version__,
         "dtype": "float64" if args.x64 else "float32",
         "rollouts": bench_rollouts((6, 9, 13, 16), reps),
         "fit": [] if args.skip_fit else bench_fit(sizes),
@@ -330,41 +369,64 @@ def main(argv=None) -> int:
         return 0
     con = Console()
     pin = "all cores" if args.pin is None else f"pinned to core {args.pin}"
-    t = Table(title=f"H={H} rollout + quadratic loss ({result['dtype']}, M={2 * N_FREQ + 1}, "
-                    f"U={U}, {pin}), median (min)")
-    for col in ("D", "features", "eval µs", "value+grad µs", "256-batch evals/s (vmap)",
-                "256-batch evals/s (blocks of 16)", "NumPy ref µs", "speed-up"):
+    t = Table(
+        title=f"H={H} rollout + quadratic loss ({result['dtype']}, M={2 * N_FREQ + 1}, "
+        f"U={U}, {pin}), median (min)"
+    )
+    for col in (
+        "D",
+        "features",
+        "eval µs",
+        "value+grad µs",
+        "256-batch evals/s (vmap)",
+        "256-batch evals/s (blocks of 16)",
+        "NumPy ref µs",
+        "speed-up",
+    ):
         t.add_column(col, justify="right")
     for r in result["rollouts"]:
-        t.add_row(str(r["D"]), r["features"], f"{r['eval_us']:.1f} ({r['eval_min_us']:.1f})",
-                  f"{r['value_grad_us']:.1f} ({r['value_grad_min_us']:.1f})",
-                  f"{r['batch256_eval_per_s']:.0f}", f"{r['batch256_map16_eval_per_s']:.0f}",
-                  f"{r['numpy_reference_us']:.0f}" if "numpy_reference_us" in r else "-",
-                  f"{r['speedup_vs_numpy']:.0f}×" if "speedup_vs_numpy" in r else "-")
+        t.add_row(
+            str(r["D"]),
+            r["features"],
+            f"{r['eval_us']:.1f} ({r['eval_min_us']:.1f})",
+            f"{r['value_grad_us']:.1f} ({r['value_grad_min_us']:.1f})",
+            f"{r['batch256_eval_per_s']:.0f}",
+            f"{r['batch256_map16_eval_per_s']:.0f}",
+            f"{r['numpy_reference_us']:.0f}" if "numpy_reference_us" in r else "-",
+            f"{r['speedup_vs_numpy']:.0f}×" if "speedup_vs_numpy" in r else "-",
+        )
     con.print(t)
     if result["exact_gp"]:
         ours = next(r for r in result["rollouts"] if r["D"] == 9 and r["features"] == "per-output")
-        t = Table(title=f"Peer baseline: exact moment matching through a full SE-kernel GP "
-                        f"(Deisenroth & Rasmussen), NumPy float64, D=9, U={U}, H={H}; its "
-                        f"equations agree with Monte Carlo to "
-                        f"{result['gp_mc_check_se']:.1f} standard errors")
-        for col in ("N", "exact GP rollout s (min / median)", "trmbrl per-output eval µs",
-                    "trmbrl speed-up"):
+        t = Table(
+            title=f"Peer baseline: exact moment matching through a full SE-kernel GP "
+            f"(Deisenroth & Rasmussen), NumPy float64, D=9, U={U}, H={H}; its "
+            f"equations agree with Monte Carlo to "
+            f"{result['gp_mc_check_se']:.1f} standard errors"
+        )
+        for col in ("N", "exact GP rollout s (min / median)", "trmbrl per-output eval µs", "trmbrl speed-up"):
             t.add_column(col, justify="right")
         for r in result["exact_gp"]:
-            t.add_row(str(r["N"]) + ("" if r["solved"] else " (stand-in K⁻¹)"),
-                      f"{r['rollout_s_min']:.3f} / {r['rollout_s_median']:.3f}",
-                      f"{ours['eval_us']:.1f}", f"{r['rollout_s_min'] * 1e6 / ours['eval_us']:,.0f}×")
+            t.add_row(
+                str(r["N"]) + ("" if r["solved"] else " (stand-in K⁻¹)"),
+                f"{r['rollout_s_min']:.3f} / {r['rollout_s_median']:.3f}",
+                f"{ours['eval_us']:.1f}",
+                f"{r['rollout_s_min'] * 1e6 / ours['eval_us']:,.0f}×",
+            )
         con.print(t)
     if result["fit_processes"]:
         r = result["fit_processes"]
-        t = Table(title="Fit at N=400 (D=1, U=2, M=65) across processes, persistent "
-                        "compilation cache (min of 2)")
-        for col in ("first process s", "second process s", "new N=1000, same process s",
-                    "import s"):
+        t = Table(
+            title="Fit at N=400 (D=1, U=2, M=65) across processes, persistent compilation cache (min of 2)"
+        )
+        for col in ("first process s", "second process s", "new N=1000, same process s", "import s"):
             t.add_column(col, justify="right")
-        t.add_row(f"{r['first_process_s']:.2f}", f"{r['second_process_s']:.2f}",
-                  f"{r['new_n_same_process_s']:.2f}", f"{r['import_s']:.2f}")
+        t.add_row(
+            f"{r['first_process_s']:.2f}",
+            f"{r['second_process_s']:.2f}",
+            f"{r['new_n_same_process_s']:.2f}",
+            f"{r['import_s']:.2f}",
+        )
         con.print(t)
     t = Table(title=f"Fit with hyperparameters (D=9, U={U}, M={2 * N_FREQ + 1}, float64)")
     for col in ("N", "first call s (incl. compile)", "warm s"):

@@ -55,9 +55,16 @@ def _toy(seed=0, trials=12, max_steps=100, **kw):
     loop = dataclasses.replace(TOY_LOOP, seed=seed, trials=trials, max_steps=max_steps)
     task = make_toy(loop=loop, **kw)
     phase = task.phases["main"]
-    return types.SimpleNamespace(task=task, env=task.environment, state=task.state,
-                                 planner=phase.planner, space=phase.space,
-                                 objective=phase.loss, config=loop)
+    return types.SimpleNamespace(
+        task=task,
+        env=task.environment,
+        state=task.state,
+        planner=phase.planner,
+        space=phase.space,
+        objective=phase.loss,
+        config=loop,
+    )
+
 
 console = Console()
 TARGET_M = 0.02
@@ -66,6 +73,7 @@ TARGET_M = 0.02
 def _fit(restarts=3):
     def fit(X, Y, key):
         return LGMFF.fit(X, Y, num_frequencies=32, key=key, options=FitOptions(restarts=restarts))
+
     return fit
 
 
@@ -75,23 +83,37 @@ def bench_toy(seeds, full_trials=12) -> dict:
         toy = _toy(seed=seed, trials=8)
         errs = []
         tic = time.perf_counter()
-        learn(toy.task, toy.config, fit=_fit(),
-              on_trial_end=lambda i, log, m: errs.append(float(log.extras["tracking_error"].mean())),
-              stop=lambda i, log: log.extras["tracking_error"].mean() < TARGET_M)
+        learn(
+            toy.task,
+            toy.config,
+            fit=_fit(),
+            on_trial_end=lambda i, log, m: errs.append(float(log.extras["tracking_error"].mean())),
+            stop=lambda i, log: log.extras["tracking_error"].mean() < TARGET_M,
+        )
         hit = next((i + 1 for i, e in enumerate(errs) if e < TARGET_M), None)
-        rows.append({"seed": seed, "trials_to_2cm": hit, "errors_m": errs,
-                     "wall_s": time.perf_counter() - tic})
+        rows.append(
+            {"seed": seed, "trials_to_2cm": hit, "errors_m": errs, "wall_s": time.perf_counter() - tic}
+        )
         console.print(f"toy seed {seed}: trials to < 2 cm = {hit}, errors {np.round(errs, 4)}")
     toy = _toy(seed=seeds[0], trials=full_trials)
     errs = []
     tic = time.perf_counter()
-    learn(toy.task, toy.config, fit=_fit(),
-          on_trial_end=lambda i, log, m: errs.append(float(log.extras["tracking_error"].mean())))
+    learn(
+        toy.task,
+        toy.config,
+        fit=_fit(),
+        on_trial_end=lambda i, log, m: errs.append(float(log.extras["tracking_error"].mean())),
+    )
     full = time.perf_counter() - tic
     console.print(f"toy {full_trials}-trial run: {full:.1f} s, errors {np.round(errs, 4)}")
     ok = sum(r["trials_to_2cm"] is not None and r["trials_to_2cm"] <= 8 for r in rows)
-    return {"seeds": rows, "seeds_within_8": ok, "full_run_s": full, "full_run_errors_m": errs,
-            "full_run_trials": full_trials}
+    return {
+        "seeds": rows,
+        "seeds_within_8": ok,
+        "full_run_s": full,
+        "full_run_errors_m": errs,
+        "full_run_trials": full_trials,
+    }
 
 
 def _synthetic_model(d, shared, u=2, n=200, seed=0):
@@ -99,8 +121,14 @@ def _synthetic_model(d, shared, u=2, n=200, seed=0):
     X = rng.normal(size=(n, d + u))
     A = rng.normal(size=(d + u, d)) / np.sqrt(d + u)
     Y = X[:, :d] + 0.1 * np.tanh(X @ A)
-    return LGMFF.fit(X, Y, num_frequencies=32, key=jax.random.key(seed), shared_features=shared,
-                     options=FitOptions(restarts=1, max_steps=20))
+    return LGMFF.fit(
+        X,
+        Y,
+        num_frequencies=32,
+        key=jax.random.key(seed),
+        shared_features=shared,
+        options=FitOptions(restarts=1, max_steps=20),
+    )
 
 
 def _time_plans(pmpc, model, space, d, reps, seed=0):
@@ -128,22 +156,30 @@ def bench_latency(dims=(9, 13, 16), iterations=43, reps=200) -> dict:
             space = Box.create(-1.0, 1.0, 2)
             grad = PMPC(loss, 3, 2, GradientOptimizer(Budget(iterations=iterations)))
             one = PMPC(loss, 3, 2, GradientOptimizer(Budget(iterations=1)))
-            cem = PMPC(loss, 3, 2, CEMOptimizer(Budget(iterations=1), population=iterations,
-                                                elites=6))
+            cem = PMPC(loss, 3, 2, CEMOptimizer(Budget(iterations=1), population=iterations, elites=6))
             t_g, t_1, t_c = (_time_plans(p, model, space, d, reps) for p in (grad, one, cem))
             # min is the least contention-sensitive estimate of the cost of an iteration
             per_it = max(1e-9, (t_g.min() - t_1.min()) / (iterations - 1))
             key = f"D{d}-{'shared' if shared else 'per-output'}"
-            out[key] = {"d": d, "shared": shared, "iterations": iterations,
-                        "grad_p50_ms": 1e3 * np.median(t_g), "grad_p99_ms": 1e3 * np.percentile(t_g, 99),
-                        "grad_min_ms": 1e3 * t_g.min(), "s_per_iteration": per_it,
-                        "iterations_per_25ms": 0.025 / per_it,
-                        "cem43_p50_ms": 1e3 * np.median(t_c), "cem43_p99_ms": 1e3 * np.percentile(t_c, 99),
-                        "cem43_min_ms": 1e3 * t_c.min()}
-            console.print(f"{key}: gradient {iterations} it p50 {out[key]['grad_p50_ms']:.2f} / "
-                          f"p99 {out[key]['grad_p99_ms']:.2f} ms ({1e6 * per_it:.0f} µs/it); "
-                          f"CEM 43 predictions p50 {out[key]['cem43_p50_ms']:.2f} / "
-                          f"p99 {out[key]['cem43_p99_ms']:.2f} ms")
+            out[key] = {
+                "d": d,
+                "shared": shared,
+                "iterations": iterations,
+                "grad_p50_ms": 1e3 * np.median(t_g),
+                "grad_p99_ms": 1e3 * np.percentile(t_g, 99),
+                "grad_min_ms": 1e3 * t_g.min(),
+                "s_per_iteration": per_it,
+                "iterations_per_25ms": 0.025 / per_it,
+                "cem43_p50_ms": 1e3 * np.median(t_c),
+                "cem43_p99_ms": 1e3 * np.percentile(t_c, 99),
+                "cem43_min_ms": 1e3 * t_c.min(),
+            }
+            console.print(
+                f"{key}: gradient {iterations} it p50 {out[key]['grad_p50_ms']:.2f} / "
+                f"p99 {out[key]['grad_p99_ms']:.2f} ms ({1e6 * per_it:.0f} µs/it); "
+                f"CEM 43 predictions p50 {out[key]['cem43_p50_ms']:.2f} / "
+                f"p99 {out[key]['cem43_p99_ms']:.2f} ms"
+            )
         ref = out[f"D{max(dims)}-{'shared' if shared else 'per-output'}"]["s_per_iteration"]
         for d in dims:
             k = f"D{d}-{'shared' if shared else 'per-output'}"
@@ -161,8 +197,9 @@ def bench_optimisers(reps=40) -> dict:
     toy, res = _learnt_toy_model()
     log = res.trials[-1]
     configs = [("gradient", GradientOptimizer(Budget(iterations=k)), f"{k} it") for k in (5, 10, 20, 43)]
-    configs += [("cem", CEMOptimizer(Budget(iterations=k), population=64), f"{k} it x 64")
-                for k in (2, 5, 10)]
+    configs += [
+        ("cem", CEMOptimizer(Budget(iterations=k), population=64), f"{k} it x 64") for k in (2, 5, 10)
+    ]
     rows = []
     for family, opt, label in configs:
         pmpc = PMPC(toy.objective, 3, 2, opt)
@@ -177,8 +214,14 @@ def bench_optimisers(reps=40) -> dict:
             jax.block_until_ready(info.cost)
             times.append(time.perf_counter() - tic)
             costs.append(float(info.cost))
-        rows.append({"optimizer": family, "budget": label, "mean_cost_m": float(np.mean(costs)),
-                     "p50_ms": 1e3 * float(np.median(times))})
+        rows.append(
+            {
+                "optimizer": family,
+                "budget": label,
+                "mean_cost_m": float(np.mean(costs)),
+                "p50_ms": 1e3 * float(np.median(times)),
+            }
+        )
     return {"rows": rows}
 
 
@@ -194,8 +237,11 @@ def _bare_loop_jitter(ticks, rate) -> dict:
             pass
         lat.append(time.perf_counter() - due)
     lat = 1e3 * np.asarray(lat)
-    return {"bare_jitter_p99_ms": float(np.percentile(lat, 99)), "bare_jitter_max_ms": float(lat.max()),
-            "bare_late_ticks": int(np.sum(lat > 1e3 * period))}
+    return {
+        "bare_jitter_p99_ms": float(np.percentile(lat, 99)),
+        "bare_jitter_max_ms": float(lat.max()),
+        "bare_late_ticks": int(np.sum(lat > 1e3 * period)),
+    }
 
 
 def bench_realtime(ticks=2000, rate=40.0) -> dict:
@@ -218,25 +264,37 @@ def bench_realtime(ticks=2000, rate=40.0) -> dict:
     _, log = runner.run_trial({"main": model}, ticks=ticks, seed=0)
     s = log.summary()
     s.update(_bare_loop_jitter(min(ticks, 400), rate))
-    console.print(f"real-time {rate:.0f} Hz x {s['ticks']}: misses {s['deadline_misses']}, "
-                  f"jitter p99 {s['jitter_p99_ms']:.3f} ms, plan p99 {s['plan_p99_ms']:.2f} ms")
+    console.print(
+        f"real-time {rate:.0f} Hz x {s['ticks']}: misses {s['deadline_misses']}, "
+        f"jitter p99 {s['jitter_p99_ms']:.3f} ms, plan p99 {s['plan_p99_ms']:.2f} ms"
+    )
     return s
 
 
 def _meta() -> dict:
     try:
-        sha = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
-                             check=False).stdout.strip()
+        sha = subprocess.run(
+            ["git", "rev-parse", "HEAD"], capture_output=True, text=True, check=False
+        ).stdout.strip()
     except OSError:
         sha = ""
-    return {"git_sha": sha, "cpu": platform.processor() or platform.machine(),
-            "cores": os.cpu_count(), "load_avg": os.getloadavg(), "jax": jax.__version__}
+    return {
+        "git_sha": sha,
+        "cpu": platform.processor() or platform.machine(),
+        "cores": os.cpu_count(),
+        "load_avg": os.getloadavg(),
+        "jax": jax.__version__,
+    }
 
 
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--only", nargs="*", default=["toy", "latency", "optimisers", "realtime"],
-                   choices=["toy", "latency", "optimisers", "realtime"])
+    p.add_argument(
+        "--only",
+        nargs="*",
+        default=["toy", "latency", "optimisers", "realtime"],
+        choices=["toy", "latency", "optimisers", "realtime"],
+    )
     p.add_argument("--quick", action="store_true", help="fewer seeds/reps/ticks (development)")
     p.add_argument("--json", type=str, default=None, help="write results to this file")
     a = p.parse_args()
@@ -261,29 +319,61 @@ def main():
     if "toy" in res:
         r = res["toy"]
         n = len(r["seeds"])
-        row("toy: seeds < 2 cm within 8 trials", f"{r['seeds_within_8']}/{n}",
-            f">= {4 if n == 5 else n - 1}/{n}", r["seeds_within_8"] >= (4 if n == 5 else n - 1))
-        row(f"toy: {r['full_run_trials']}-trial run", f"{r['full_run_s']:.1f} s", "<= 180 s",
-            r["full_run_s"] <= 180)
+        row(
+            "toy: seeds < 2 cm within 8 trials",
+            f"{r['seeds_within_8']}/{n}",
+            f">= {4 if n == 5 else n - 1}/{n}",
+            r["seeds_within_8"] >= (4 if n == 5 else n - 1),
+        )
+        row(
+            f"toy: {r['full_run_trials']}-trial run",
+            f"{r['full_run_s']:.1f} s",
+            "<= 180 s",
+            r["full_run_s"] <= 180,
+        )
     if "latency" in res:
         for k, r in res["latency"].items():
-            row(f"plan p99, {k}, gradient {r['iterations']} it", f"{r['grad_p99_ms']:.2f} ms "
-                f"(p50 {r['grad_p50_ms']:.2f})", "<= 12.5 ms", r["grad_p99_ms"] <= 12.5)
-            row(f"plan p99, {k}, CEM 43 predictions", f"{r['cem43_p99_ms']:.2f} ms "
-                f"(p50 {r['cem43_p50_ms']:.2f})", "<= 12.5 ms", r["cem43_p99_ms"] <= 12.5)
-            row(f"gradient iterations per 25 ms, {k}", f"{r['iterations_per_25ms']:.0f}", ">= 43",
-                r["iterations_per_25ms"] >= 43)
+            row(
+                f"plan p99, {k}, gradient {r['iterations']} it",
+                f"{r['grad_p99_ms']:.2f} ms (p50 {r['grad_p50_ms']:.2f})",
+                "<= 12.5 ms",
+                r["grad_p99_ms"] <= 12.5,
+            )
+            row(
+                f"plan p99, {k}, CEM 43 predictions",
+                f"{r['cem43_p99_ms']:.2f} ms (p50 {r['cem43_p50_ms']:.2f})",
+                "<= 12.5 ms",
+                r["cem43_p99_ms"] <= 12.5,
+            )
+            row(
+                f"gradient iterations per 25 ms, {k}",
+                f"{r['iterations_per_25ms']:.0f}",
+                ">= 43",
+                r["iterations_per_25ms"] >= 43,
+            )
             if r["d"] in (9, 13):
                 ref = {9: 1.71, 13: 1.19}[r["d"]]
                 row(f"speed-up vs D=16, {k}", f"{r['speedup_vs_16']:.2f}x", f"thesis {ref}x", True)
     if "realtime" in res:
         r = res["realtime"]
-        row(f"real-time 40 Hz misses / {r['ticks']} ticks", str(r["deadline_misses"]), "0",
-            r["deadline_misses"] == 0)
-        row("real-time jitter p99 / max", f"{r['jitter_p99_ms']:.3f} / {r['jitter_max_ms']:.3f} ms",
-            "report", True)
-        row("baseline: bare tick loop jitter p99 / max",
-            f"{r['bare_jitter_p99_ms']:.3f} / {r['bare_jitter_max_ms']:.3f} ms", "report", True)
+        row(
+            f"real-time 40 Hz misses / {r['ticks']} ticks",
+            str(r["deadline_misses"]),
+            "0",
+            r["deadline_misses"] == 0,
+        )
+        row(
+            "real-time jitter p99 / max",
+            f"{r['jitter_p99_ms']:.3f} / {r['jitter_max_ms']:.3f} ms",
+            "report",
+            True,
+        )
+        row(
+            "baseline: bare tick loop jitter p99 / max",
+            f"{r['bare_jitter_p99_ms']:.3f} / {r['bare_jitter_max_ms']:.3f} ms",
+            "report",
+            True,
+        )
     console.print(t)
     if "optimisers" in res:
         t2 = Table(title="optimisers on the toy task's learnt model (same states, cold start)")

@@ -82,14 +82,22 @@ def measure(args) -> dict:
         executor = make_executor("local", args.workers, preload=(exp.module,))
         try:
             with SweepProgress(len(seeds), console=console) as progress:
+
                 def emit(event):
                     if event[0] == "start" and not first_start:
                         first_start.append(time.perf_counter() - t0)
                     progress.event(event)
 
-                result = S.run_sweep(exp, config, seeds=seeds, sweep_dir=Path(tmp) / "sweep",
-                                     executor=executor, emit=emit, on_result=progress.result,
-                                     started_at=t0)
+                result = S.run_sweep(
+                    exp,
+                    config,
+                    seeds=seeds,
+                    sweep_dir=Path(tmp) / "sweep",
+                    executor=executor,
+                    emit=emit,
+                    on_result=progress.result,
+                    started_at=t0,
+                )
         finally:
             executor.close()
         wall = time.perf_counter() - t0
@@ -101,10 +109,15 @@ def measure(args) -> dict:
     io_s = sum(r.io_s for r in result.results)
     bare_total = bare_per_run * len(seeds)
     return {
-        "experiment": exp.name, "seeds": len(seeds), "workers": k,
+        "experiment": exp.name,
+        "seeds": len(seeds),
+        "workers": k,
         "config": dataclasses.asdict(config),
-        "bare_run_s_mean": bare_per_run, "baseline_runs": len(baseline),
-        "sweep_wall_s": wall, "sum_run_s": run_s, "sum_io_s": io_s,
+        "bare_run_s_mean": bare_per_run,
+        "baseline_runs": len(baseline),
+        "sweep_wall_s": wall,
+        "sum_run_s": run_s,
+        "sum_io_s": io_s,
         "first_run_start_s": first_start[0] if first_start else None,
         "overhead_in_sweep": 1.0 - run_s / (k * wall),
         "overhead_vs_bare": 1.0 - (bare_total / k) / wall,
@@ -142,8 +155,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--run-s", type=float, default=1.5, help="target bare run length [s] (demo)")
     parser.add_argument("--no-calibrate", dest="calibrate", action="store_false")
     parser.add_argument("--set", nargs="*", default=[], help="config overrides KEY=VALUE")
-    parser.add_argument("--baseline", choices=["all", "sample", "none"], default="all",
-                        help="bare baseline over every seed, the first 4, or none (slow experiments)")
+    parser.add_argument(
+        "--baseline",
+        choices=["all", "sample", "none"],
+        default="all",
+        help="bare baseline over every seed, the first 4, or none (slow experiments)",
+    )
     parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
     args = parser.parse_args(argv)
     m = measure(args)

@@ -33,8 +33,9 @@ def plot_energy(infos: list[dict], e_star: float, path: Path) -> Path:
     t = np.array([i["time"] for i in infos])
     e = np.array([i["energy"] for i in infos])
     phase = np.array([i["phase"] for i in infos])
-    fig, (ax0, ax1) = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True,
-                                   gridspec_kw={"height_ratios": [1, 1.3]})
+    fig, (ax0, ax1) = plt.subplots(
+        2, 1, figsize=(8, 5.5), sharex=True, gridspec_kw={"height_ratios": [1, 1.3]}
+    )
     ax0.plot(t, e.sum(axis=1), color="k", label=r"$\mathbf{1}^\top\mathbf{E}$")
     ax0.plot(t, e[:, 0], color="tab:green", label=r"$E_g$")
     ax0.axhline(e_star, color="k", ls="--", lw=1, label=rf"$E^*$ = {e_star:.3f} J")
@@ -53,8 +54,10 @@ def plot_energy(infos: list[dict], e_star: float, path: Path) -> Path:
         ax.set_ylabel("energy [J]")
     ax1.set_xlabel("time [s]   (grey: single support, white: double support)")
     end = infos[-1]
-    ax0.set_title(f"No pMPC on SpringBiped-v0: {end['steps']} steps, {end['distance']:.2f} m, "
-                  f"ended by {end['termination'] or 'time limit'} at {end['time']:.2f} s")
+    ax0.set_title(
+        f"No pMPC on SpringBiped-v0: {end['steps']} steps, {end['distance']:.2f} m, "
+        f"ended by {end['termination'] or 'time limit'} at {end['time']:.2f} s"
+    )
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=130)
@@ -72,11 +75,19 @@ def main(argv=None) -> None:
     ap.add_argument("--tail-s", type=float, default=0.75, help="video time after the end [s]")
     ap.add_argument("--fps", type=float, default=20.0, help="video fps (40 = real time)")
     args = ap.parse_args(argv)
-    env = SpringBipedEnv(render_mode="rgb_array", terrain_seed=args.seed,
-                         terrain={"kind": args.terrain, "max_height": args.max_height})
+    env = SpringBipedEnv(
+        render_mode="rgb_array",
+        terrain_seed=args.seed,
+        terrain={"kind": args.terrain, "max_height": args.max_height},
+    )
     frames = []
-    infos = run_episode(env, ScriptedConfig(), seed=args.seed, max_steps=args.max_steps,
-                        record=lambda e: frames.append(e.render()))
+    infos = run_episode(
+        env,
+        ScriptedConfig(),
+        seed=args.seed,
+        max_steps=args.max_steps,
+        record=lambda e: frames.append(e.render()),
+    )
     for _ in range(int(args.tail_s / env.config.control_dt)):  # show how it ends
         env.step(np.zeros(4))
         frames.append(env.render())
@@ -84,9 +95,11 @@ def main(argv=None) -> None:
     mp4 = video.write_mp4(np.stack(frames), args.out / "biped_scripted.mp4", fps=args.fps)
     png = plot_energy(infos, target_energy(), args.out / "biped_energy.png")
     end = infos[-1]
-    print(f"{len(frames)} frames -> {mp4}\nenergy plot -> {png}\n"
-          f"steps={end['steps']} distance={end['distance']:.3f} m time={end['time']:.2f} s "
-          f"termination={end['termination']}")
+    print(
+        f"{len(frames)} frames -> {mp4}\nenergy plot -> {png}\n"
+        f"steps={end['steps']} distance={end['distance']:.3f} m time={end['time']:.2f} s "
+        f"termination={end['termination']}"
+    )
 
 
 if __name__ == "__main__":

@@ -34,18 +34,32 @@ def main():
     p.add_argument("--save", type=str, default=None, help="save the trial logs to this .npz")
     a = p.parse_args()
 
-    env = gym.make("trmbrl/ToyArm-v0").unwrapped            # 1. the robot (any Gymnasium env)
-    state = ArmState(num_joints=2)                          # 2-3. Eq. 3.8
-    objective = CircleTracking(dt=0.1)                      # 4. Eq. 3.9 on a 5 s, 0.1 m circle
-    space = UncertaintyAware.create(                        # 5. Eq. 3.5-3.7, ln α = 6
-        -0.2, 0.2, alpha_s=math.exp(6), alpha_t=math.exp(6), beta_s=0.3, gamma_t=0.2,
-        position_indices=state.position_indices, velocity_indices=state.velocity_indices)
-    phase = Phase.create(objective, space, horizon=3, steps_ahead=1,  # plan u_{t+1} meanwhile
-                         optimizer=GradientOptimizer(Budget(iterations=20, time_s=0.025)))
-    task = Task.single(env, state, phase, log_keys=("tracking_error",),
-                       step_metrics=objective.step_metrics)  # the tracking error: a task metric
-    config = LoopConfig(trials=a.trials, max_steps=100, num_frequencies=32,
-                        seed=a.seed)                        # M = 2·32 + 1 = 65 features
+    env = gym.make("trmbrl/ToyArm-v0").unwrapped  # 1. the robot (any Gymnasium env)
+    state = ArmState(num_joints=2)  # 2-3. Eq. 3.8
+    objective = CircleTracking(dt=0.1)  # 4. Eq. 3.9 on a 5 s, 0.1 m circle
+    space = UncertaintyAware.create(  # 5. Eq. 3.5-3.7, ln α = 6
+        -0.2,
+        0.2,
+        alpha_s=math.exp(6),
+        alpha_t=math.exp(6),
+        beta_s=0.3,
+        gamma_t=0.2,
+        position_indices=state.position_indices,
+        velocity_indices=state.velocity_indices,
+    )
+    phase = Phase.create(
+        objective,
+        space,
+        horizon=3,
+        steps_ahead=1,  # plan u_{t+1} meanwhile
+        optimizer=GradientOptimizer(Budget(iterations=20, time_s=0.025)),
+    )
+    task = Task.single(
+        env, state, phase, log_keys=("tracking_error",), step_metrics=objective.step_metrics
+    )  # the tracking error: a task metric
+    config = LoopConfig(
+        trials=a.trials, max_steps=100, num_frequencies=32, seed=a.seed
+    )  # M = 2·32 + 1 = 65 features
 
     logs = {}
     tic = time.perf_counter()
@@ -53,8 +67,10 @@ def main():
     def report(i, log, models):
         err = log.extras["tracking_error"]
         kind = "random exploration" if log.exploration else f"K_s mean {np.mean(log.k_s):.3f}"
-        print(f"trial {i:2d}: mean tracking error {100 * err.mean():6.2f} cm ({kind}), "
-              f"plan p50 {1e3 * np.median(log.plan_time):5.1f} ms, {time.perf_counter() - tic:5.1f} s")
+        print(
+            f"trial {i:2d}: mean tracking error {100 * err.mean():6.2f} cm ({kind}), "
+            f"plan p50 {1e3 * np.median(log.plan_time):5.1f} ms, {time.perf_counter() - tic:5.1f} s"
+        )
         logs.update({f"trial{i}.{k}": v for k, v in log.as_dict().items()})
 
     result = learn(task, config, on_trial_end=report)

@@ -40,10 +40,13 @@ VARIANTS = {
     "actuator+pitch-ff": {"length_hold": "actuator", "pitch_ff": True},
     "fixed": {"length_hold": "actuator", "pitch_ff": True, "kick_floor": math.radians(5.0)},
     # diagnostics: does a longer horizon or the full box (standard pMPC) change the answer?
-    "fixed-H6": {"length_hold": "actuator", "pitch_ff": True, "kick_floor": math.radians(5.0),
-                 "horizon": 6},
-    "fixed-box": {"length_hold": "actuator", "pitch_ff": True, "kick_floor": math.radians(5.0),
-                  "space": "box"},
+    "fixed-H6": {"length_hold": "actuator", "pitch_ff": True, "kick_floor": math.radians(5.0), "horizon": 6},
+    "fixed-box": {
+        "length_hold": "actuator",
+        "pitch_ff": True,
+        "kick_floor": math.radians(5.0),
+        "space": "box",
+    },
 }
 DEFAULT_VARIANTS = ["thesis-literal", "actuator-hold", "actuator+pitch-ff", "fixed"]
 
@@ -51,14 +54,17 @@ DEFAULT_VARIANTS = ["thesis-literal", "actuator-hold", "actuator+pitch-ff", "fix
 def summarise(log, end, wall: float) -> dict:
     force = np.array([t.info["foot_force"] for t in log])
     pitch = np.degrees([t.info["torso_pitch"] for t in log])
-    return {"control_steps": len(log), "gait_steps": int(end.get("steps", 0)),
-            "distance_m": float(end.get("distance", float("nan"))),
-            "termination": end.get("termination") or "time limit",
-            "success": bool(end.get("success", False)),
-            "flight_frac": float(np.mean((force < 5.0).all(axis=1))) if len(log) else 0.0,
-            "pitch_mean_deg": float(pitch.mean()) if len(log) else float("nan"),
-            "pitch_std_deg": float(pitch.std()) if len(log) else float("nan"),
-            "wall_s": wall}
+    return {
+        "control_steps": len(log),
+        "gait_steps": int(end.get("steps", 0)),
+        "distance_m": float(end.get("distance", float("nan"))),
+        "termination": end.get("termination") or "time limit",
+        "success": bool(end.get("success", False)),
+        "flight_frac": float(np.mean((force < 5.0).all(axis=1))) if len(log) else 0.0,
+        "pitch_mean_deg": float(pitch.mean()) if len(log) else float("nan"),
+        "pitch_std_deg": float(pitch.std()) if len(log) else float("nan"),
+        "wall_s": wall,
+    }
 
 
 def atomic_json(path: Path, data) -> None:
@@ -82,8 +88,16 @@ def main(argv=None) -> None:
     con = Console(width=200)
     rows, episodes = [], {}
     table = Table(title="Oracle (true simulator as the model, H = 3, u* ± 1.2 rad/s)")
-    for col in ("variant", "seed", "distance [m]", "gait steps", "ended by", "flight",
-                "θ_T [deg]", "wall [s]"):
+    for col in (
+        "variant",
+        "seed",
+        "distance [m]",
+        "gait steps",
+        "ended by",
+        "flight",
+        "θ_T [deg]",
+        "wall [s]",
+    ):
         table.add_column(col)
     for name in args.variants:
         env = SpringBipedEnv(reset_noise=args.reset_noise)
@@ -95,10 +109,16 @@ def main(argv=None) -> None:
             s = {"variant": name, "seed": seed, **summarise(log, end, time.perf_counter() - start)}
             rows.append(s)
             episodes[name].append(log)
-            table.add_row(name, str(seed), f"{s['distance_m']:.2f}", str(s["gait_steps"]),
-                          s["termination"], f"{s['flight_frac']:.2f}",
-                          f"{s['pitch_mean_deg']:.1f} ± {s['pitch_std_deg']:.1f}",
-                          f"{s['wall_s']:.0f}")
+            table.add_row(
+                name,
+                str(seed),
+                f"{s['distance_m']:.2f}",
+                str(s["gait_steps"]),
+                s["termination"],
+                f"{s['flight_frac']:.2f}",
+                f"{s['pitch_mean_deg']:.1f} ± {s['pitch_std_deg']:.1f}",
+                f"{s['wall_s']:.0f}",
+            )
             con.print(f"{name} seed {seed}: {s['distance_m']:.2f} m, {s['termination']}")
     con.print(table)
     result = {"oracle": rows, "args": {k: str(v) for k, v in vars(args).items()}}
@@ -120,8 +140,18 @@ def main(argv=None) -> None:
 def errors_table(con: Console, train, test, variant: str) -> list[dict]:
     out = []
     table = Table(title=f"Per-phase LGM-FF errors (M = 65) on held-out oracle data ({variant})")
-    for col in ("phase", "state", "N train/test", "1-step SMSE", "3-step SMSE",
-                "1-step task err", "3-step task err", "1-step ℓ RMSE", "3-step ℓ RMSE", "fit [s]"):
+    for col in (
+        "phase",
+        "state",
+        "N train/test",
+        "1-step SMSE",
+        "3-step SMSE",
+        "1-step task err",
+        "3-step task err",
+        "1-step ℓ RMSE",
+        "3-step ℓ RMSE",
+        "fit [s]",
+    ):
         table.add_column(col)
     for phase in (oe.DS, oe.SS):
         for state in oe.STATES:
@@ -129,18 +159,25 @@ def errors_table(con: Console, train, test, variant: str) -> list[dict]:
             r = oe.evaluate(train, test, state, phase)
             r["fit_s"] = time.perf_counter() - start
             out.append(r)
-            key = ["energy_rmse_J"] if phase == oe.DS else ["phi_swg_rmse_deg",
-                                                             "psi_w_swg_rmse_deg"]
+            key = ["energy_rmse_J"] if phase == oe.DS else ["phi_swg_rmse_deg", "psi_w_swg_rmse_deg"]
             unit = " J" if phase == oe.DS else "°"
 
             def task(m, key=key, unit=unit):
                 return " / ".join(f"{m[k]:.3g}{unit}" for k in key) if m else "-"
 
             three = r["three"]
-            table.add_row(r["phase"], state, f"{r['n_train']}/{r['n_test']}",
-                          f"{r['one']['smse']:.3g}", f"{three['smse']:.3g}" if three else "-",
-                          task(r["one"]), task(three), f"{r['one']['loss_rmse']:.3g}",
-                          f"{three['loss_rmse']:.3g}" if three else "-", f"{r['fit_s']:.0f}")
+            table.add_row(
+                r["phase"],
+                state,
+                f"{r['n_train']}/{r['n_test']}",
+                f"{r['one']['smse']:.3g}",
+                f"{three['smse']:.3g}" if three else "-",
+                task(r["one"]),
+                task(three),
+                f"{r['one']['loss_rmse']:.3g}",
+                f"{three['loss_rmse']:.3g}" if three else "-",
+                f"{r['fit_s']:.0f}",
+            )
             con.print(f"fitted {r['phase']} {state}")
     con.print(table)
     return out

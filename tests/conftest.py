@@ -1,6 +1,5 @@
 """Strict numerics for every test: silent rank promotion is the classic covariance bug."""
 
-
 from trmbrl.gl import choose_backend
 
 choose_backend()  # the package's one GL policy, before any test imports MuJoCo

@@ -28,8 +28,10 @@ def help_text(capsys, *args) -> str:
         (("list",), ["--verbose"]),
         (("run",), ["--seed", "demo_quadratic"]),
         (("run", "demo_quadratic"), ["--trials", "Number of learning trials", "--seed"]),
-        (("sweep", "demo_quadratic"),
-         ["--seeds", "--grid", "--workers", "--executor", "--address", "--gain"]),
+        (
+            ("sweep", "demo_quadratic"),
+            ["--seeds", "--grid", "--workers", "--executor", "--address", "--gain"],
+        ),
         (("plot",), ["RUN_OR_SWEEP_DIR", "report.md"]),
         (("video",), ["RUN_DIR", "--trial"]),
         (("bench",), ["--json", "--pattern"]),
@@ -67,8 +69,24 @@ def test_list(capsys):
 
 def test_run_plot_video_end_to_end(tmp_path, capsys):
     run = tmp_path / "run"
-    assert main(["run", "demo_quadratic", "--seed", "3", "--trials", "3", "--max-steps", "12",
-                 "--out", str(run), "--quiet"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                "demo_quadratic",
+                "--seed",
+                "3",
+                "--trials",
+                "3",
+                "--max-steps",
+                "12",
+                "--out",
+                str(run),
+                "--quiet",
+            ]
+        )
+        == 0
+    )
     cfg = R.read_json(run / R.CONFIG)
     assert cfg["seed"] == 3 and cfg["config"]["trials"] == 3 and cfg["config"]["gain"] == 0.25
     meta = R.read_json(run / R.META)
@@ -82,8 +100,9 @@ def test_run_plot_video_end_to_end(tmp_path, capsys):
     assert f"{final:.4g}" in report  # one seed: the key number is the run's own
     assert (run / "figures" / "success_rate.png").exists()
 
-    assert main(["video", str(run), "--trial", "1", "--width", "320", "--height", "240",
-                 "--camera", "top"]) == 0
+    assert (
+        main(["video", str(run), "--trial", "1", "--width", "320", "--height", "240", "--camera", "top"]) == 0
+    )
     video = run / "videos" / "trial_001.mp4"
     reader = imageio_ffmpeg.read_frames(str(video))
     meta_v = next(reader)
@@ -98,8 +117,27 @@ def test_run_plot_video_end_to_end(tmp_path, capsys):
 
 def test_sweep_then_plot(tmp_path, capsys):
     out = tmp_path / "sw"
-    assert main(["sweep", "demo_quadratic", "--seeds", "3", "--grid", "gain=0.25,0.6",
-                 "--workers", "1", "--trials", "3", "--max-steps", "10", "--out", str(out)]) == 0
+    assert (
+        main(
+            [
+                "sweep",
+                "demo_quadratic",
+                "--seeds",
+                "3",
+                "--grid",
+                "gain=0.25,0.6",
+                "--workers",
+                "1",
+                "--trials",
+                "3",
+                "--max-steps",
+                "10",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     text = capsys.readouterr().out
     assert "gain=0.25" in text and "6 runs executed" in text
     assert main(["plot", str(out)]) == 0
@@ -114,8 +152,23 @@ def test_sweep_then_plot(tmp_path, capsys):
 
 def test_sweep_with_failed_runs_exits_1_and_keeps_going(tmp_path, capsys):
     out = tmp_path / "sw"
-    args = ["sweep", "demo_quadratic", "--seeds", "2", "--grid", "fail_at_trial=-1,1", "--workers",
-            "1", "--trials", "2", "--max-steps", "5", "--quiet", "--out", str(out)]
+    args = [
+        "sweep",
+        "demo_quadratic",
+        "--seeds",
+        "2",
+        "--grid",
+        "fail_at_trial=-1,1",
+        "--workers",
+        "1",
+        "--trials",
+        "2",
+        "--max-steps",
+        "5",
+        "--quiet",
+        "--out",
+        str(out),
+    ]
     assert main(args) == 1
     text = capsys.readouterr().out
     assert "failed runs" in text and "RuntimeError: demo" in text
@@ -155,17 +208,56 @@ def test_sweep_without_grid_uses_the_experiments_default_sweep(tmp_path, capsys,
 
     registry.load_all()
     exp = registry.get("demo_quadratic")
-    monkeypatch.setitem(registry._REGISTRY, "demo_quadratic", dataclasses.replace(
-        exp, default_grid=("gain=0.25,0.6",), default_seeds=2))
+    monkeypatch.setitem(
+        registry._REGISTRY,
+        "demo_quadratic",
+        dataclasses.replace(exp, default_grid=("gain=0.25,0.6",), default_seeds=2),
+    )
     out = tmp_path / "sw"
-    assert main(["sweep", "demo_quadratic", "--workers", "1", "--trials", "2",
-                 "--max-steps", "5", "--out", str(out), "--quiet"]) == 0
+    assert (
+        main(
+            [
+                "sweep",
+                "demo_quadratic",
+                "--workers",
+                "1",
+                "--trials",
+                "2",
+                "--max-steps",
+                "5",
+                "--out",
+                str(out),
+                "--quiet",
+            ]
+        )
+        == 0
+    )
     assert "default grid of demo_quadratic: gain=0.25,0.6" in capsys.readouterr().out
     for setting in ("gain=0.25", "gain=0.6"):
         assert len(R.find_runs(out / "runs" / setting)) == 2
     base = tmp_path / "base"
-    assert main(["sweep", "demo_quadratic", "--grid", "none", "--seeds", "1", "--workers", "1",
-                 "--trials", "2", "--max-steps", "5", "--out", str(base), "--quiet"]) == 0
+    assert (
+        main(
+            [
+                "sweep",
+                "demo_quadratic",
+                "--grid",
+                "none",
+                "--seeds",
+                "1",
+                "--workers",
+                "1",
+                "--trials",
+                "2",
+                "--max-steps",
+                "5",
+                "--out",
+                str(base),
+                "--quiet",
+            ]
+        )
+        == 0
+    )
     assert len(R.find_runs(base)) == 1
 
 

@@ -6,19 +6,21 @@ import pytest
 
 from trmbrl.cli import main
 
-SWEEP = ["sweep", "demo_quadratic", "--trials", "2", "--max-steps", "10", "--workers", "1",
-         "--quiet"]
+SWEEP = ["sweep", "demo_quadratic", "--trials", "2", "--max-steps", "10", "--workers", "1", "--quiet"]
 
 
-@pytest.mark.parametrize(("args", "message"), [
-    (["run", "demo_quadratic", "--seed", "-1"], "seeds must be integers in [0, 2147483647], got -1"),
-    (["run", "demo_quadratic", "--seed", "99999999999999999999"], "got 99999999999999999999"),
-    ([*SWEEP, "--seeds", "2", "--seed-start", "-3"], "--seed-start must be in [0, 2147483646]"),
-    ([*SWEEP, "--seeds", "2", "--seed-start", str(2**31 - 1)], "--seed-start must be in"),
-    ([*SWEEP, "--seeds", "1", "--grid", "gain=0.5,0.5"], "grid key 'gain' repeats the value 0.5"),
-    (["bench", "--pattern", "../src/trmbrl/*.py", "--list"], "--pattern must be a file-name glob"),
-    (["bench", "--pattern", "/etc/*", "--list"], "--pattern must be a file-name glob"),
-])
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["run", "demo_quadratic", "--seed", "-1"], "seeds must be integers in [0, 2147483647], got -1"),
+        (["run", "demo_quadratic", "--seed", "99999999999999999999"], "got 99999999999999999999"),
+        ([*SWEEP, "--seeds", "2", "--seed-start", "-3"], "--seed-start must be in [0, 2147483646]"),
+        ([*SWEEP, "--seeds", "2", "--seed-start", str(2**31 - 1)], "--seed-start must be in"),
+        ([*SWEEP, "--seeds", "1", "--grid", "gain=0.5,0.5"], "grid key 'gain' repeats the value 0.5"),
+        (["bench", "--pattern", "../src/trmbrl/*.py", "--list"], "--pattern must be a file-name glob"),
+        (["bench", "--pattern", "/etc/*", "--list"], "--pattern must be a file-name glob"),
+    ],
+)
 def test_bad_values_are_clear_errors(tmp_path, capsys, args, message):
     assert main([*args, "--out", str(tmp_path / "out")] if args[0] != "bench" else args) == 2
     err = capsys.readouterr().err

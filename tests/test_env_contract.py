@@ -15,8 +15,7 @@ from trmbrl.envs import ENV_IDS
 from trmbrl.errors import TrmbrlError
 
 # small but complete settings, so the contract runs in seconds (the env defaults are larger)
-OPTIONS = {"trmbrl/Mixing-v0": {"num_particles": 20},
-           "trmbrl/Scooping-v0": {"num_particles": 20}}
+OPTIONS = {"trmbrl/Mixing-v0": {"num_particles": 20}, "trmbrl/Scooping-v0": {"num_particles": 20}}
 
 
 @pytest.fixture(scope="module", params=sorted(ENV_IDS))
@@ -29,8 +28,12 @@ def _make(env_id):
 
 
 def test_every_env_is_covered():
-    assert set(ENV_IDS) == {"trmbrl/ToyArm-v0", "trmbrl/Mixing-v0", "trmbrl/SpringBiped-v0",
-                            "trmbrl/Scooping-v0"}
+    assert set(ENV_IDS) == {
+        "trmbrl/ToyArm-v0",
+        "trmbrl/Mixing-v0",
+        "trmbrl/SpringBiped-v0",
+        "trmbrl/Scooping-v0",
+    }
     assert set(OPTIONS) <= set(ENV_IDS)
 
 
@@ -70,10 +73,12 @@ def test_bad_actions_raise_the_projects_errors(env_id, bad):
 
 
 def test_import_trmbrl_registers_the_ids_without_heavy_imports():
-    code = ("import sys, gymnasium as gym, trmbrl; gym.register_envs(trmbrl); "
-            "heavy = [m for m in ('jax', 'mujoco') if m in sys.modules]; "
-            "assert not heavy, heavy; env = gym.make('trmbrl/ToyArm-v0'); "
-            "print(env.reset(seed=0)[0].shape)")
+    code = (
+        "import sys, gymnasium as gym, trmbrl; gym.register_envs(trmbrl); "
+        "heavy = [m for m in ('jax', 'mujoco') if m in sys.modules]; "
+        "assert not heavy, heavy; env = gym.make('trmbrl/ToyArm-v0'); "
+        "print(env.reset(seed=0)[0].shape)"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "(4,)"

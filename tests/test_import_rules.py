@@ -11,13 +11,15 @@ import subprocess
 import sys
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-LINT = [sys.executable, "-c", "import sys; from importlinter.cli import lint_imports_command; "
-        "sys.exit(lint_imports_command())"]
+LINT = [
+    sys.executable,
+    "-c",
+    "import sys; from importlinter.cli import lint_imports_command; sys.exit(lint_imports_command())",
+]
 
 
 def _lint(cwd, *args, env=None):
-    return subprocess.run([*LINT, *args], cwd=cwd, capture_output=True, text=True, env=env,
-                          timeout=300)
+    return subprocess.run([*LINT, *args], cwd=cwd, capture_output=True, text=True, env=env, timeout=300)
 
 
 def test_the_package_keeps_its_import_rules():
@@ -33,8 +35,10 @@ def test_an_upward_import_is_reported(tmp_path):
     (pkg / "engine.py").write_text("import layered.lab  # upward: the engine imports the lab\n")
     (pkg / "lab.py").write_text("import layered.engine\n")
     cfg = tmp_path / "contracts.ini"
-    cfg.write_text("[importlinter]\nroot_package = layered\n\n[importlinter:contract:1]\n"
-                   "name = layers\ntype = layers\nlayers =\n    layered.lab\n    layered.engine\n")
+    cfg.write_text(
+        "[importlinter]\nroot_package = layered\n\n[importlinter:contract:1]\n"
+        "name = layers\ntype = layers\nlayers =\n    layered.lab\n    layered.engine\n"
+    )
     env = {**os.environ, "PYTHONPATH": str(tmp_path)}
     out = _lint(tmp_path, "--config", str(cfg), env=env)
     assert out.returncode != 0 and "layered.engine -> layered.lab" in out.stdout, out.stdout

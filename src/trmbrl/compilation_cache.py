@@ -40,10 +40,12 @@ def enable() -> Path | None:
         path.mkdir(parents=True, exist_ok=True)
     except OSError:
         return None  # a read-only home must not stop the program: it just compiles
-    settings = {"jax_compilation_cache_dir": str(path),
-                # our programs are small: cache every compilation, not only those over 1 s
-                "jax_persistent_cache_min_compile_time_secs": 0.0,
-                "jax_persistent_cache_min_entry_size_bytes": 0}
+    settings = {
+        "jax_compilation_cache_dir": str(path),
+        # our programs are small: cache every compilation, not only those over 1 s
+        "jax_persistent_cache_min_compile_time_secs": 0.0,
+        "jax_persistent_cache_min_entry_size_bytes": 0,
+    }
     for name, value in settings.items():  # read by JAX when it is imported (and by workers)
         os.environ.setdefault(name.upper(), str(value))
     if "jax" in sys.modules:  # already imported: its config has read the environment

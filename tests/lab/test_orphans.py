@@ -36,10 +36,29 @@ def test_killing_only_the_driver_leaves_no_worker_running(tmp_path, sig):
     n = 6
     out = tmp_path / "s"
     driver = subprocess.Popen(
-        [sys.executable, "-m", "trmbrl.cli", "sweep", "demo_quadratic", "--seeds", str(n),
-         "--workers", "2", "--trials", "4", "--sleep-s", "0.5", "--max-steps", "10", "--quiet",
-         "--out", str(out)],
-        start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        [
+            sys.executable,
+            "-m",
+            "trmbrl.cli",
+            "sweep",
+            "demo_quadratic",
+            "--seeds",
+            str(n),
+            "--workers",
+            "2",
+            "--trials",
+            "4",
+            "--sleep-s",
+            "0.5",
+            "--max-steps",
+            "10",
+            "--quiet",
+            "--out",
+            str(out),
+        ],
+        start_new_session=True,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
     )
     try:
         deadline = time.monotonic() + 90

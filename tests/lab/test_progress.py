@@ -13,8 +13,17 @@ from trmbrl.lab.runner import RunResult
 
 
 def _result(run_id, setting, seed, status="done", err=0.1, error=None):
-    return RunResult(run_id, setting, seed, f"/r/{run_id}", status, n_trials=3,
-                     summary={"final_error": err}, run_s=1.0, error=error)
+    return RunResult(
+        run_id,
+        setting,
+        seed,
+        f"/r/{run_id}",
+        status,
+        n_trials=3,
+        summary={"final_error": err},
+        run_s=1.0,
+        error=error,
+    )
 
 
 def _render(renderable) -> str:

@@ -22,8 +22,9 @@ def test_ray_and_local_pool_give_identical_results(tmp_path):
     ray_exec = RayExecutor(workers=2)
     events = []
     try:
-        on_ray = S.run_sweep(EXP, CFG, seeds=[0, 1], sweep_dir=tmp_path / "ray", executor=ray_exec,
-                             emit=events.append)
+        on_ray = S.run_sweep(
+            EXP, CFG, seeds=[0, 1], sweep_dir=tmp_path / "ray", executor=ray_exec, emit=events.append
+        )
     finally:
         ray_exec.close()
     pool = LocalExecutor(2)

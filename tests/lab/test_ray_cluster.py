@@ -73,15 +73,38 @@ def cluster():
     port = free_port()
     head, node = base / "h", base / "n"
     try:
-        subprocess.run([RAY, "start", "--head", f"--port={port}", "--num-cpus=1",
-                        "--include-dashboard=false", "--disable-usage-stats",
-                        f"--temp-dir={head}",
-                        f"--dashboard-agent-listen-port={free_port()}"],
-                       env=ENV, check=True, capture_output=True, timeout=180)
-        subprocess.run([RAY, "start", f"--address=127.0.0.1:{port}", "--num-cpus=1",
-                        "--disable-usage-stats", f"--temp-dir={node}",
-                        f"--dashboard-agent-listen-port={free_port()}"],
-                       env=ENV, check=True, capture_output=True, timeout=180)
+        subprocess.run(
+            [
+                RAY,
+                "start",
+                "--head",
+                f"--port={port}",
+                "--num-cpus=1",
+                "--include-dashboard=false",
+                "--disable-usage-stats",
+                f"--temp-dir={head}",
+                f"--dashboard-agent-listen-port={free_port()}",
+            ],
+            env=ENV,
+            check=True,
+            capture_output=True,
+            timeout=180,
+        )
+        subprocess.run(
+            [
+                RAY,
+                "start",
+                f"--address=127.0.0.1:{port}",
+                "--num-cpus=1",
+                "--disable-usage-stats",
+                f"--temp-dir={node}",
+                f"--dashboard-agent-listen-port={free_port()}",
+            ],
+            env=ENV,
+            check=True,
+            capture_output=True,
+            timeout=180,
+        )
         yield f"127.0.0.1:{port}", str(node)
     finally:
         kill_all(processes_of(str(base)))
@@ -105,12 +128,39 @@ def fingerprints(sweep_dir: Path) -> dict[str, str]:
 def test_losing_a_ray_node_mid_sweep_changes_no_result(tmp_path, cluster):
     address, node_marker = cluster
     n = 4
-    args = ["sweep", "demo_quadratic", "--seeds", str(n), "--trials", "4", "--max-steps", "10",
-            "--sleep-s", "0.4", "--workers", "2", "--quiet"]
+    args = [
+        "sweep",
+        "demo_quadratic",
+        "--seeds",
+        str(n),
+        "--trials",
+        "4",
+        "--max-steps",
+        "10",
+        "--sleep-s",
+        "0.4",
+        "--workers",
+        "2",
+        "--quiet",
+    ]
     driver = subprocess.Popen(
-        [sys.executable, "-m", "trmbrl.cli", *args, "--executor", "ray", "--address", address,
-         "--out", str(tmp_path / "ray")], env=ENV, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-        text=True)
+        [
+            sys.executable,
+            "-m",
+            "trmbrl.cli",
+            *args,
+            "--executor",
+            "ray",
+            "--address",
+            address,
+            "--out",
+            str(tmp_path / "ray"),
+        ],
+        env=ENV,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
     try:
         deadline = time.monotonic() + 120
         while len(now := running(tmp_path / "ray", n)) < 2 and time.monotonic() < deadline:

@@ -27,8 +27,21 @@ from trmbrl.lab.executors import InlineExecutor
 
 SEEDS = 12
 CFG = DemoQuadraticConfig(trials=5, max_steps=1500, sleep_s=0.05)
-ARGS = ["sweep", "demo_quadratic", "--seeds", str(SEEDS), "--trials", "5", "--max-steps", "1500",
-        "--sleep-s", "0.05", "--workers", "2", "--quiet"]
+ARGS = [
+    "sweep",
+    "demo_quadratic",
+    "--seeds",
+    str(SEEDS),
+    "--trials",
+    "5",
+    "--max-steps",
+    "1500",
+    "--sleep-s",
+    "0.05",
+    "--workers",
+    "2",
+    "--quiet",
+]
 MODES = [(who, when) for who in ("group", "driver", "worker") for when in ("run", "write")]
 
 
@@ -78,8 +91,11 @@ def writing(out: Path, sid: int) -> bool:
 
 def forged(out: Path) -> list[str]:
     """Runs that say ``done`` but whose files do not match their manifest."""
-    return [f"{run.name}: {why}" for run in run_dirs(out)
-            if R.run_status(run) == "done" and (why := store.why_not_done(run)) is not None]
+    return [
+        f"{run.name}: {why}"
+        for run in run_dirs(out)
+        if R.run_status(run) == "done" and (why := store.why_not_done(run)) is not None
+    ]
 
 
 def fingerprints(sweep_dir: Path) -> dict[str, str]:
@@ -90,8 +106,13 @@ def fingerprints(sweep_dir: Path) -> dict[str, str]:
 def test_random_kills_lose_and_forge_nothing(tmp_path):
     kills_wanted = int(os.environ.get("TRMBRL_SOAK_KILLS", "24"))
     rng = random.Random(int(os.environ.get("TRMBRL_SOAK_SEED", "16")))
-    S.run_sweep(registry.get("demo_quadratic"), CFG, seeds=list(range(SEEDS)),
-                sweep_dir=tmp_path / "ref", executor=InlineExecutor())
+    S.run_sweep(
+        registry.get("demo_quadratic"),
+        CFG,
+        seeds=list(range(SEEDS)),
+        sweep_dir=tmp_path / "ref",
+        executor=InlineExecutor(),
+    )
     reference = fingerprints(tmp_path / "ref")
     env = dict(os.environ, TRMBRL_FSYNC="1")  # widens each write's window between kills
     tally, in_write, sweeps, quarantined = Counter(), 0, 0, 0
@@ -103,19 +124,20 @@ def test_random_kills_lose_and_forge_nothing(tmp_path):
             who, when = MODES[kills % len(MODES)]
             driver = subprocess.Popen(
                 [sys.executable, "-m", "trmbrl.cli", *ARGS, "--out", str(out)],
-                start_new_session=True, env=env,
-                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                start_new_session=True,
+                env=env,
+                stdout=subprocess.DEVNULL,
+                stderr=subprocess.DEVNULL,
+            )
             sid = driver.pid
             deadline = time.monotonic() + 60
-            while not running_pids(out, sid) and driver.poll() is None \
-                    and time.monotonic() < deadline:
+            while not running_pids(out, sid) and driver.poll() is None and time.monotonic() < deadline:
                 time.sleep(0.01)
             if when == "run":
                 time.sleep(rng.uniform(0.0, 0.8))
             else:
                 until = time.monotonic() + 5
-                while not writing(out, sid) and driver.poll() is None \
-                        and time.monotonic() < until:
+                while not writing(out, sid) and driver.poll() is None and time.monotonic() < until:
                     time.sleep(0.0005)
             if driver.poll() is not None:  # the sweep finished before this kill: check, start anew
                 assert driver.returncode in (0, 1)
@@ -157,7 +179,9 @@ def test_random_kills_lose_and_forge_nothing(tmp_path):
     assert main([*ARGS, "--out", str(out)]) == 0
     assert fingerprints(out) == reference
     quarantined += len(list((out / R.QUARANTINE).glob("*/*")))
-    print(f"\nsoak: {kills} kills {dict(tally)}, {in_write} with a write in flight, "
-          f"{sweeps + 1} sweeps completed equal to the reference, {quarantined} runs "
-          f"quarantined and redone, no orphans, no forged run")
+    print(
+        f"\nsoak: {kills} kills {dict(tally)}, {in_write} with a write in flight, "
+        f"{sweeps + 1} sweeps completed equal to the reference, {quarantined} runs "
+        f"quarantined and redone, no orphans, no forged run"
+    )
     assert in_write >= kills_wanted // 6

@@ -29,8 +29,14 @@ def fingerprints(sweep_dir) -> dict[str, str]:
 
 
 def sweep(path, seeds=(0, 1, 2), warnings=None):
-    return S.run_sweep(EXP, FAST, seeds=list(seeds), sweep_dir=path, executor=InlineExecutor(),
-                       on_warning=None if warnings is None else warnings.append)
+    return S.run_sweep(
+        EXP,
+        FAST,
+        seeds=list(seeds),
+        sweep_dir=path,
+        executor=InlineExecutor(),
+        on_warning=None if warnings is None else warnings.append,
+    )
 
 
 def test_run_out_never_deletes_what_it_did_not_write(tmp_path, capsys, monkeypatch):
@@ -60,8 +66,11 @@ def test_a_finished_run_lists_every_file_with_its_checksum(tmp_path):
     result = execute(make_task(EXP, FAST, 0, run))
     assert result.status == "done"
     files = R.read_json(run / R.META)["files"]
-    on_disk = {p.relative_to(run).as_posix() for p in run.rglob("*")
-               if p.is_file() and p.name not in (R.META, ".trmbrl-lock")}
+    on_disk = {
+        p.relative_to(run).as_posix()
+        for p in run.rglob("*")
+        if p.is_file() and p.name not in (R.META, ".trmbrl-lock")
+    }
     assert set(files) == on_disk and len(files) == 1 + 1 + 3 * 3  # config, trials, 3 x 3
     import hashlib
 
@@ -86,11 +95,21 @@ def test_a_file_lost_during_the_run_fails_it_instead_of_marking_it_done(tmp_path
 def test_two_writers_cannot_share_a_run_directory(tmp_path):
     run = tmp_path / "run"
     task = make_task(EXP, FAST, 0, run)
-    holder = subprocess.Popen([sys.executable, "-c", (
-        "import fcntl, os, sys, time; os.makedirs(sys.argv[1], exist_ok=True); "
-        "fd = os.open(sys.argv[1] + '/.trmbrl-lock', os.O_RDWR | os.O_CREAT); "
-        "fcntl.flock(fd, fcntl.LOCK_EX); os.write(fd, b'{\"pid\": %d}' % os.getpid()); "
-        "print('locked', flush=True); time.sleep(60)"), str(run)], stdout=subprocess.PIPE, text=True)
+    holder = subprocess.Popen(
+        [
+            sys.executable,
+            "-c",
+            (
+                "import fcntl, os, sys, time; os.makedirs(sys.argv[1], exist_ok=True); "
+                "fd = os.open(sys.argv[1] + '/.trmbrl-lock', os.O_RDWR | os.O_CREAT); "
+                "fcntl.flock(fd, fcntl.LOCK_EX); os.write(fd, b'{\"pid\": %d}' % os.getpid()); "
+                "print('locked', flush=True); time.sleep(60)"
+            ),
+            str(run),
+        ],
+        stdout=subprocess.PIPE,
+        text=True,
+    )
     try:
         assert holder.stdout.readline().strip() == "locked"
         (run / "trials.parquet").write_bytes(b"being written")  # the other writer's file
@@ -120,8 +139,7 @@ def test_resume_quarantines_corrupt_runs_and_redoes_them(tmp_path):
     assert "meta.json is corrupt" in warnings[0] and "checksum" in warnings[1]
     assert "steps/trial_001.parquet is missing" in warnings[2]
     kept = sorted(p.relative_to(d).as_posix() for p in (d / "quarantine").glob("*/*"))
-    assert kept == ["quarantine/base/seed_000.0", "quarantine/base/seed_001.0",
-                    "quarantine/base/seed_002.0"]
+    assert kept == ["quarantine/base/seed_000.0", "quarantine/base/seed_001.0", "quarantine/base/seed_002.0"]
     assert (d / "quarantine/base/seed_001.0" / R.TRIALS).read_bytes() == b"PAR1 not a table"
     assert R.read_json(d / R.SWEEP)["invocations"][-1]["quarantined"] == kept
     assert sweep(d, warnings=warnings).results[0].status == "skipped" and len(warnings) == 3
@@ -132,8 +150,9 @@ def test_runs_written_before_manifests_are_kept_if_complete(tmp_path):
     sweep(d, seeds=(0, 1))
     for seed in (0, 1):  # as an older trmbrl wrote them: no manifest, no lock file
         run = d / "runs/base" / f"seed_{seed:03d}"
-        R.atomic_write_json(run / R.META, {k: v for k, v in R.read_json(run / R.META).items()
-                                           if k != "files"})
+        R.atomic_write_json(
+            run / R.META, {k: v for k, v in R.read_json(run / R.META).items() if k != "files"}
+        )
         (run / ".trmbrl-lock").unlink()
     (d / "runs/base/seed_001" / R.MODELS_DIR / "trial_002.npz").unlink()
     warnings = []
@@ -143,8 +162,21 @@ def test_runs_written_before_manifests_are_kept_if_complete(tmp_path):
 
 
 def test_corrupt_sweep_json_is_a_clear_error_and_moving_it_away_resumes(tmp_path, capsys):
-    args = ["sweep", "demo_quadratic", "--seeds", "2", "--trials", "2", "--max-steps", "10",
-            "--workers", "1", "--quiet", "--out", str(tmp_path)]
+    args = [
+        "sweep",
+        "demo_quadratic",
+        "--seeds",
+        "2",
+        "--trials",
+        "2",
+        "--max-steps",
+        "10",
+        "--workers",
+        "1",
+        "--quiet",
+        "--out",
+        str(tmp_path),
+    ]
     assert main(args) == 0
     starts = [R.read_json(p / R.META)["start"] for p in R.find_runs(tmp_path)]
     (tmp_path / R.SWEEP).write_text("{ not json")
@@ -179,8 +211,10 @@ def test_out_naming_a_file_and_bad_video_sizes_are_clear_errors(tmp_path, capsys
     afile.write_text("keep")
     assert main([*RUN, "--out", str(afile)]) == 2
     assert "is a file" in capsys.readouterr().err
-    assert main(["sweep", "demo_quadratic", "--seeds", "1", "--workers", "1", "--quiet",
-                 "--out", str(afile)]) == 2
+    assert (
+        main(["sweep", "demo_quadratic", "--seeds", "1", "--workers", "1", "--quiet", "--out", str(afile)])
+        == 2
+    )
     assert "is a file" in capsys.readouterr().err
     run = tmp_path / "run"
     assert main([*RUN, "--out", str(run)]) == 0
@@ -215,8 +249,21 @@ def _fail_writes(monkeypatch, errno_, match):
 def test_a_full_disk_fails_runs_with_a_message_not_a_traceback(tmp_path, capsys, monkeypatch):
     import errno
 
-    args = ["sweep", "demo_quadratic", "--seeds", "2", "--trials", "2", "--max-steps", "10",
-            "--workers", "1", "--quiet", "--out", str(tmp_path / "s")]
+    args = [
+        "sweep",
+        "demo_quadratic",
+        "--seeds",
+        "2",
+        "--trials",
+        "2",
+        "--max-steps",
+        "10",
+        "--workers",
+        "1",
+        "--quiet",
+        "--out",
+        str(tmp_path / "s"),
+    ]
     _fail_writes(monkeypatch, errno.ENOSPC, "seed_001")  # the disk fills during seed 1
     assert main(args) == 1  # the sweep went on; a failed run gives exit code 1
     captured = capsys.readouterr()
@@ -243,8 +290,22 @@ def test_a_read_only_directory_is_a_clear_error(tmp_path, capsys, monkeypatch):
         return real_mkdir(self, *args, **kwargs)
 
     monkeypatch.setattr(type(tmp_path), "mkdir", mkdir)
-    assert main(["sweep", "demo_quadratic", "--seeds", "1", "--workers", "1", "--quiet",
-                 "--out", str(tmp_path / "s")]) == 2
+    assert (
+        main(
+            [
+                "sweep",
+                "demo_quadratic",
+                "--seeds",
+                "1",
+                "--workers",
+                "1",
+                "--quiet",
+                "--out",
+                str(tmp_path / "s"),
+            ]
+        )
+        == 2
+    )
     assert "Permission denied" in capsys.readouterr().err
 
 
@@ -254,10 +315,19 @@ def test_an_orphaned_writer_keeps_its_run_and_the_resume_says_so(tmp_path):
     run = d / "runs/base/seed_001"
     meta = R.read_json(run / R.META)
     R.atomic_write_json(run / R.META, dict(meta, status="running"))
-    orphan = subprocess.Popen([sys.executable, "-c", (
-        "import sys, time; from trmbrl.lab.store import DirLock; l = DirLock(sys.argv[1]); "
-        "l.acquire(); print('locked', flush=True); time.sleep(60)"), str(run)],
-        stdout=subprocess.PIPE, text=True)
+    orphan = subprocess.Popen(
+        [
+            sys.executable,
+            "-c",
+            (
+                "import sys, time; from trmbrl.lab.store import DirLock; l = DirLock(sys.argv[1]); "
+                "l.acquire(); print('locked', flush=True); time.sleep(60)"
+            ),
+            str(run),
+        ],
+        stdout=subprocess.PIPE,
+        text=True,
+    )
     try:
         assert orphan.stdout.readline().strip() == "locked"
         warnings = []

@@ -30,8 +30,10 @@ def fingerprints(sweep_dir) -> dict[str, str]:
 def test_plan_expands_grid_times_seeds(tmp_path):
     tasks = S.plan(EXP, FAST, {"gain": [0.25, 0.5], "explore": [0.01]}, [0, 1, 2], tmp_path, {})
     assert [t.run_id for t in tasks[:4]] == [
-        "gain=0.25,explore=0.01/seed_000", "gain=0.25,explore=0.01/seed_001",
-        "gain=0.25,explore=0.01/seed_002", "gain=0.5,explore=0.01/seed_000",
+        "gain=0.25,explore=0.01/seed_000",
+        "gain=0.25,explore=0.01/seed_001",
+        "gain=0.25,explore=0.01/seed_002",
+        "gain=0.5,explore=0.01/seed_000",
     ]
     assert tasks[3].config["gain"] == 0.5 and tasks[3].config["trials"] == 3
     with pytest.raises(ConfigError, match="Did you mean 'gain'"):
@@ -48,8 +50,9 @@ def test_pool_and_inline_give_identical_results(tmp_path):
     pool = LocalExecutor(2)
     events = []
     try:
-        b = S.run_sweep(EXP, FAST, seeds=[0, 1], sweep_dir=tmp_path / "b", executor=pool,
-                        grid=grid, emit=events.append)
+        b = S.run_sweep(
+            EXP, FAST, seeds=[0, 1], sweep_dir=tmp_path / "b", executor=pool, grid=grid, emit=events.append
+        )
     finally:
         pool.close()
     assert [r.status for r in a.results + b.results] == ["done"] * 8
@@ -66,8 +69,9 @@ def test_pool_and_inline_give_identical_results(tmp_path):
 
 def test_failed_run_records_traceback_and_sweep_continues(tmp_path):
     cfg = DemoQuadraticConfig(trials=3, max_steps=10, fail_at_trial=1)
-    res = S.run_sweep(EXP, cfg, seeds=[0, 1], sweep_dir=tmp_path, executor=InlineExecutor(),
-                      grid={"gain": [0.3]})
+    res = S.run_sweep(
+        EXP, cfg, seeds=[0, 1], sweep_dir=tmp_path, executor=InlineExecutor(), grid={"gain": [0.3]}
+    )
     assert [r.status for r in res.results] == ["failed", "failed"]
     meta = R.read_json(tmp_path / "runs" / "gain=0.3" / "seed_000" / R.META)
     assert meta["status"] == "failed" and meta["n_trials"] == 1
@@ -86,13 +90,21 @@ def test_crashed_worker_fails_only_its_run(tmp_path):
         pool.close()
     status = {r.run_id: r.status for r in res.results}
     assert status == {
-        "crash_at_trial=-1/seed_000": "done", "crash_at_trial=-1/seed_001": "done",
-        "crash_at_trial=1/seed_000": "failed", "crash_at_trial=1/seed_001": "failed",
+        "crash_at_trial=-1/seed_000": "done",
+        "crash_at_trial=-1/seed_001": "done",
+        "crash_at_trial=1/seed_000": "failed",
+        "crash_at_trial=1/seed_001": "failed",
     }
     meta = R.read_json(tmp_path / "p/runs/crash_at_trial=1/seed_000" / R.META)
     assert "died (exit code 3)" in meta["error"] and meta["status"] == "failed"
-    clean = S.run_sweep(EXP, FAST, seeds=[0, 1], sweep_dir=tmp_path / "c", executor=InlineExecutor(),
-                        grid={"crash_at_trial": [-1]})
+    clean = S.run_sweep(
+        EXP,
+        FAST,
+        seeds=[0, 1],
+        sweep_dir=tmp_path / "c",
+        executor=InlineExecutor(),
+        grid={"crash_at_trial": [-1]},
+    )
     assert [r.status for r in clean.results] == ["done", "done"]
     fp = fingerprints(tmp_path / "p")
     assert {k: v for k, v in fp.items() if "=-1" in k} == fingerprints(tmp_path / "c")
@@ -122,8 +134,13 @@ def test_resume_skips_finished_and_redoes_unfinished(tmp_path):
 def test_resume_with_a_different_config_is_refused(tmp_path):
     S.run_sweep(EXP, FAST, seeds=[0], sweep_dir=tmp_path, executor=InlineExecutor())
     with pytest.raises(R.ResultsError, match="different base"):
-        S.run_sweep(EXP, DemoQuadraticConfig(trials=4, max_steps=10), seeds=[0],
-                    sweep_dir=tmp_path, executor=InlineExecutor())
+        S.run_sweep(
+            EXP,
+            DemoQuadraticConfig(trials=4, max_steps=10),
+            seeds=[0],
+            sweep_dir=tmp_path,
+            executor=InlineExecutor(),
+        )
 
 
 def test_make_executor_validates():
@@ -141,13 +158,28 @@ def _statuses(sweep_dir, n):
 def test_killed_sweep_resumes_to_the_uninterrupted_result(tmp_path):
     """Kill the whole sweep (parent and workers) at a random point after the first run."""
     n = 8
-    args = ["sweep", "demo_quadratic", "--seeds", str(n), "--workers", "2", "--quiet",
-            "--trials", "6", "--max-steps", "10", "--sleep-s", "0.04"]
+    args = [
+        "sweep",
+        "demo_quadratic",
+        "--seeds",
+        str(n),
+        "--workers",
+        "2",
+        "--quiet",
+        "--trials",
+        "6",
+        "--max-steps",
+        "10",
+        "--sleep-s",
+        "0.04",
+    ]
     killed = tmp_path / "killed"
     delay = np.random.default_rng().uniform(0.0, 0.3)
     proc = subprocess.Popen(
         [sys.executable, "-m", "trmbrl.cli", *args, "--out", str(killed)],
-        start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        start_new_session=True,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
     )
     deadline = time.monotonic() + 60
     while "done" not in _statuses(killed, n) and time.monotonic() < deadline:
@@ -157,8 +189,11 @@ def test_killed_sweep_resumes_to_the_uninterrupted_result(tmp_path):
     proc.wait()
     before = _statuses(killed, n)
     assert "done" in before and set(before) != {"done"}, (before, delay)
-    finished = {s: R.read_json(killed / "runs/base" / f"seed_{s:03d}" / R.META)["start"]
-                for s, st in enumerate(before) if st == "done"}
+    finished = {
+        s: R.read_json(killed / "runs/base" / f"seed_{s:03d}" / R.META)["start"]
+        for s, st in enumerate(before)
+        if st == "done"
+    }
 
     from trmbrl.cli import main
 

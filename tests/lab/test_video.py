@@ -63,8 +63,9 @@ def test_frames_follow_the_state(arm):
 
 def test_mocap_marker_follows_mocap_pos(arm):
     mocap = np.array([[[-0.5, -0.5, 0.1]], [[0.5, -0.5, 0.1]]])
-    frames = video.render_frames(arm, np.zeros((2, 2)), width=160, height=120,
-                                 camera=video.Camera("top"), mocap_pos=mocap)
+    frames = video.render_frames(
+        arm, np.zeros((2, 2)), width=160, height=120, camera=video.Camera("top"), mocap_pos=mocap
+    )
     blue = [(f[..., 2] > 120) & (f[..., 0] < 80) & (f[..., 1] < 80) for f in frames]
     xs = [np.nonzero(b)[1].mean() for b in blue]
     assert xs[0] < 80 - 10 and xs[1] > 80 + 10
@@ -114,9 +115,7 @@ def test_osmesa_child_renders_same_scene(arm, tmp_path):
     if not __import__("ctypes.util").util.find_library("OSMesa"):
         pytest.skip("libOSMesa not installed (scripts/system_deps.sh installs it)")
     qpos = np.zeros((2, 2))
-    out = video._render_in_child(
-        arm, qpos, None, tmp_path / "o.mp4", 10.0, 160, 120, video.Camera("top")
-    )
+    out = video._render_in_child(arm, qpos, None, tmp_path / "o.mp4", 10.0, 160, 120, video.Camera("top"))
     reader = imageio_ffmpeg.read_frames(str(out))
     next(reader)
     frame = np.frombuffer(next(reader), np.uint8).reshape(120, 160, 3)

@@ -13,7 +13,8 @@ from trmbrl.planning import LinearChanging
 from trmbrl.tasks.toy.task import make_toy
 
 _spec = importlib.util.spec_from_file_location(
-    "linear_gaussian", pathlib.Path(__file__).parents[1] / "planning" / "linear_gaussian.py")
+    "linear_gaussian", pathlib.Path(__file__).parents[1] / "planning" / "linear_gaussian.py"
+)
 _lg = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(_lg)
 
@@ -84,8 +85,9 @@ def test_loop_is_deterministic_under_a_seed():
 
 def test_linear_changing_space_gets_the_sample_count():
     toy, cfg = small_toy()
-    space = LinearChanging.create(-0.2, 0.2, alpha_s=50.0, alpha_t=50.0,
-                                  velocity_indices=toy.state.velocity_indices)
+    space = LinearChanging.create(
+        -0.2, 0.2, alpha_s=50.0, alpha_t=50.0, velocity_indices=toy.state.velocity_indices
+    )
     res = learn(with_space(toy, space), cfg, fit=lstsq_fit)
     ks = [float(np.mean(t.k_s)) for t in res.trials[1:]]
     np.testing.assert_allclose(ks[0], 0.7 * np.exp(-50.0 / 30) + 0.3)
@@ -97,8 +99,9 @@ def test_exploration_samples_the_standard_space_unless_asked_otherwise(explore_i
     toy, cfg = small_toy()
     cfg = LoopConfig(trials=1, max_steps=30, explore_in=explore_in)
     # with N = 0 samples the linear-changing space is at its narrowest: K_s = beta_s
-    space = LinearChanging.create(-0.2, 0.2, alpha_s=50.0, alpha_t=0.0, beta_s=0.3,
-                                  velocity_indices=toy.state.velocity_indices)
+    space = LinearChanging.create(
+        -0.2, 0.2, alpha_s=50.0, alpha_t=0.0, beta_s=0.3, velocity_indices=toy.state.velocity_indices
+    )
     res = learn(with_space(toy, space), cfg, fit=lstsq_fit)
     u, lo, hi = res.trials[0].controls, res.trials[0].lo, res.trials[0].hi
     limit = 0.2 if explore_in == "standard" else 0.3 * 0.2

@@ -14,7 +14,8 @@ from trmbrl.planning import Box
 from trmbrl.tasks.toy.task import make_toy
 
 _spec = importlib.util.spec_from_file_location(
-    "linear_gaussian", pathlib.Path(__file__).parents[1] / "planning" / "linear_gaussian.py")
+    "linear_gaussian", pathlib.Path(__file__).parents[1] / "planning" / "linear_gaussian.py"
+)
 _lg = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(_lg)
 
@@ -44,15 +45,13 @@ class WallClockEnv:
 
 def point_task(env, steps_ahead=1):
     """A one-phase task on ``env`` whose planner the fake jobs below stand in for."""
-    phase = Phase.create(lambda s, u, t: jnp.sum(s**2), Box.create(-1.0, 1.0, 1),
-                         steps_ahead=steps_ahead)
+    phase = Phase.create(lambda s, u, t: jnp.sum(s**2), Box.create(-1.0, 1.0, 1), steps_ahead=steps_ahead)
     return Task.single(env, lambda o, i: np.asarray(o, float), phase)
 
 
 def _plan(u):
     nan = np.full(1, np.nan)
-    return Plan(u, nan, nan, np.nan, nan, np.nan, 0, np.nan, np.full(2, np.nan),
-                np.full(2, np.nan), False)
+    return Plan(u, nan, nan, np.nan, nan, np.nan, 0, np.nan, np.full(2, np.nan), np.full(2, np.nan), False)
 
 
 MODELS = {"main": "a model"}  # the phase has a model, so the (fake) job plans

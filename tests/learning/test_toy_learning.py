@@ -17,6 +17,7 @@ TARGET_M = 0.02
 def _fit(restarts):
     def fit(X, Y, key):
         return LGMFF.fit(X, Y, num_frequencies=32, key=key, options=FitOptions(restarts=restarts))
+
     return fit
 
 
@@ -29,10 +30,12 @@ def _run(trials, seed, restarts, iterations, stop_early=True):
         errors.append(log.extras["tracking_error"].mean())
         cache.append(toy.phases["main"].planner.jitted_step._cache_size())
 
-    res = learn(toy, fit=_fit(restarts),
-                on_trial_end=on_end,
-                stop=(lambda i, log: log.extras["tracking_error"].mean() < TARGET_M)
-                if stop_early else None)
+    res = learn(
+        toy,
+        fit=_fit(restarts),
+        on_trial_end=on_end,
+        stop=(lambda i, log: log.extras["tracking_error"].mean() < TARGET_M) if stop_early else None,
+    )
     return np.asarray(errors), res, cache
 
 

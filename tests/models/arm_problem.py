@@ -15,8 +15,9 @@ def _state(q, dq):
     return np.concatenate([np.sin(q), np.cos(q), dq], axis=-1)
 
 
-def periodic_path(num_samples: int = 1200, *, period_steps: int = 60, phase: float = 0.0,
-                  noise: float = 0.0, seed: int = 0):
+def periodic_path(
+    num_samples: int = 1200, *, period_steps: int = 60, phase: float = 0.0, noise: float = 0.0, seed: int = 0
+):
     """X (N, 8) = [x, u] and Y (N, 6) = next x along a closed Lissajous-like joint path."""
     t = (np.arange(num_samples) + phase) * DT
     w = 2 * np.pi / (period_steps * DT)
@@ -59,8 +60,7 @@ def predictive_var64(model, x: np.ndarray) -> np.ndarray:
         g = 0 if model.shared else i
         a = xn @ (omega[g] / ls[g]).T
         n = omega.shape[1]
-        phi = np.concatenate([np.ones((len(x), 1)), np.cos(a) / np.sqrt(n),
-                              np.sin(a) / np.sqrt(n)], axis=1)
+        phi = np.concatenate([np.ones((len(x), 1)), np.cos(a) / np.sqrt(n), np.sin(a) / np.sqrt(n)], axis=1)
         S = np.asarray(model.gram[g], np.float64) + noise2[i] * lam[i] * np.eye(phi.shape[1])
         sol = np.linalg.solve(S, phi.T)
         out[:, i] = noise2[i] * np.einsum("bm,mb->b", phi, sol)
@@ -109,11 +109,11 @@ def propagate64(model, mean, var, u):
         sp = np.outer(s, c) + np.outer(c, s)  # sin(a_k + a_l)
         sm = np.outer(s, c) - np.outer(c, s)  # sin(a_k - a_l)
         cov = np.zeros((2 * n + 1, 2 * n + 1))
-        cov[1:n + 1, 1:n + 1] = em * cm + ep * cp
-        cov[n + 1:, n + 1:] = em * cm - ep * cp
+        cov[1 : n + 1, 1 : n + 1] = em * cm + ep * cp
+        cov[n + 1 :, n + 1 :] = em * cm - ep * cp
         cs = ep * sp - em * sm
-        cov[1:n + 1, n + 1:] = cs
-        cov[n + 1:, 1:n + 1] = cs.T
+        cov[1 : n + 1, n + 1 :] = cs
+        cov[n + 1 :, 1 : n + 1] = cs.T
         out_m[i] = float(np.asarray(model.y_mean, np.float64)[i]) + w @ q
         out_v[i] = np.sum((Ainv + np.outer(w, w)) * cov) + q @ Ainv @ q
     return out_m, out_v
@@ -129,8 +129,9 @@ def rollout64(model, mean, var, controls):
     return np.array(ms), np.array(vs)
 
 
-def exploration_data(num_steps: int = 400, *, u_max: float = 0.2, v_max: float = 2.0,
-                     noise: float = 1e-3, seed: int = 0):
+def exploration_data(
+    num_steps: int = 400, *, u_max: float = 0.2, v_max: float = 2.0, noise: float = 1e-3, seed: int = 0
+):
     """A velocity-commanded arm (like the toy task's): random increments u of the joint
     velocity command, clipped to ±v_max, one 0.1 s Euler step each; X (N, 8), Y (N, 6)."""
     rng = np.random.default_rng(seed)

@@ -16,14 +16,12 @@ print(float(jax.jit(lambda x: jnp.sin(x) * 3.0 + x)(jnp.ones(7)).sum()))
 
 
 def _run(env):
-    out = subprocess.run([sys.executable, "-c", _SCRIPT], env=env, capture_output=True,
-                         text=True, check=True)
+    out = subprocess.run([sys.executable, "-c", _SCRIPT], env=env, capture_output=True, text=True, check=True)
     return out.stdout.split()
 
 
 def test_second_process_reuses_the_cache_dir(tmp_path):
-    env = dict(os.environ, TRMBRL_COMPILATION_CACHE=str(tmp_path / "cache"),
-               JAX_PLATFORMS="cpu")
+    env = dict(os.environ, TRMBRL_COMPILATION_CACHE=str(tmp_path / "cache"), JAX_PLATFORMS="cpu")
     env.pop("JAX_COMPILATION_CACHE_DIR", None)
     first = _run(env)
     assert first[0] == str(tmp_path / "cache")

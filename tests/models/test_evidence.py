@@ -31,9 +31,14 @@ def test_woodbury_evidence_equals_dense_gaussian_log_density():
     phi = np.asarray(features_normalised(jnp.asarray(xn), jnp.asarray(omega), jnp.asarray(ls)))
     K = signal**2 * phi @ phi.T + noise**2 * np.eye(len(y))
     dense = -scipy.stats.multivariate_normal(np.zeros(len(y)), K).logpdf(y)
-    woodbury = neg_log_evidence(jnp.asarray(phi.T @ phi), jnp.asarray(phi.T @ y),
-                                jnp.asarray(y @ y), jnp.asarray(float(len(y))),
-                                jnp.asarray(noise), jnp.asarray(signal))
+    woodbury = neg_log_evidence(
+        jnp.asarray(phi.T @ phi),
+        jnp.asarray(phi.T @ y),
+        jnp.asarray(y @ y),
+        jnp.asarray(float(len(y))),
+        jnp.asarray(noise),
+        jnp.asarray(signal),
+    )
     np.testing.assert_allclose(float(woodbury), dense, rtol=1e-10)
 
 
@@ -42,8 +47,10 @@ def test_evidence_gradient_matches_central_differences():
     bounds = HyperBounds()
     mask = np.ones(len(y))
     mask[-4:] = 0.0  # padded rows must not contribute
-    raw = unconstrain({"lengthscales": jnp.asarray([0.7, 1.3, 2.0]), "noise": jnp.asarray(0.2),
-                       "signal": jnp.asarray(1.5)}, bounds)
+    raw = unconstrain(
+        {"lengthscales": jnp.asarray([0.7, 1.3, 2.0]), "noise": jnp.asarray(0.2), "signal": jnp.asarray(1.5)},
+        bounds,
+    )
     args = (jnp.asarray(xn), jnp.asarray(y), jnp.asarray(mask), jnp.asarray(omega), bounds)
     f = jax.jit(lambda r: per_output_objective(r, *args))
     grad = jax.grad(f)(raw)
@@ -60,8 +67,9 @@ def test_evidence_gradient_matches_central_differences():
             g = np.atleast_1d(np.asarray(grad[name]))[j]
             np.testing.assert_allclose(g, fd, rtol=1e-5, atol=1e-8)
     # the mask makes the padded rows irrelevant
-    full = per_output_objective(raw, jnp.asarray(xn[:-4]), jnp.asarray(y[:-4]),
-                                jnp.ones(len(y) - 4), jnp.asarray(omega), bounds)
+    full = per_output_objective(
+        raw, jnp.asarray(xn[:-4]), jnp.asarray(y[:-4]), jnp.ones(len(y) - 4), jnp.asarray(omega), bounds
+    )
     np.testing.assert_allclose(float(f(raw)), float(full), rtol=1e-12)
 
 
@@ -86,13 +94,18 @@ def test_feature_statistics_vjp_matches_autodiff():
 
 def test_constrain_round_trip_stays_inside_bounds():
     bounds = HyperBounds()
-    vals = {"lengthscales": jnp.asarray([0.05, 1.0, 500.0]), "noise": jnp.asarray(0.01),
-            "signal": jnp.asarray(3.0)}
+    vals = {
+        "lengthscales": jnp.asarray([0.05, 1.0, 500.0]),
+        "noise": jnp.asarray(0.01),
+        "signal": jnp.asarray(3.0),
+    }
     back = constrain(unconstrain(vals, bounds), bounds)
     for k in vals:
         np.testing.assert_allclose(back[k], vals[k], rtol=1e-5)
-    extreme = constrain({"lengthscales": jnp.asarray([-1e3, 1e3]), "noise": jnp.asarray(-50.0),
-                         "signal": jnp.asarray(50.0)}, bounds)
+    extreme = constrain(
+        {"lengthscales": jnp.asarray([-1e3, 1e3]), "noise": jnp.asarray(-50.0), "signal": jnp.asarray(50.0)},
+        bounds,
+    )
     assert bounds.lengthscale[0] <= float(extreme["lengthscales"][0])
     assert float(extreme["lengthscales"][1]) <= bounds.lengthscale[1] * (1 + 1e-12)
     assert float(extreme["noise"]) >= bounds.noise[0] * (1 - 1e-12)

@@ -19,7 +19,8 @@ from trmbrl.errors import (
 from trmbrl.models import LGMFF, FitOptions
 
 _spec = importlib.util.spec_from_file_location(
-    "model_helpers", pathlib.Path(__file__).with_name("helpers.py"))
+    "model_helpers", pathlib.Path(__file__).with_name("helpers.py")
+)
 helpers = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(helpers)
 
@@ -36,17 +37,23 @@ def _toy_data(n, seed=0, noise=0.02):
 @pytest.mark.parametrize("shared", [False, True])
 def test_fit_predicts_held_out_data_and_beats_default_evidence(shared):
     X, Y = _toy_data(300)
-    model = LGMFF.fit(X, Y, num_frequencies=24, key=jax.random.key(0), shared_features=shared,
-                      options=FAST)
+    model = LGMFF.fit(X, Y, num_frequencies=24, key=jax.random.key(0), shared_features=shared, options=FAST)
     Xt, Yt = _toy_data(200, seed=1, noise=0.0)
     mean, var = model.predict(Xt)
     rmse = np.sqrt(np.mean((np.asarray(mean) - Yt) ** 2, axis=0))
     assert np.all(rmse < 0.08), rmse
     assert np.all(np.asarray(var) >= 0)
     # the evidence optimum is no worse than the default initialisation
-    default = LGMFF.with_hyperparameters(X, Y, lengthscales=1.0, noise=0.1, signal=1.0,
-                                         num_frequencies=24, key=jax.random.key(0),
-                                         shared_features=shared)
+    default = LGMFF.with_hyperparameters(
+        X,
+        Y,
+        lengthscales=1.0,
+        noise=0.1,
+        signal=1.0,
+        num_frequencies=24,
+        key=jax.random.key(0),
+        shared_features=shared,
+    )
     rmse_default = np.sqrt(np.mean((np.asarray(default.predict(Xt)[0]) - Yt) ** 2, axis=0))
     assert np.mean(rmse) < np.mean(rmse_default)
 
@@ -89,8 +96,14 @@ def test_prediction_approaches_exact_gp_as_features_grow():
         errs, verrs = [], []
         for seed in range(4):
             model = LGMFF.with_hyperparameters(
-                X, Y, lengthscales=[0.8, 1.2], noise=0.1, signal=1.0, num_frequencies=n,
-                key=jax.random.key(seed))
+                X,
+                Y,
+                lengthscales=[0.8, 1.2],
+                noise=0.1,
+                signal=1.0,
+                num_frequencies=n,
+                key=jax.random.key(seed),
+            )
             gp_mean, gp_var = _exact_gp(model, X, Y, Xs)
             mean, var = model.predict(Xs)
             errs.append(np.sqrt(np.mean((np.asarray(mean)[:, 0] - gp_mean) ** 2)))
@@ -117,8 +130,9 @@ def test_update_equals_refit_at_fixed_hyperparameters(shared, delta):
     Ya = np.sin(Xa @ A) + 0.3 * Xa[:, :3] + 0.05 * r.normal(size=(30, 3))
     refit = model.refit_posterior(np.vstack([Xa, X2]), np.vstack([Ya, Y2]))
     for name in ("weights", "weight_cov", "s_blocks"):
-        np.testing.assert_allclose(getattr(updated.predictive, name),
-                                   getattr(refit.predictive, name), rtol=1e-8, atol=1e-10)
+        np.testing.assert_allclose(
+            getattr(updated.predictive, name), getattr(refit.predictive, name), rtol=1e-8, atol=1e-10
+        )
     assert float(updated.count) == 55.0
     xq = rng.normal(size=(5, 4))
     np.testing.assert_allclose(updated.predict(xq)[0], refit.predict(xq)[0], rtol=1e-9)
@@ -126,13 +140,13 @@ def test_update_equals_refit_at_fixed_hyperparameters(shared, delta):
 
 def test_save_load_round_trips_bit_for_bit(tmp_path):
     X, Y = _toy_data(80)
-    model = LGMFF.fit(X, Y, num_frequencies=8, delta_targets=True,
-                      options=FitOptions(restarts=1, max_steps=10))
+    model = LGMFF.fit(
+        X, Y, num_frequencies=8, delta_targets=True, options=FitOptions(restarts=1, max_steps=10)
+    )
     path = tmp_path / "model.npz"
     model.save(path)
     loaded = LGMFF.load(path)
-    assert (loaded.state_dim, loaded.control_dim, loaded.shared, loaded.delta) == (2, 1, False,
-                                                                                   True)
+    assert (loaded.state_dim, loaded.control_dim, loaded.shared, loaded.delta) == (2, 1, False, True)
     for a, b in zip(jax.tree.leaves(model), jax.tree.leaves(loaded)):
         assert np.asarray(a).dtype == np.asarray(b).dtype
         assert np.array_equal(np.asarray(a), np.asarray(b))
@@ -232,8 +246,7 @@ def test_fit_in_float32_default_process_stays_float64():
         assert mean.dtype == np.float32 and np.all(np.isfinite(var))
         print("ok")
     """)
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         timeout=300)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert out.returncode == 0 and out.stdout.strip().endswith("ok"), out.stderr[-2000:]
 
 
@@ -241,10 +254,10 @@ def test_warm_start_from_previous_model():
     X, Y = _toy_data(200)
     first = LGMFF.fit(X, Y, num_frequencies=16, options=FAST)
     X2, Y2 = _toy_data(260, seed=5)
-    warm = LGMFF.fit(X2, Y2, num_frequencies=16, options=FitOptions(restarts=1, candidates=1,
-                                                                     max_steps=5), init=first)
-    cold = LGMFF.fit(X2, Y2, num_frequencies=16, options=FitOptions(restarts=1, candidates=1,
-                                                                     max_steps=5))
+    warm = LGMFF.fit(
+        X2, Y2, num_frequencies=16, options=FitOptions(restarts=1, candidates=1, max_steps=5), init=first
+    )
+    cold = LGMFF.fit(X2, Y2, num_frequencies=16, options=FitOptions(restarts=1, candidates=1, max_steps=5))
     Xt, Yt = _toy_data(200, seed=6, noise=0.0)
     err = lambda m: np.sqrt(np.mean((np.asarray(m.predict(Xt)[0]) - Yt) ** 2))  # noqa: E731
     assert err(warm) < err(cold)  # five steps from a good start beat five from the default
@@ -257,10 +270,10 @@ def test_load_rebuilds_weight_root_of_older_files(tmp_path):
     model = helpers.random_model(2, 1, seed=3)
     model.save(tmp_path / "new.npz")
     with np.load(tmp_path / "new.npz") as data:
-        old = {k: data[k] for k in data.files
-               if k not in ("predictive.weight_root",)}
+        old = {k: data[k] for k in data.files if k not in ("predictive.weight_root",)}
     np.savez(tmp_path / "old.npz", **old)
     loaded = LGMFF.load(tmp_path / "old.npz")
     for name in ("weight_root",):
-        np.testing.assert_allclose(getattr(loaded.predictive, name),
-                                   getattr(model.predictive, name), rtol=1e-12, atol=1e-14)
+        np.testing.assert_allclose(
+            getattr(loaded.predictive, name), getattr(model.predictive, name), rtol=1e-12, atol=1e-14
+        )

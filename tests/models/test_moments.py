@@ -13,7 +13,8 @@ from trmbrl.models import propagate, rollout
 from trmbrl.models.reference import propagate_reference
 
 _helpers = importlib.util.spec_from_file_location(
-    "model_helpers", pathlib.Path(__file__).with_name("helpers.py"))
+    "model_helpers", pathlib.Path(__file__).with_name("helpers.py")
+)
 helpers = importlib.util.module_from_spec(_helpers)
 _helpers.loader.exec_module(helpers)
 
@@ -32,11 +33,18 @@ def _mc_moments(model, mean, var, u, rng):
     return mc_mean, m.std(0) / np.sqrt(NUM_MC), z.mean(0), z.std(0) / np.sqrt(NUM_MC)
 
 
-@pytest.mark.parametrize("d,shared,delta", [
-    (2, False, False), (9, False, False), (16, False, False),
-    (5, True, False), (16, True, False),
-    (3, False, True), (9, True, True),
-])
+@pytest.mark.parametrize(
+    "d,shared,delta",
+    [
+        (2, False, False),
+        (9, False, False),
+        (16, False, False),
+        (5, True, False),
+        (16, True, False),
+        (3, False, True),
+        (9, True, True),
+    ],
+)
 def test_moment_matching_matches_monte_carlo(d, shared, delta):
     u_dim = 2
     model = helpers.random_model(d, u_dim, shared=shared, delta=delta, seed=d)
@@ -78,8 +86,7 @@ def test_jit_and_vmap_agree_with_eager():
     means = jnp.asarray(rng.normal(size=(7, 3)))
     var = jnp.full((3,), 0.04)
     u = jnp.asarray([0.3])
-    batched = jax.jit(jax.vmap(propagate, in_axes=(None, 0, None, None)))(
-        model.predictive, means, var, u)
+    batched = jax.jit(jax.vmap(propagate, in_axes=(None, 0, None, None)))(model.predictive, means, var, u)
     for k in range(7):
         m, v = model.propagate(means[k], var, u)
         np.testing.assert_allclose(batched[0][k], m, rtol=1e-12)
@@ -138,5 +145,6 @@ def test_very_wide_belief_stays_exact(shared):
     assert np.max(np.abs(np.asarray(mm_mean) - mc_mean) / (se_mean + 1e-12)) < 5.0
     assert np.max(np.abs(np.asarray(mm_var) - mc_var) / (se_var + 1e-12)) < 5.0
     grad = jax.grad(lambda v: jnp.sum(model.propagate(jnp.asarray(mean), v, jnp.asarray(u))[1]))(
-        jnp.asarray(var))
+        jnp.asarray(var)
+    )
     assert np.all(np.isfinite(np.asarray(grad)))

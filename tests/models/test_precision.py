@@ -11,7 +11,8 @@ import pytest
 from trmbrl.models import LGMFF, rollout
 
 _spec = importlib.util.spec_from_file_location(
-    "arm_problem", pathlib.Path(__file__).with_name("arm_problem.py"))
+    "arm_problem", pathlib.Path(__file__).with_name("arm_problem.py")
+)
 arm = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(arm)
 periodic_path, uniform_data = arm.periodic_path, arm.uniform_data
@@ -24,9 +25,15 @@ def _concentrated_model():
     """M = 65 on 1,200 samples of one periodic path, at hyperparameters like a fit's
     (σ_n at its 1e-3 floor; s_f from 0.75 to 11 as the fit found them)."""
     X, Y = periodic_path(1200, noise=1e-4)
-    return LGMFF.with_hyperparameters(X, Y, lengthscales=1.0, noise=1e-3,
-                                      signal=np.array([0.75, 1.8, 0.8, 11.3, 1.0, 2.0]),
-                                      num_frequencies=32, key=jax.random.key(1))
+    return LGMFF.with_hyperparameters(
+        X,
+        Y,
+        lengthscales=1.0,
+        noise=1e-3,
+        signal=np.array([0.75, 1.8, 0.8, 11.3, 1.0, 2.0]),
+        num_frequencies=32,
+        key=jax.random.key(1),
+    )
 
 
 def _float32(fn, *args):
@@ -44,7 +51,8 @@ def _check(v32, v64, what):
     abs_small = np.abs(v32 - v64)[~big]
     assert rel.size == 0 or rel.max() <= REL, f"{what}: max relative error {rel.max():.3g}"
     assert abs_small.size == 0 or abs_small.max() <= ABS, (
-        f"{what}: max absolute error {abs_small.max():.3g} below {SMALL}")
+        f"{what}: max absolute error {abs_small.max():.3g} below {SMALL}"
+    )
     return rel, abs_small
 
 
@@ -62,8 +70,9 @@ def test_predict_float32_keeps_tiny_variances_on_concentrated_data():
 
 def test_predict_float32_on_uniformly_spread_data():
     X, Y = uniform_data(1200, noise=1e-3)
-    model = LGMFF.with_hyperparameters(X, Y, lengthscales=1.0, noise=1e-2, signal=1.0,
-                                       num_frequencies=32, key=jax.random.key(1))
+    model = LGMFF.with_hyperparameters(
+        X, Y, lengthscales=1.0, noise=1e-2, signal=1.0, num_frequencies=32, key=jax.random.key(1)
+    )
     Xt, _ = uniform_data(400, seed=5)
     _, v32 = _float32(model.predict, Xt)
     rel, _ = _check(v32, predictive_var64(model, Xt), "predict")
@@ -74,7 +83,7 @@ def test_moment_matched_rollout_variances_float32():
     model = _concentrated_model()
     Xt, _ = periodic_path(600, phase=0.37)
     for j in range(0, 597, 37):
-        x0, controls = Xt[j, :6], Xt[j:j + 3, 6:]
+        x0, controls = Xt[j, :6], Xt[j : j + 3, 6:]
         _, v32 = _float32(rollout, model, x0, np.zeros(6), controls)
         _, v64 = rollout64(model, x0, np.zeros(6), controls)
         _check(v32, v64, f"H = 3 rollout from path sample {j}")

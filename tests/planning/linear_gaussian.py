@@ -32,4 +32,5 @@ class LinearGaussian:
 
 
 LinearGaussian = jax.tree_util.register_dataclass(
-    LinearGaussian, data_fields=["a", "b", "c", "w"], meta_fields=[])
+    LinearGaussian, data_fields=["a", "b", "c", "w"], meta_fields=[]
+)

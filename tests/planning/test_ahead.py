@@ -19,7 +19,8 @@ from trmbrl.planning import (
 )
 
 _spec = importlib.util.spec_from_file_location(
-    "linear_gaussian", pathlib.Path(__file__).with_name("linear_gaussian.py"))
+    "linear_gaussian", pathlib.Path(__file__).with_name("linear_gaussian.py")
+)
 _lg = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(_lg)
 
@@ -32,10 +33,12 @@ def problem(w=(1e-4, 1e-4, 0.0, 0.0)):
     b = np.zeros((4, 2))
     b[2, 0] = b[3, 1] = 1.0
     model = _lg.LinearGaussian.create(a, b, w=list(w))
-    space = UncertaintyAware.create(-0.2, 0.2, alpha_s=50.0, alpha_t=50.0,
-                                    position_indices=(0, 1), velocity_indices=(2, 3))
-    loss = QuadraticLoss.create(np.diag([1.0, 1.0, 0.01, 0.01]), 1e-3 * np.eye(2),
-                                target=[0.3, -0.2, 0.0, 0.0])
+    space = UncertaintyAware.create(
+        -0.2, 0.2, alpha_s=50.0, alpha_t=50.0, position_indices=(0, 1), velocity_indices=(2, 3)
+    )
+    loss = QuadraticLoss.create(
+        np.diag([1.0, 1.0, 0.01, 0.01]), 1e-3 * np.eye(2), target=[0.3, -0.2, 0.0, 0.0]
+    )
     return model, space, PMPC(loss, 3, 2, GradientOptimizer(Budget(iterations=10)))
 
 
@@ -83,6 +86,7 @@ def test_ahead_with_a_perfect_model_applies_the_same_controls_as_no_delay():
                 st["s"], _ = planner.start(key, x, model, space, 0)
             u, st["s"], info, _ = planner.step(st["s"], x, model, space, t)
             return u
+
         return ctrl
 
     u0 = simulate(model, x0, 8, make(DIRECT))

@@ -24,9 +24,17 @@ def state(pos_var=0.0, vel=(0.0, 0.0)):
 
 
 def ua(alpha_s=math.exp(6), alpha_t=math.exp(6), beta_s=0.3, gamma_t=0.2, clip=False):
-    return UncertaintyAware.create(-0.2, 0.2, alpha_s=alpha_s, alpha_t=alpha_t, beta_s=beta_s,
-                                   gamma_t=gamma_t, position_indices=POS, velocity_indices=VEL,
-                                   clip=clip)
+    return UncertaintyAware.create(
+        -0.2,
+        0.2,
+        alpha_s=alpha_s,
+        alpha_t=alpha_t,
+        beta_s=beta_s,
+        gamma_t=gamma_t,
+        position_indices=POS,
+        velocity_indices=VEL,
+        clip=clip,
+    )
 
 
 def test_factors_match_eq_3_6_and_3_7_computed_by_hand():
@@ -114,16 +122,19 @@ def test_clip_keeps_the_space_inside_u_and_nonempty():
 
 
 def test_linear_changing_replaces_uncertainty_by_one_over_n():
-    lc = LinearChanging.create(-0.2, 0.2, alpha_s=math.exp(6), alpha_t=math.exp(6),
-                               velocity_indices=VEL, num_samples=1000)
+    lc = LinearChanging.create(
+        -0.2, 0.2, alpha_s=math.exp(6), alpha_t=math.exp(6), velocity_indices=VEL, num_samples=1000
+    )
     s = state(0.5, (1.0, -1.0))  # position variance must be ignored
     measure = 1.0 / 1000
     k_s = 0.7 * math.exp(-math.exp(6) * measure) + 0.3
     np.testing.assert_allclose(lc.bounds(s).k_s, k_s, rtol=1e-12)
     np.testing.assert_allclose(lc.bounds(state(0.0, (1.0, -1.0))).k_s, k_s, rtol=1e-12)
     # more samples -> a wider space, approaching U
-    widths = [float(lc.with_num_samples(n).bounds(s).hi[0] - lc.with_num_samples(n).bounds(s).lo[0])
-              for n in (100, 1000, 10000, 10**7)]
+    widths = [
+        float(lc.with_num_samples(n).bounds(s).hi[0] - lc.with_num_samples(n).bounds(s).lo[0])
+        for n in (100, 1000, 10000, 10**7)
+    ]
     assert all(b > a for a, b in zip(widths, widths[1:]))
     np.testing.assert_allclose(widths[-1], 0.4, rtol=1e-3)
 
@@ -162,7 +173,8 @@ def test_bad_configs_name_the_value():
     with pytest.raises(ConfigError, match="alpha_s"):
         ua(alpha_s=-1.0)
     with pytest.raises(ConfigError, match="velocity_indices"):
-        UncertaintyAware.create([-0.2] * 2, [0.2] * 2, alpha_s=1, alpha_t=1, position_indices=POS,
-                                velocity_indices=(4,))
+        UncertaintyAware.create(
+            [-0.2] * 2, [0.2] * 2, alpha_s=1, alpha_t=1, position_indices=POS, velocity_indices=(4,)
+        )
     with pytest.raises(ConfigError, match="delta"):
         EnergyStateAware.create(-1, 1, delta=0.0, theoretical=lambda s: s[:1])

@@ -111,8 +111,9 @@ def test_indices_past_the_state_are_refused_not_clamped(case, short, use_jit):
 
 
 def test_the_issues_out_of_range_example_is_refused():
-    space = UncertaintyAware.create(-1.0, 1.0, alpha_s=1.0, alpha_t=1.0,
-                                    position_indices=(5,), velocity_indices=(7,))
+    space = UncertaintyAware.create(
+        -1.0, 1.0, alpha_s=1.0, alpha_t=1.0, position_indices=(5,), velocity_indices=(7,)
+    )
     with pytest.raises(ConfigError, match=r"_indices=\([57],\) index past the state.s D = 2"):
         space.bounds(jnp.array([0.1, 0.2, 0.3, 0.4]))
 
@@ -177,5 +178,4 @@ def test_non_finite_or_negative_settings_are_config_errors(bad, name):
     with pytest.raises(ConfigError):
         UncertaintyAware.create(-1.0, u_max, position_indices=(0,), velocity_indices=(1,), **kwargs)
     with pytest.raises(TrmbrlError):
-        LinearChanging.create(-1.0, 1.0, velocity_indices=(1,), num_samples=bad, alpha_s=1.0,
-                              alpha_t=1.0)
+        LinearChanging.create(-1.0, 1.0, velocity_indices=(1,), num_samples=bad, alpha_s=1.0, alpha_t=1.0)

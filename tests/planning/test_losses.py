@@ -14,18 +14,21 @@ def _pose(mean):
 
 
 def test_pose_tracking_is_eq_3_9_with_both_terms():
-    ref = SampledReference.create([[0.0, 0.0, 0.0], [1.0, 2.0, 3.0]], [[0.0, 0.0], [0.4, -0.2]],
-                                  dt=1.0, control_dt=0.5)
+    ref = SampledReference.create(
+        [[0.0, 0.0, 0.0], [1.0, 2.0, 3.0]], [[0.0, 0.0], [0.4, -0.2]], dt=1.0, control_dt=0.5
+    )
     loss = PoseTracking(_pose, ref, state_dim=5, k_p=2.0, k_o=0.5)
     mean = np.array([0.1, 0.9, 1.2, 0.3, 0.1])
     s = jnp.concatenate([jnp.asarray(mean), jnp.ones(5)])  # variances are not read
     p_ref, o_ref = np.array([0.5, 1.0, 1.5]), np.array([0.2, -0.1])  # t = 1 -> 0.5 s, halfway
-    expect = (2.0 * np.sqrt(np.sum((p_ref - mean[:3]) ** 2) + 1e-8)
-              + 0.5 * np.sqrt(np.sum((o_ref - mean[3:]) ** 2) + 1e-8))
+    expect = 2.0 * np.sqrt(np.sum((p_ref - mean[:3]) ** 2) + 1e-8) + 0.5 * np.sqrt(
+        np.sum((o_ref - mean[3:]) ** 2) + 1e-8
+    )
     assert float(loss(s, jnp.zeros(1), 1.0)) == pytest.approx(expect, rel=1e-12)
     no_orientation = PoseTracking(_pose, ref, state_dim=5, k_p=2.0, k_o=0.0)
     assert float(no_orientation(s, jnp.zeros(1), 1.0)) == pytest.approx(
-        2.0 * np.sqrt(np.sum((p_ref - mean[:3]) ** 2) + 1e-8), rel=1e-12)
+        2.0 * np.sqrt(np.sum((p_ref - mean[:3]) ** 2) + 1e-8), rel=1e-12
+    )
     g = jax.grad(lambda s: loss(s, jnp.zeros(1), 1.0))(s)
     assert np.all(np.isfinite(g)) and np.all(g[5:] == 0) and np.any(g[:5] != 0)
 

@@ -21,7 +21,8 @@ from trmbrl.planning import (
 )
 
 _spec = importlib.util.spec_from_file_location(
-    "linear_gaussian", pathlib.Path(__file__).with_name("linear_gaussian.py"))
+    "linear_gaussian", pathlib.Path(__file__).with_name("linear_gaussian.py")
+)
 _lg = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(_lg)
 LinearGaussian = _lg.LinearGaussian
@@ -64,11 +65,16 @@ def test_first_control_matches_finite_horizon_lqr(horizon):
 
 def test_cem_first_control_approaches_lqr():
     model = LinearGaussian.create(A, B)
-    pmpc = PMPC(QuadraticLoss.create(Q, R), 3, 1,
-                CEMOptimizer(Budget(iterations=30), population=128, elites=12, min_std=1e-4))
+    pmpc = PMPC(
+        QuadraticLoss.create(Q, R),
+        3,
+        1,
+        CEMOptimizer(Budget(iterations=30), population=128, elites=12, min_std=1e-4),
+    )
     x0 = jnp.array([1.0, -0.5])
-    u, _, _ = pmpc.plan(pmpc.init(jax.random.key(1)), Belief.observed(x0), model,
-                        Box.create([-2.0], [2.0]), 0)
+    u, _, _ = pmpc.plan(
+        pmpc.init(jax.random.key(1)), Belief.observed(x0), model, Box.create([-2.0], [2.0]), 0
+    )
     u_lqr = -lqr_first_gain(A, B, Q, R, 3) @ np.asarray(x0)
     np.testing.assert_allclose(u, u_lqr, rtol=2e-2)
 
@@ -80,15 +86,16 @@ def _arm_like_problem():
     b = np.zeros((4, 2))
     b[2, 0] = b[3, 1] = 1.0  # u is the per-step velocity change
     model = LinearGaussian.create(a, b, w=[1e-3, 1e-3, 1e-4, 1e-4])
-    space = UncertaintyAware.create(-0.2, 0.2, alpha_s=np.exp(6), alpha_t=np.exp(6),
-                                    position_indices=(0, 1), velocity_indices=(2, 3))
-    loss = QuadraticLoss.create(np.diag([1.0, 1.0, 0.0, 0.0]), np.zeros((2, 2)),
-                                target=[1.0, -1.0, 0.0, 0.0])
+    space = UncertaintyAware.create(
+        -0.2, 0.2, alpha_s=np.exp(6), alpha_t=np.exp(6), position_indices=(0, 1), velocity_indices=(2, 3)
+    )
+    loss = QuadraticLoss.create(np.diag([1.0, 1.0, 0.0, 0.0]), np.zeros((2, 2)), target=[1.0, -1.0, 0.0, 0.0])
     return model, space, loss
 
 
-@pytest.mark.parametrize("opt", [GradientOptimizer(Budget(iterations=30)),
-                                 CEMOptimizer(Budget(iterations=4), population=32)])
+@pytest.mark.parametrize(
+    "opt", [GradientOptimizer(Budget(iterations=30)), CEMOptimizer(Budget(iterations=4), population=32)]
+)
 def test_bounds_respected_at_every_horizon_step(opt):
     model, space, loss = _arm_like_problem()
     pmpc = PMPC(loss, 5, 2, opt)
@@ -135,12 +142,12 @@ def test_plan_never_recompiles_across_control_steps():
     n0 = pmpc.jitted_plan._cache_size()
     # a "retrained" model and new observations with equal shapes, new values, made up front
     # so that the compile log below can only come from plan
-    models = [LinearGaussian.create(model.a * (1 + 0.01 * t), model.b, w=model.w)
-              for t in range(1, 6)]
+    models = [LinearGaussian.create(model.a * (1 + 0.01 * t), model.b, w=model.w) for t in range(1, 6)]
     beliefs = [Belief.observed(x + 0.01 * t) for t in range(1, 6)]
     times = [jnp.asarray(t) for t in range(1, 6)]
     with jax.log_compiles(True):
         import logging
+
         records = []
         handler = logging.Handler()
         handler.emit = records.append

@@ -26,8 +26,9 @@ def test_joint_angles_recover_theta_across_the_wrap():
     x = st(np.concatenate([q, np.zeros(3)]))
     np.testing.assert_allclose(st.joint_angles(jnp.asarray(x)), q, atol=1e-12)
     # non-unit means (a predicted mean shrinks under uncertainty) keep their angle
-    np.testing.assert_allclose(st.joint_angles(jnp.asarray(np.concatenate([0.5 * x[:6], x[6:]]))),
-                               q, atol=1e-12)
+    np.testing.assert_allclose(
+        st.joint_angles(jnp.asarray(np.concatenate([0.5 * x[:6], x[6:]]))), q, atol=1e-12
+    )
 
 
 def test_joint_angles_are_differentiable_and_batched():

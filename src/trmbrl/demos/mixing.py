@@ -43,23 +43,34 @@ def _maps(sweep_dir: Path, center, radius: float, reference_radius: float) -> Pa
     for setting in SETTINGS:
         steps = [R.load_steps(r) for r in R.find_runs(sweep_dir / "runs" / f"space={setting}")]
         xy = np.concatenate([np.column_stack([s["tip_0"], s["tip_1"]]) for s in steps])
-        data[setting] = (xy, np.concatenate([s["stick_force"] for s in steps]),
-                         np.concatenate([s["tip_speed"] for s in steps]))
+        data[setting] = (
+            xy,
+            np.concatenate([s["stick_force"] for s in steps]),
+            np.concatenate([s["tip_speed"] for s in steps]),
+        )
     fmax = max(np.max(d[1]) for d in data.values()) or 1.0
     vmax = max(np.max(d[2]) for d in data.values()) or 1.0
     angle = np.linspace(0, 2 * np.pi, 200)
     for (ax, ax2), setting in zip(zip(axes, axes2), SETTINGS):
         xy, force, speed = data[setting]
-        for a, values, top, label in ((ax, force, fmax, "max stick force [N]"),
-                                      (ax2, speed, vmax, "max tip speed [m/s]")):
+        for a, values, top, label in (
+            (ax, force, fmax, "max stick force [N]"),
+            (ax2, speed, vmax, "max tip speed [m/s]"),
+        ):
             grid, edges = location_max_map(xy, values, center, radius, bins=24)
-            image = a.imshow(grid.T, origin="lower", extent=(edges[0], edges[-1]) * 2,
-                             vmin=0.0, vmax=top, cmap="magma", interpolation="nearest")
+            image = a.imshow(
+                grid.T,
+                origin="lower",
+                extent=(edges[0], edges[-1]) * 2,
+                vmin=0.0,
+                vmax=top,
+                cmap="magma",
+                interpolation="nearest",
+            )
             a.figure.colorbar(image, ax=a, label=label)
             a.plot(radius * np.cos(angle), radius * np.sin(angle), "k-", lw=1.5)
             a.plot(reference_radius * np.cos(angle), reference_radius * np.sin(angle), "k--", lw=1)
-            a.set(title=setting, xlabel="x - bowl centre [m]", ylabel="y - bowl centre [m]",
-                  aspect="equal")
+            a.set(title=setting, xlabel="x - bowl centre [m]", ylabel="y - bowl centre [m]", aspect="equal")
     save_figure(fig, sweep_dir / "mixing_force_map.png")
     return save_figure(fig2, sweep_dir / "mixing_speed_map.png")
 
@@ -80,9 +91,12 @@ def main(argv=None) -> dict:
     ap.add_argument("--trials", type=int, default=3)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", type=Path, default=Path("out/mixing_demo"))
-    ap.add_argument("--resume", action="store_true",
-                    help="keep finished runs of an earlier demo (default: start afresh, so "
-                         "the demo always shows the installed code)")
+    ap.add_argument(
+        "--resume",
+        action="store_true",
+        help="keep finished runs of an earlier demo (default: start afresh, so "
+        "the demo always shows the installed code)",
+    )
     args = ap.parse_args(argv)
     exp = registry.get("fig3_7")
     loop = dataclasses.replace(MIXING_LOOP, trials=args.trials, fit_restarts=1)
@@ -90,9 +104,19 @@ def main(argv=None) -> dict:
     sweep_dir = args.out.resolve()
     if not args.resume and R.is_sweep_dir(sweep_dir):
         shutil.rmtree(sweep_dir)  # only an earlier demo's sweep directory is removed
-    commands.sweep(exp, base, seeds=1, seed_start=0, grid=(f"space={','.join(SETTINGS)}",),
-                   workers=args.workers, executor="local", address=None, out=sweep_dir,
-                   keep_failed=False, quiet=False)
+    commands.sweep(
+        exp,
+        base,
+        seeds=1,
+        seed_start=0,
+        grid=(f"space={','.join(SETTINGS)}",),
+        workers=args.workers,
+        executor="local",
+        address=None,
+        out=sweep_dir,
+        keep_failed=False,
+        quiet=False,
+    )
     written = commands.plot(sweep_dir, None)
     env_cfg = MixingConfig()
     _maps(sweep_dir, env_cfg.bowl_center, 0.5 * env_cfg.bowl_diameter, 0.05)
@@ -111,8 +135,13 @@ def main(argv=None) -> dict:
             "mean_k_s": finite_mean(trials["k_s_mean"]),
             "particles_stayed_in_bowl": bool(np.all(trials["particles_in_bowl"])),
         }
-    out = {"particles": args.particles, "trials": args.trials, "settings": numbers,
-           "figures": [str(p) for p in written], "video": str(video)}
+    out = {
+        "particles": args.particles,
+        "trials": args.trials,
+        "settings": numbers,
+        "figures": [str(p) for p in written],
+        "video": str(video),
+    }
     R.atomic_write_json(sweep_dir / "key_numbers.json", out)
     print(json.dumps(numbers, indent=2))
     return out

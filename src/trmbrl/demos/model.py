@@ -35,8 +35,7 @@ def pendulum_step(x: np.ndarray, u: np.ndarray) -> np.ndarray:
 def run(out_dir: Path, seed: int = 0, console: Console | None = None) -> dict:
     console = console or Console()
     rng = np.random.default_rng(seed)
-    X = np.column_stack([rng.uniform(-np.pi, np.pi, 400), rng.uniform(-6, 6, 400),
-                         rng.uniform(-3, 3, 400)])
+    X = np.column_stack([rng.uniform(-np.pi, np.pi, 400), rng.uniform(-6, 6, 400), rng.uniform(-3, 3, 400)])
     Y = pendulum_step(X[:, :2], X[:, 2:]) + 0.002 * rng.normal(size=(400, 2))
     with console.status("fitting the LGM-FF (M = 65, float64 evidence maximisation)..."):
         t0 = time.perf_counter()
@@ -45,8 +44,7 @@ def run(out_dir: Path, seed: int = 0, console: Console | None = None) -> dict:
     horizon = 40
     controls = np.full((horizon, 1), 1.0) * np.sin(np.arange(horizon) * 0.2)[:, None]
     mean0, std0 = np.array([0.8, 0.0]), np.array([0.05, 0.1])
-    means, variances = rollout(model, jnp.asarray(mean0), jnp.asarray(std0**2),
-                               jnp.asarray(controls))
+    means, variances = rollout(model, jnp.asarray(mean0), jnp.asarray(std0**2), jnp.asarray(controls))
     means, variances = np.asarray(means), np.asarray(variances)
     samples = mean0 + std0 * rng.standard_normal((2000, 2))
     traj = []
@@ -55,17 +53,24 @@ def run(out_dir: Path, seed: int = 0, console: Console | None = None) -> dict:
         traj.append(samples)
     traj = np.array(traj)  # (H, S, 2)
     mc_mean, mc_std = traj.mean(1), traj.std(1)
-    test = np.column_stack([rng.uniform(-np.pi, np.pi, 500), rng.uniform(-6, 6, 500),
-                            rng.uniform(-3, 3, 500)])
-    rmse = np.sqrt(np.mean((np.asarray(model.predict(test)[0])
-                            - pendulum_step(test[:, :2], test[:, 2:])) ** 2, axis=0))
+    test = np.column_stack(
+        [rng.uniform(-np.pi, np.pi, 500), rng.uniform(-6, 6, 500), rng.uniform(-3, 3, 500)]
+    )
+    rmse = np.sqrt(
+        np.mean((np.asarray(model.predict(test)[0]) - pendulum_step(test[:, :2], test[:, 2:])) ** 2, axis=0)
+    )
     out_dir.mkdir(parents=True, exist_ok=True)
     png = out_dir / "model_demo.png"
     _plot(png, means, variances, traj, mean0, std0)
-    stats = {"fit_s": fit_s, "rmse_theta": float(rmse[0]), "rmse_omega": float(rmse[1]),
-             "final_mean_error_theta": float(abs(means[-1, 0] - mc_mean[-1, 0])),
-             "final_std_theta_pred": float(np.sqrt(variances[-1, 0])),
-             "final_std_theta_mc": float(mc_std[-1, 0]), "plot": str(png)}
+    stats = {
+        "fit_s": fit_s,
+        "rmse_theta": float(rmse[0]),
+        "rmse_omega": float(rmse[1]),
+        "final_mean_error_theta": float(abs(means[-1, 0] - mc_mean[-1, 0])),
+        "final_std_theta_pred": float(np.sqrt(variances[-1, 0])),
+        "final_std_theta_mc": float(mc_std[-1, 0]),
+        "plot": str(png),
+    }
     table = Table(title="LGM-FF model demo (pendulum, 400 samples)")
     table.add_column("quantity")
     table.add_column("value", justify="right")
@@ -87,8 +92,7 @@ def _plot(path: Path, means, variances, traj, mean0, std0) -> None:
         ax.plot(t[1:], traj[:, :60, j], color="0.6", lw=0.5, alpha=0.5)
         m = np.concatenate([[mean0[j]], means[:, j]])
         s = np.concatenate([[std0[j]], np.sqrt(variances[:, j])])
-        ax.fill_between(t, m - 2 * s, m + 2 * s, color="tab:blue", alpha=0.25,
-                        label="moment matching ±2σ")
+        ax.fill_between(t, m - 2 * s, m + 2 * s, color="tab:blue", alpha=0.25, label="moment matching ±2σ")
         ax.plot(t, m, color="tab:blue", lw=2, label="moment matching mean")
         ax.plot(t[1:], traj[:, :, j].mean(1), "k--", lw=1.5, label="true system, MC mean")
         ax.set_xlabel("time [s]")

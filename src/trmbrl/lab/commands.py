@@ -76,9 +76,7 @@ def parse_grid(exp: registry.Experiment, items: Sequence[str]) -> dict[str, list
                     parsed.append(tyro.cli(holder, args=["--value", *text.split()]).value)
                 except SystemExit:
                     name = getattr(hint, "__name__", None) or str(hint)
-                    raise ConfigError(
-                        f"grid value {text!r} for {key} does not parse as {name}"
-                    ) from None
+                    raise ConfigError(f"grid value {text!r} for {key} does not parse as {name}") from None
         grid[key] = parsed
     return grid
 
@@ -90,8 +88,9 @@ def _field_hint(exp: registry.Experiment, key: str) -> Any:
     return cls
 
 
-def run_one(exp: registry.Experiment, config: Any, seed: int, out: Path | None,
-            overwrite: bool, quiet: bool) -> Path:
+def run_one(
+    exp: registry.Experiment, config: Any, seed: int, out: Path | None, overwrite: bool, quiet: bool
+) -> Path:
     """Execute one run into ``out`` (default ``runs/<exp>/run_seed<S>_<time>``)."""
     from trmbrl.lab import store
     from trmbrl.lab.progress import SweepProgress, summary_table
@@ -114,9 +113,20 @@ def run_one(exp: registry.Experiment, config: Any, seed: int, out: Path | None,
     return run_dir
 
 
-def sweep(exp: registry.Experiment, base: Any, *, seeds: int | None, seed_start: int,
-          grid: Sequence[str], workers: int, executor: str, address: str | None,
-          out: Path | None, keep_failed: bool, quiet: bool):
+def sweep(
+    exp: registry.Experiment,
+    base: Any,
+    *,
+    seeds: int | None,
+    seed_start: int,
+    grid: Sequence[str],
+    workers: int,
+    executor: str,
+    address: str | None,
+    out: Path | None,
+    keep_failed: bool,
+    quiet: bool,
+):
     """Run or resume a sweep; print the summary table and the resume command."""
     from trmbrl.lab import sweep as S
     from trmbrl.lab.executors import make_executor
@@ -127,8 +137,10 @@ def sweep(exp: registry.Experiment, base: Any, *, seeds: int | None, seed_start:
     if seeds < 1:
         raise ConfigError(f"--seeds must be >= 1, got {seeds}")
     if not 0 <= seed_start <= S.MAX_SEED - seeds + 1:
-        raise ConfigError(f"--seed-start must be in [0, {S.MAX_SEED - seeds + 1}] for "
-                          f"--seeds {seeds} (seeds are at most {S.MAX_SEED}), got {seed_start}")
+        raise ConfigError(
+            f"--seed-start must be in [0, {S.MAX_SEED - seeds + 1}] for "
+            f"--seeds {seeds} (seeds are at most {S.MAX_SEED}), got {seed_start}"
+        )
     if not grid and exp.default_grid:
         grid = exp.default_grid
         _say(f"default grid of {exp.name}: {' '.join(grid)}")
@@ -146,9 +158,16 @@ def sweep(exp: registry.Experiment, base: Any, *, seeds: int | None, seed_start:
     try:
         with SweepProgress(n_runs, n_finished, enabled=not quiet) as progress:
             result = S.run_sweep(
-                exp, base, seeds=seed_list, sweep_dir=sweep_dir, executor=runner,
-                grid=parsed, emit=progress.event, on_result=progress.result,
-                rerun_failed=not keep_failed, started_at=started,
+                exp,
+                base,
+                seeds=seed_list,
+                sweep_dir=sweep_dir,
+                executor=runner,
+                grid=parsed,
+                emit=progress.event,
+                on_result=progress.result,
+                rerun_failed=not keep_failed,
+                started_at=started,
                 on_warning=lambda text: console.print(Text("warning: ", "yellow") + Text(text)),
             )
     except KeyboardInterrupt:
@@ -179,8 +198,15 @@ def plot(directory: Path, out: Path | None) -> list[Path]:
     return written
 
 
-def video(run_dir: Path, trial: int | None, out: Path | None, fps: float | None,
-          width: int, height: int, camera: str | None) -> Path:
+def video(
+    run_dir: Path,
+    trial: int | None,
+    out: Path | None,
+    fps: float | None,
+    width: int,
+    height: int,
+    camera: str | None,
+) -> Path:
     """Render a recorded trial of a run to MP4 (default ``RUN_DIR/videos/trial_XXX.mp4``)."""
     from trmbrl.lab.video import Camera, render_states_to_mp4
 
@@ -208,8 +234,15 @@ def video(run_dir: Path, trial: int | None, out: Path | None, fps: float | None,
     fps = fps or (1.0 / float(arrays["dt"]) if "dt" in arrays else 30.0)
     path = Path(out or Path(run_dir) / "videos" / f"{R.trial_name(trial)}.mp4")
     render_states_to_mp4(
-        model, arrays["qpos"], arrays.get("qvel"), path=path, fps=fps, width=width,
-        height=height, camera=Camera(name=camera), mocap_pos=arrays.get("mocap_pos"),
+        model,
+        arrays["qpos"],
+        arrays.get("qvel"),
+        path=path,
+        fps=fps,
+        width=width,
+        height=height,
+        camera=Camera(name=camera),
+        mocap_pos=arrays.get("mocap_pos"),
     )
     _say(f"video: {path}")
     return path
@@ -228,17 +261,21 @@ def find_benchmarks(pattern: str = "bench_*.py") -> list[Path]:
         ConfigError: ``pattern`` names a path. ResultsError: no benchmarks/ folder.
     """
     if "/" in pattern or "\\" in pattern or pattern.startswith(".") or ".." in pattern:
-        raise ConfigError(f"--pattern must be a file-name glob inside benchmarks/ (e.g. "
-                          f"'bench_s*.py'), got {pattern!r}")
+        raise ConfigError(
+            f"--pattern must be a file-name glob inside benchmarks/ (e.g. 'bench_s*.py'), got {pattern!r}"
+        )
     if not BENCHMARKS.is_dir():
-        raise R.ResultsError(f"no benchmarks/ folder at {BENCHMARKS} (it ships with the "
-                             f"source checkout, not the wheel)")
-    return sorted(p for p in map(Path, glob.glob(str(BENCHMARKS / pattern)))
-                  if p.is_file() and p.suffix == ".py" and p.parent == BENCHMARKS)
+        raise R.ResultsError(
+            f"no benchmarks/ folder at {BENCHMARKS} (it ships with the source checkout, not the wheel)"
+        )
+    return sorted(
+        p
+        for p in map(Path, glob.glob(str(BENCHMARKS / pattern)))
+        if p.is_file() and p.suffix == ".py" and p.parent == BENCHMARKS
+    )
 
 
-def bench(pattern: str, as_json: bool, only_list: bool, script_args: Sequence[str],
-          timeout_s: float) -> int:
+def bench(pattern: str, as_json: bool, only_list: bool, script_args: Sequence[str], timeout_s: float) -> int:
     """Run every matching benchmark script; print a table (or JSON); return the worst rc."""
     scripts = find_benchmarks(pattern)
     if only_list or not scripts:
@@ -250,8 +287,9 @@ def bench(pattern: str, as_json: bool, only_list: bool, script_args: Sequence[st
         args = [sys.executable, str(script), *script_args, *(["--json"] if as_json else [])]
         start = time.perf_counter()
         try:
-            proc = subprocess.run(args, capture_output=as_json, text=True, timeout=timeout_s,
-                                  env=dict(os.environ))
+            proc = subprocess.run(
+                args, capture_output=as_json, text=True, timeout=timeout_s, env=dict(os.environ)
+            )
             rc = proc.returncode
         except subprocess.TimeoutExpired:
             proc, rc = None, 124

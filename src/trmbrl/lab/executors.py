@@ -132,8 +132,7 @@ def _init_worker(events: Any, driver: int) -> None:
     # Events are only progress: never let a worker's exit block on flushing them.
     events.cancel_join_thread()
     # A worker's parent is the forkserver, not the driver: watch the driver itself.
-    threading.Thread(target=_watch_driver, args=(driver,), daemon=True,
-                     name="trmbrl-driver-watch").start()
+    threading.Thread(target=_watch_driver, args=(driver,), daemon=True, name="trmbrl-driver-watch").start()
 
 
 def _warm(modules: tuple[str, ...]) -> int:
@@ -186,7 +185,9 @@ class LocalExecutor:
         # A fresh queue too: a worker killed mid-put may hold the old queue's write lock.
         self._events = self._ctx.Queue()
         self._pool = ProcessPoolExecutor(
-            self.workers, mp_context=self._ctx, initializer=_init_worker,
+            self.workers,
+            mp_context=self._ctx,
+            initializer=_init_worker,
             initargs=(self._events, os.getpid()),
         )
         return self._pool
@@ -295,9 +296,7 @@ class RayExecutor:
             import ray
             from ray.util.queue import Queue
         except ImportError as exc:
-            raise TrmbrlError(
-                "--executor ray needs Ray: pip install 'trmbrl[ray]'"
-            ) from exc
+            raise TrmbrlError("--executor ray needs Ray: pip install 'trmbrl[ray]'") from exc
         if workers < 1:
             raise ConfigError(f"workers must be >= 1, got {workers}")
         self.workers, self.address, self._ray = workers, address, ray
@@ -305,8 +304,11 @@ class RayExecutor:
         self._owns = not ray.is_initialized()
         if self._owns:
             ray.init(
-                address=address, num_cpus=None if address else workers,
-                include_dashboard=False, log_to_driver=False, logging_level="WARNING",
+                address=address,
+                num_cpus=None if address else workers,
+                include_dashboard=False,
+                log_to_driver=False,
+                logging_level="WARNING",
             )
         # The progress queue lives on the driver's node, so losing a worker node loses no
         # more than that node's runs.
@@ -349,8 +351,9 @@ class RayExecutor:
             self._ray.shutdown()
 
 
-def make_executor(kind: str, workers: int, address: str | None = None,
-                  preload: tuple[str, ...] = ()) -> Executor:
+def make_executor(
+    kind: str, workers: int, address: str | None = None, preload: tuple[str, ...] = ()
+) -> Executor:
     """Build the executor for ``--executor kind --workers K [--address A]``.
 
     ``local`` with one worker runs in this process (no pool); ``preload`` names modules

@@ -56,8 +56,11 @@ def list_experiments(verbose: bool = False) -> None:
             console.print(fields)
             exp = registry.get(name)
             if exp.default_grid:
-                console.print(f"  default sweep: --seeds {exp.default_seeds or DEFAULT_SEEDS} "
-                              f"--grid {' '.join(exp.default_grid)}", highlight=False)
+                console.print(
+                    f"  default sweep: --seeds {exp.default_seeds or DEFAULT_SEEDS} "
+                    f"--grid {' '.join(exp.default_grid)}",
+                    highlight=False,
+                )
     from trmbrl.envs import ENV_IDS
 
     envs = Table(title="environments (gymnasium.make)")

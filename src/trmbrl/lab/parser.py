@@ -79,17 +79,29 @@ RUN_OPTIONS = [
     ("quiet", bool, False, "No progress bars."),
 ]
 SWEEP_OPTIONS = [
-    ("seeds", int | None, None,
-     "Seeds per setting (SEED_START ... SEED_START+N-1); default: the experiment's, else 20."),
+    (
+        "seeds",
+        int | None,
+        None,
+        "Seeds per setting (SEED_START ... SEED_START+N-1); default: the experiment's, else 20.",
+    ),
     ("seed_start", int, 0, "First seed."),
-    ("grid", tuple[str, ...], (),
-     "Grid items KEY=V1,V2,... (Cartesian product); default: the experiment's figure grid "
-     "(see `trmbrl list --verbose`); `--grid none` runs the base config only."),
+    (
+        "grid",
+        tuple[str, ...],
+        (),
+        "Grid items KEY=V1,V2,... (Cartesian product); default: the experiment's figure grid "
+        "(see `trmbrl list --verbose`); `--grid none` runs the base config only.",
+    ),
     ("workers", int, 2, "Parallel workers (1: run in this process)."),
     ("executor", Literal["local", "ray"], "local", "local process pool, or Ray (trmbrl[ray])."),
     ("address", str | None, None, "Ray cluster address (default: start a local Ray)."),
-    ("out", Path | None, None,
-     "Sweep directory (default: runs/EXPERIMENT/sweep_TIME); an existing sweep there is resumed."),
+    (
+        "out",
+        Path | None,
+        None,
+        "Sweep directory (default: runs/EXPERIMENT/sweep_TIME); an existing sweep there is resumed.",
+    ),
     ("keep_failed", bool, False, "Keep failed runs of an earlier invocation instead of redoing them."),
     ("quiet", bool, False, "No progress bars."),
 ]
@@ -133,17 +145,26 @@ def experiment_name(argv: list[str]) -> str | None:
 def build_parser_type(name: str | None = None) -> object:
     """The tyro type of the command line; with ``name``, only that experiment is imported."""
     names = [name] if name is not None else registry.names()
-    run_cls = _command_class("RunCmd", "Run one run of an experiment into a run directory.",
-                             RUN_OPTIONS, names)
+    run_cls = _command_class(
+        "RunCmd", "Run one run of an experiment into a run directory.", RUN_OPTIONS, names
+    )
     sweep_cls = _command_class(
         "SweepCmd", "Run (or resume) a seed x grid sweep of an experiment.", SWEEP_OPTIONS, names
     )
-    commands = {"list": ListCmd, "run": run_cls, "sweep": sweep_cls, "plot": PlotCmd,
-                "video": VideoCmd, "bench": BenchCmd}
-    union = Union[tuple(  # noqa: UP007 (a Union built at run time)
-        Annotated[cls, tyro.conf.subcommand(name, description=cls.__doc__)]
-        for name, cls in commands.items()
-    )]
+    commands = {
+        "list": ListCmd,
+        "run": run_cls,
+        "sweep": sweep_cls,
+        "plot": PlotCmd,
+        "video": VideoCmd,
+        "bench": BenchCmd,
+    }
+    union = Union[  # noqa: UP007 (a Union built at run time)
+        tuple(
+            Annotated[cls, tyro.conf.subcommand(name, description=cls.__doc__)]
+            for name, cls in commands.items()
+        )
+    ]
     return tyro.conf.CascadeSubcommandArgs[union]
 
 
@@ -193,9 +214,17 @@ def _dispatch(cmd: object, name: str | None) -> int:
     else:
         exp = registry.get(name)
         result = C.sweep(
-            exp, cmd.experiment, seeds=cmd.seeds, seed_start=cmd.seed_start, grid=cmd.grid,
-            workers=cmd.workers, executor=cmd.executor, address=cmd.address, out=cmd.out,
-            keep_failed=cmd.keep_failed, quiet=cmd.quiet,
+            exp,
+            cmd.experiment,
+            seeds=cmd.seeds,
+            seed_start=cmd.seed_start,
+            grid=cmd.grid,
+            workers=cmd.workers,
+            executor=cmd.executor,
+            address=cmd.address,
+            out=cmd.out,
+            keep_failed=cmd.keep_failed,
+            quiet=cmd.quiet,
         )
         # The sweep ran to the end, but a script should notice runs that failed.
         return 1 if any(r.status == "failed" for r in result.results) else 0
@@ -206,6 +235,10 @@ def run(argv: list[str]) -> int:
     """Parse ``argv`` and run the command; TrmbrlErrors propagate to ``trmbrl.cli.main``."""
     check_option_names(argv)
     name = experiment_name(argv)
-    cmd = tyro.cli(build_parser_type(name), args=argv, prog="trmbrl",
-                   description="Task-relevant model-based RL: experiments, sweeps, plots, videos.")
+    cmd = tyro.cli(
+        build_parser_type(name),
+        args=argv,
+        prog="trmbrl",
+        description="Task-relevant model-based RL: experiments, sweeps, plots, videos.",
+    )
     return _dispatch(cmd, name)

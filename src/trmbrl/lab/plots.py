@@ -27,8 +27,9 @@ from trmbrl.lab.results import atomic_path
 from trmbrl.lab.stats import mean_ci, step_resample, wilson_interval
 
 
-def new_figure(ncols: int = 1, *, width: float = 5.0, height: float = 3.5,
-               wrap: int | None = None) -> tuple[Figure, list[Axes]]:
+def new_figure(
+    ncols: int = 1, *, width: float = 5.0, height: float = 3.5, wrap: int | None = None
+) -> tuple[Figure, list[Axes]]:
     """A figure with ``ncols`` axes (each ``width`` x ``height`` inches), side by side or,
     with ``wrap``, in rows of at most ``wrap`` (unused cells of the last row hidden)."""
     cols = ncols if wrap is None else min(ncols, wrap)
@@ -48,8 +49,7 @@ def save_figure(fig: Figure, path: str | Path, dpi: int = 120) -> Path:
     return path
 
 
-def plot_mean_ci(ax: Axes, x, values, *, label: str | None = None, color=None,
-                 level: float = 0.95):
+def plot_mean_ci(ax: Axes, x, values, *, label: str | None = None, color=None, level: float = 0.95):
     """Draw the mean across seeds with a shaded CI band.
 
     Args:
@@ -76,8 +76,17 @@ def plot_mean_ci(ax: Axes, x, values, *, label: str | None = None, color=None,
     return mean, half
 
 
-def plot_mean_ci_vs_time(ax: Axes, times, values, *, grid=None, n_grid: int = 200,
-                         label: str | None = None, color=None, level: float = 0.95):
+def plot_mean_ci_vs_time(
+    ax: Axes,
+    times,
+    values,
+    *,
+    grid=None,
+    n_grid: int = 200,
+    label: str | None = None,
+    color=None,
+    level: float = 0.95,
+):
     """Draw mean ± CI against collected sample time, each seed held at its latest trial.
 
     Args:
@@ -102,8 +111,15 @@ def plot_mean_ci_vs_time(ax: Axes, times, values, *, grid=None, n_grid: int = 20
     return np.asarray(grid), mean, half
 
 
-def success_rate_bars(ax: Axes, labels: Sequence[str], successes: Sequence, *,
-                      show_ci: bool = True, level: float = 0.95, color="tab:blue"):
+def success_rate_bars(
+    ax: Axes,
+    labels: Sequence[str],
+    successes: Sequence,
+    *,
+    show_ci: bool = True,
+    level: float = 0.95,
+    color="tab:blue",
+):
     """Draw one bar per setting with its success rate [%] printed above it.
 
     Args:
@@ -127,8 +143,9 @@ def success_rate_bars(ax: Axes, labels: Sequence[str], successes: Sequence, *,
         intervals = np.array([wilson_interval(k, n, level) for k, n in counts]) * 100.0
         err = np.abs(intervals.T - rates)
     bars = ax.bar(pos, rates, color=color, yerr=err, capsize=4)
-    ax.bar_label(bars, labels=[f"{r:.1f} %\n({k}/{n})" for r, (k, n) in zip(rates, counts)],
-                 padding=3, fontsize=8)
+    ax.bar_label(
+        bars, labels=[f"{r:.1f} %\n({k}/{n})" for r, (k, n) in zip(rates, counts)], padding=3, fontsize=8
+    )
     ax.set_xticks(pos, labels, rotation=20 if max(map(len, labels), default=0) > 8 else 0)
     ax.set_ylim(0, 125)  # room for the labels above 100 %
     ax.set_ylabel("success rate [%]")
@@ -166,17 +183,35 @@ def max_per_cell(x, y, values, *, bins: int | tuple[int, int] = 40, extent=None)
     return grid.reshape(ny, nx), x_edges, y_edges
 
 
-def workspace_heatmap(ax: Axes, x, y, values, *, bins: int | tuple[int, int] = 40,
-                      extent=None, vmin=None, vmax=None, cmap: str = "viridis",
-                      label: str | None = None):
+def workspace_heatmap(
+    ax: Axes,
+    x,
+    y,
+    values,
+    *,
+    bins: int | tuple[int, int] = 40,
+    extent=None,
+    vmin=None,
+    vmax=None,
+    cmap: str = "viridis",
+    label: str | None = None,
+):
     """Draw the maximum value per workspace cell (empty cells blank) with a colour bar.
 
     Arguments as in :func:`max_per_cell`; ``vmin``/``vmax`` share one colour scale across
     panels. Returns the ``AxesImage``.
     """
     grid, xe, ye = max_per_cell(x, y, values, bins=bins, extent=extent)
-    image = ax.imshow(grid, origin="lower", extent=(xe[0], xe[-1], ye[0], ye[-1]),
-                      cmap=cmap, vmin=vmin, vmax=vmax, aspect="equal", interpolation="nearest")
+    image = ax.imshow(
+        grid,
+        origin="lower",
+        extent=(xe[0], xe[-1], ye[0], ye[-1]),
+        cmap=cmap,
+        vmin=vmin,
+        vmax=vmax,
+        aspect="equal",
+        interpolation="nearest",
+    )
     ax.figure.colorbar(image, ax=ax, label=label)
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")

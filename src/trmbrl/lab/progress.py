@@ -41,15 +41,22 @@ class SweepProgress:
         enabled: False draws nothing (for tests and ``--quiet``).
     """
 
-    def __init__(self, n_runs: int, n_finished: int = 0, *, console: Console | None = None,
-                 enabled: bool = True):
+    def __init__(
+        self, n_runs: int, n_finished: int = 0, *, console: Console | None = None, enabled: bool = True
+    ):
         self.console = console or Console(stderr=True)
         self.enabled = enabled
         self.n_runs = n_runs
         self._progress = Progress(
-            TextColumn("{task.description:<28}"), BarColumn(), MofNCompleteColumn(),
-            TimeElapsedColumn(), TimeRemainingColumn(), console=self.console,
-            disable=not enabled, transient=False, refresh_per_second=4,
+            TextColumn("{task.description:<28}"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TimeElapsedColumn(),
+            TimeRemainingColumn(),
+            console=self.console,
+            disable=not enabled,
+            transient=False,
+            refresh_per_second=4,
         )
         self._sweep = self._progress.add_task("sweep (runs)", total=n_runs, completed=n_finished)
         self._trials = self._progress.add_task("trials (all runs)", total=None)
@@ -99,8 +106,9 @@ def _fmt(mean: float, half: float) -> str:
     return f"{mean:.4g}" if not np.isfinite(half) else f"{mean:.4g} ± {half:.2g}"
 
 
-def summary_table(results: Sequence[RunResult], headline: str | None = None,
-                  title: str = "sweep summary") -> Table:
+def summary_table(
+    results: Sequence[RunResult], headline: str | None = None, title: str = "sweep summary"
+) -> Table:
     """One row per setting: runs done/failed, trials, headline mean ± 95 % CI, run time.
 
     Args:
@@ -110,15 +118,19 @@ def summary_table(results: Sequence[RunResult], headline: str | None = None,
     """
     if headline is None:
         headline = next(
-            (k for r in results for k, v in r.summary.items()
-             if isinstance(v, (int, float)) and not isinstance(v, bool)), None,
+            (
+                k
+                for r in results
+                for k, v in r.summary.items()
+                if isinstance(v, (int, float)) and not isinstance(v, bool)
+            ),
+            None,
         )
     by_setting: dict[str, list[RunResult]] = defaultdict(list)
     for r in results:
         by_setting[r.setting].append(r)
     table = Table(title=title)
-    for col in ("setting", "done", "failed", "trials", f"{headline or '-'} (mean ± 95% CI)",
-                "run time [s]"):
+    for col in ("setting", "done", "failed", "trials", f"{headline or '-'} (mean ± 95% CI)", "run time [s]"):
         table.add_column(col, justify="left" if col == "setting" else "right")
     for setting, rows in by_setting.items():
         ok = [r for r in rows if r.status in ("done", "skipped")]
@@ -126,8 +138,11 @@ def summary_table(results: Sequence[RunResult], headline: str | None = None,
         mean, half = mean_ci(np.array(values)) if values else (np.nan, np.nan)
         run_s = np.mean([r.run_s for r in ok]) if ok else np.nan
         table.add_row(
-            setting, str(len(ok)), str(len(rows) - len(ok)),
-            str(sum(r.n_trials for r in ok)), _fmt(float(mean), float(half)),
+            setting,
+            str(len(ok)),
+            str(len(rows) - len(ok)),
+            str(sum(r.n_trials for r in ok)),
+            _fmt(float(mean), float(half)),
             f"{run_s:.3g}" if np.isfinite(run_s) else "-",
         )
     return table

@@ -50,9 +50,7 @@ def _step_columns(steps: Mapping[str, Any]) -> dict[str, np.ndarray]:
         if arr.ndim not in (1, 2) or arr.dtype.kind not in "biuf":
             raise ShapeError(f"step metric {name!r} must be real of shape (T,) or (T, k), got {arr.shape}")
         if length is not None and arr.shape[0] != length:
-            raise ShapeError(
-                f"step metric {name!r} has {arr.shape[0]} steps, the others have {length}"
-            )
+            raise ShapeError(f"step metric {name!r} has {arr.shape[0]} steps, the others have {length}")
         length = arr.shape[0]
         if arr.ndim == 1:
             columns[name] = arr
@@ -75,8 +73,14 @@ class Recorder:
             directory (the runner passes its lock's ``check``).
     """
 
-    def __init__(self, run_dir: str | Path, *, on_trial: ProgressHook | None = None,
-                 table_every_s: float = 1.0, guard: Callable[[], None] | None = None):
+    def __init__(
+        self,
+        run_dir: str | Path,
+        *,
+        on_trial: ProgressHook | None = None,
+        table_every_s: float = 1.0,
+        guard: Callable[[], None] | None = None,
+    ):
         self.run_dir = Path(run_dir)
         self._guard = guard or (lambda: None)
         self._files: dict[str, str] = {}
@@ -135,8 +139,7 @@ class Recorder:
         if columns is not None:
             n = len(next(iter(columns.values()))) if columns else 0
             table = pa.table({"trial": np.full(n, trial), "step": np.arange(n), **columns})
-            self._wrote(R.atomic_write_parquet(
-                self.run_dir / R.STEPS_DIR / f"{name}.parquet", table))
+            self._wrote(R.atomic_write_parquet(self.run_dir / R.STEPS_DIR / f"{name}.parquet", table))
         if arrays:
             self._wrote(R.atomic_write_npz(self.run_dir / R.ARRAYS_DIR / f"{name}.npz", dict(arrays)))
         if model is not None:
@@ -161,8 +164,7 @@ class Recorder:
     def _write_table(self) -> None:
         # Rewritten whole: tiny, and the file on disk is always a valid table.
         self._guard()
-        self._wrote(R.atomic_write_parquet(self.run_dir / R.TRIALS,
-                                           pa.Table.from_pylist(self._trials)))
+        self._wrote(R.atomic_write_parquet(self.run_dir / R.TRIALS, pa.Table.from_pylist(self._trials)))
         self._table_written = time.monotonic()
 
     def flush(self) -> None:

@@ -34,27 +34,29 @@ _GYM = "trmbrl.tasks.gymnasium"
 _BIPED = "trmbrl.tasks.biped.experiments"
 #: name -> (module that registers it, description): the built-in experiments.
 EXPERIMENTS: dict[str, tuple[str, str]] = {
-    "demo_quadratic": ("trmbrl.lab.demo_quadratic", "Tiny seeded learning task (point mass "
-                       "finds a quadratic's minimum); for tests."),
-    "fig3_6": (_MIXING, "Mixing: tracking error and top stick forces vs ln α_s, ln α_t "
-               "(Fig. 3.6)."),
-    "fig3_7": (_MIXING, "Mixing: fixed vs linear changing vs ours, top-5 % force, K_s "
-               "(Fig. 3.7)."),
+    "demo_quadratic": (
+        "trmbrl.lab.demo_quadratic",
+        "Tiny seeded learning task (point mass finds a quadratic's minimum); for tests.",
+    ),
+    "fig3_6": (_MIXING, "Mixing: tracking error and top stick forces vs ln α_s, ln α_t (Fig. 3.6)."),
+    "fig3_7": (_MIXING, "Mixing: fixed vs linear changing vs ours, top-5 % force, K_s (Fig. 3.7)."),
     "fig3_8": (_MIXING, "Mixing: max stick force per location over the bowl (Fig. 3.8)."),
-    "fig3_14": (_SCOOPING, "Scooping: top-view exploration around the reference, fixed vs "
-                "linear changing vs ours (Fig. 3.14)."),
-    "fig3_15": (_SCOOPING, "Scooping: scattered particles after the 6th successful scoop "
-                "(Fig. 3.15)."),
-    "pendulum": (f"{_GYM}.pendulum.experiments", "Gymnasium Pendulum-v1 swing-up learnt "
-                 "from scratch; interactions to |θ| < 0.2 rad (issue 17)."),
-    "fig4_7": (_BIPED, "Biped: energy 9-dim vs TDE2 13-dim vs standard 16-dim state, "
-               "success vs sample time (Fig. 4.7)."),
-    "fig4_9": (_BIPED, "Biped: No pMPC vs standard pMPC (box) vs energy-aware space "
-               "(Fig. 4.9)."),
-    "table4_3": (_BIPED, "Biped: time per pMPC iteration for 9/13/16-dim states "
-                 "(Table 4.3)."),
-    "toy_tracking": (_TOY, "2-DoF MuJoCo arm learns to track a 0.1 m circle (LGM-FF + ahead "
-                     "pMPC, Alg. 1)."),
+    "fig3_14": (
+        _SCOOPING,
+        "Scooping: top-view exploration around the reference, fixed vs linear changing vs ours (Fig. 3.14).",
+    ),
+    "fig3_15": (_SCOOPING, "Scooping: scattered particles after the 6th successful scoop (Fig. 3.15)."),
+    "pendulum": (
+        f"{_GYM}.pendulum.experiments",
+        "Gymnasium Pendulum-v1 swing-up learnt from scratch; interactions to |θ| < 0.2 rad (issue 17).",
+    ),
+    "fig4_7": (
+        _BIPED,
+        "Biped: energy 9-dim vs TDE2 13-dim vs standard 16-dim state, success vs sample time (Fig. 4.7).",
+    ),
+    "fig4_9": (_BIPED, "Biped: No pMPC vs standard pMPC (box) vs energy-aware space (Fig. 4.9)."),
+    "table4_3": (_BIPED, "Biped: time per pMPC iteration for 9/13/16-dim states (Table 4.3)."),
+    "toy_tracking": (_TOY, "2-DoF MuJoCo arm learns to track a 0.1 m circle (LGM-FF + ahead pMPC, Alg. 1)."),
 }
 ENTRY_POINT_GROUP = "trmbrl.experiments"  # a public contract: kept across the move
 LOAD_ERRORS: dict[str, str] = {}  # module -> "ExcType: message" of modules that failed to import
@@ -148,8 +150,7 @@ def register(
     check_config_class(config_cls)
     if description is None:
         if name not in EXPERIMENTS:
-            raise ConfigError(f"experiment {name!r} is not in registry.EXPERIMENTS; "
-                              f"pass description=")
+            raise ConfigError(f"experiment {name!r} is not in registry.EXPERIMENTS; pass description=")
         description = EXPERIMENTS[name][1]
     missing = undocumented_fields(config_cls)
     if missing:
@@ -160,9 +161,16 @@ def register(
         if previous is not None and previous.module != run.__module__:
             raise ConfigError(f"experiment {name!r} is already registered by {previous.module}")
         _REGISTRY[name] = Experiment(
-            name=name, config_cls=config_cls, run=run, description=description,
-            module=run.__module__, env_id=env_id, mujoco_model=mujoco_model, plot=plot,
-            wall_clock_keys=tuple(wall_clock_keys), default_grid=tuple(default_grid),
+            name=name,
+            config_cls=config_cls,
+            run=run,
+            description=description,
+            module=run.__module__,
+            env_id=env_id,
+            mujoco_model=mujoco_model,
+            plot=plot,
+            wall_clock_keys=tuple(wall_clock_keys),
+            default_grid=tuple(default_grid),
             default_seeds=default_seeds,
         )
         return run

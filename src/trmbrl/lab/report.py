@@ -68,8 +68,7 @@ def _metric_names(trials: list[dict[str, np.ndarray]], spec: registry.PlotSpec) 
 
 
 def _stack(trials: list[dict[str, np.ndarray]], column: str) -> np.ndarray:
-    return stack_ragged([t[column] if column in t else np.full(len(t["trial"]), np.nan)
-                         for t in trials])
+    return stack_ragged([t[column] if column in t else np.full(len(t["trial"]), np.nan) for t in trials])
 
 
 def make_report(directory: str | Path, out: str | Path | None = None) -> list[Path]:
@@ -118,8 +117,9 @@ def make_report(directory: str | Path, out: str | Path | None = None) -> list[Pa
     if spec.analysis is not None:
         extra, data = spec.analysis(groups)
         written.append(R.atomic_write_json(out / "analysis.json", data))
-    written.append(_write_markdown(directory, out, name, groups, trials, metas, metrics, spec,
-                                   written, extra))
+    written.append(
+        _write_markdown(directory, out, name, groups, trials, metas, metrics, spec, written, extra)
+    )
     return written
 
 
@@ -136,8 +136,12 @@ def _success_figures(trials, spec: registry.PlotSpec, out: Path) -> list[Path]:
             _, mean, _ = plot_mean_ci_vs_time(
                 ax, _stack(ts, spec.time_column), 100.0 * _stack(ts, col), label=setting
             )
-        ax.set(xlabel=f"{spec.time_column} [s]", ylabel="success rate [%]", ylim=(-5, 105),
-               title=f"{col} vs collected sample time")
+        ax.set(
+            xlabel=f"{spec.time_column} [s]",
+            ylabel="success rate [%]",
+            ylim=(-5, 105),
+            title=f"{col} vs collected sample time",
+        )
         ax.legend(fontsize=8)
         paths.append(save_figure(fig, out / "success_vs_time.png"))
     return paths
@@ -158,27 +162,27 @@ def _heatmap_figure(groups: dict[str, list[Path]], cols: tuple[str, str, str], o
     extent = (xs.min(), xs.max(), ys.min(), ys.max())
     fig, axes = new_figure(len(data), width=4.5, wrap=3)
     for ax, (setting, (x, y, v)) in zip(axes, data.items()):
-        workspace_heatmap(ax, x, y, v, extent=extent, vmin=vs.min(), vmax=vs.max(),
-                          label=f"max {vc}")
+        workspace_heatmap(ax, x, y, v, extent=extent, vmin=vs.min(), vmax=vs.max(), label=f"max {vc}")
         ax.set(title=setting, xlabel=xc, ylabel=yc)
     return save_figure(fig, out / f"heatmap_{vc}.png")
 
 
-def _write_markdown(directory, out, name, groups, trials, metas, metrics, spec, figures,
-                    extra=()) -> Path:
+def _write_markdown(directory, out, name, groups, trials, metas, metrics, spec, figures, extra=()) -> Path:
     status = defaultdict(int)
     for meta in metas:
         status[meta.get("status", "running")] += 1
     shas = sorted({str(m.get("git_sha")) + (" (dirty)" if m.get("git_dirty") else "") for m in metas})
     lines = [
-        f"# {name}: {directory}", "",
+        f"# {name}: {directory}",
+        "",
         f"- runs: {sum(status.values())} ({', '.join(f'{v} {k}' for k, v in sorted(status.items()))})",
-        f"- settings: {len(groups)}; code: {', '.join(shas)}", "",
-        "## Last trial, mean ± 95 % CI across seeds", "",
+        f"- settings: {len(groups)}; code: {', '.join(shas)}",
+        "",
+        "## Last trial, mean ± 95 % CI across seeds",
+        "",
     ]
     cols = metrics + ([spec.success_column] if spec.success_column else [])
-    lines += ["| setting | seeds | trials | " + " | ".join(cols) + " |",
-              "|---" * (len(cols) + 3) + "|"]
+    lines += ["| setting | seeds | trials | " + " | ".join(cols) + " |", "|---" * (len(cols) + 3) + "|"]
     for setting, ts in trials.items():
         cells = []
         for col in cols:

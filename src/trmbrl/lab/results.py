@@ -50,8 +50,19 @@ STEPS_DIR, ARRAYS_DIR, MODELS_DIR = "steps", "arrays", "models"
 SWEEP, SUMMARY = "sweep.json", "summary.parquet"
 QUARANTINE = "quarantine"
 TRACKED_PACKAGES = (
-    "trmbrl", "numpy", "scipy", "jax", "jaxlib", "optax", "mujoco", "gymnasium",
-    "pyarrow", "matplotlib", "tyro", "rich", "ray",
+    "trmbrl",
+    "numpy",
+    "scipy",
+    "jax",
+    "jaxlib",
+    "optax",
+    "mujoco",
+    "gymnasium",
+    "pyarrow",
+    "matplotlib",
+    "tyro",
+    "rich",
+    "ray",
 )
 
 
@@ -157,8 +168,10 @@ def _reading(path: Path, what: str) -> Iterator[None]:
     except ResultsError:
         raise
     except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile, pa.ArrowException) as exc:
-        raise ResultsError(f"{path} is corrupt or unreadable ({what}: {type(exc).__name__}: "
-                           f"{exc}); resume the sweep to redo its run") from exc
+        raise ResultsError(
+            f"{path} is corrupt or unreadable ({what}: {type(exc).__name__}: "
+            f"{exc}); resume the sweep to redo its run"
+        ) from exc
 
 
 def now_iso() -> str:
@@ -194,8 +207,7 @@ def find_runs(path: str | os.PathLike) -> list[Path]:
     if is_run_dir(path):
         return [path]
     # Runs moved aside on resume (quarantine/) are kept for inspection, not results.
-    return sorted(p.parent for p in path.rglob(CONFIG)
-                  if QUARANTINE not in p.relative_to(path).parts)
+    return sorted(p.parent for p in path.rglob(CONFIG) if QUARANTINE not in p.relative_to(path).parts)
 
 
 def load_trials(run_dir: str | os.PathLike) -> dict[str, np.ndarray]:
@@ -210,8 +222,10 @@ def load_trials(run_dir: str | os.PathLike) -> dict[str, np.ndarray]:
 def load_steps(run_dir: str | os.PathLike, trial: int | None = None) -> dict[str, np.ndarray]:
     """Per-step metrics of one trial, or of all trials concatenated, as ``{column: array}``."""
     steps = Path(run_dir) / STEPS_DIR
-    files = [steps / f"{trial_name(trial)}.parquet"] if trial is not None else sorted(
-        steps.glob("trial_*.parquet")
+    files = (
+        [steps / f"{trial_name(trial)}.parquet"]
+        if trial is not None
+        else sorted(steps.glob("trial_*.parquet"))
     )
     if trial is not None and not files[0].exists():
         raise ResultsError(f"{files[0]} does not exist")
@@ -294,9 +308,7 @@ def fingerprint(run_dir: str | os.PathLike, ignore: tuple[str, ...] | None = Non
 def _git(*args: str) -> str | None:
     root = Path(__file__).resolve().parent
     try:
-        out = subprocess.run(
-            ["git", *args], cwd=root, capture_output=True, text=True, timeout=10, check=True
-        )
+        out = subprocess.run(["git", *args], cwd=root, capture_output=True, text=True, timeout=10, check=True)
     except (OSError, subprocess.SubprocessError):
         return None
     return out.stdout.strip()

@@ -109,9 +109,14 @@ def make_task(
             f"got {type(config).__name__}"
         )
     return RunTask(
-        experiment=experiment.name, module=experiment.module, config=config_to_dict(config),
-        seed=int(seed), run_dir=str(Path(run_dir).resolve()), run_id=run_id or f"seed_{seed}",
-        setting=setting, overrides=dict(overrides or {}),
+        experiment=experiment.name,
+        module=experiment.module,
+        config=config_to_dict(config),
+        seed=int(seed),
+        run_dir=str(Path(run_dir).resolve()),
+        run_id=run_id or f"seed_{seed}",
+        setting=setting,
+        overrides=dict(overrides or {}),
         provenance=provenance if provenance is not None else R.provenance(),
     )
 
@@ -121,18 +126,30 @@ def skipped_result(task: RunTask) -> RunResult:
     meta = R.read_json(Path(task.run_dir) / R.META)
     timing = meta.get("timing", {})
     return RunResult(
-        run_id=task.run_id, setting=task.setting, seed=task.seed, run_dir=task.run_dir,
+        run_id=task.run_id,
+        setting=task.setting,
+        seed=task.seed,
+        run_dir=task.run_dir,
         status="skipped" if meta.get("status") == "done" else meta.get("status", "failed"),
-        n_trials=meta.get("n_trials", 0), summary=meta.get("summary", {}),
-        run_s=timing.get("run_s", 0.0), io_s=timing.get("io_s", 0.0), error=meta.get("error"),
+        n_trials=meta.get("n_trials", 0),
+        summary=meta.get("summary", {}),
+        run_s=timing.get("run_s", 0.0),
+        io_s=timing.get("io_s", 0.0),
+        error=meta.get("error"),
     )
 
 
 def _failed_result(task: RunTask, error: str, wall_start: float, emit: EventSink) -> RunResult:
     emit(("end", task.run_id, "failed"))
-    return RunResult(run_id=task.run_id, setting=task.setting, seed=task.seed,
-                     run_dir=task.run_dir, status="failed", error=error,
-                     wall_s=time.perf_counter() - wall_start)
+    return RunResult(
+        run_id=task.run_id,
+        setting=task.setting,
+        seed=task.seed,
+        run_dir=task.run_dir,
+        status="failed",
+        error=error,
+        wall_s=time.perf_counter() - wall_start,
+    )
 
 
 def task_identity(task: RunTask) -> dict[str, Any]:
@@ -165,8 +182,7 @@ def execute(task: RunTask, emit: EventSink | None = None, *, replace_done: bool 
     except store.RunLockedError as exc:
         return _failed_result(task, str(exc), wall_start, emit)
     except OSError as exc:
-        return _failed_result(task, f"cannot create {run_dir}: {R.error_text(exc)}", wall_start,
-                              emit)
+        return _failed_result(task, f"cannot create {run_dir}: {R.error_text(exc)}", wall_start, emit)
     try:
         if not replace_done and store.why_not_done(run_dir, task_identity(task)) is None:
             return skipped_result(task)  # finished by another invocation meanwhile
@@ -185,17 +201,29 @@ def execute_in_sweep(task: RunTask, emit: EventSink | None = None) -> RunResult:
         return _failed_result(task, str(exc), time.perf_counter(), emit or (lambda event: None))
 
 
-def _execute_locked(task: RunTask, emit: EventSink, run_dir: Path, lock: store.DirLock,
-                    wall_start: float) -> RunResult:
+def _execute_locked(
+    task: RunTask, emit: EventSink, run_dir: Path, lock: store.DirLock, wall_start: float
+) -> RunResult:
     store.clear_own(run_dir)
-    R.atomic_write_json(run_dir / R.CONFIG, {
-        "experiment": task.experiment, "seed": task.seed, "setting": task.setting,
-        "overrides": task.overrides, "config": task.config,
-    })
+    R.atomic_write_json(
+        run_dir / R.CONFIG,
+        {
+            "experiment": task.experiment,
+            "seed": task.seed,
+            "setting": task.setting,
+            "overrides": task.overrides,
+            "config": task.config,
+        },
+    )
     config_sha = store.sha256_file(run_dir / R.CONFIG)
     meta: dict[str, Any] = {
-        "status": "running", "experiment": task.experiment, "seed": task.seed,
-        "run_id": task.run_id, "start": R.now_iso(), "pid": os.getpid(), **task.provenance,
+        "status": "running",
+        "experiment": task.experiment,
+        "seed": task.seed,
+        "run_id": task.run_id,
+        "start": R.now_iso(),
+        "pid": os.getpid(),
+        **task.provenance,
     }
     R.atomic_write_json(run_dir / R.META, meta)
     emit(("start", task.run_id, None))
@@ -224,15 +252,29 @@ def _execute_locked(task: RunTask, emit: EventSink, run_dir: Path, lock: store.D
             error = tb = f"ResultsError: incomplete run: {'; '.join(problems)}"
     status = "failed" if error else "done"
     meta.update(
-        status=status, end=R.now_iso(), n_trials=rec.n_trials, summary=dict(summary),
-        model_class=rec.model_class, error=error, traceback=tb, files=files,
+        status=status,
+        end=R.now_iso(),
+        n_trials=rec.n_trials,
+        summary=dict(summary),
+        model_class=rec.model_class,
+        error=error,
+        traceback=tb,
+        files=files,
         timing={"run_s": run_s, "io_s": rec.io_seconds},
     )
     lock.check()
     R.atomic_write_json(run_dir / R.META, meta)
     emit(("end", task.run_id, status))
     return RunResult(
-        run_id=task.run_id, setting=task.setting, seed=task.seed, run_dir=task.run_dir,
-        status=status, n_trials=rec.n_trials, summary=dict(summary), run_s=run_s,
-        io_s=rec.io_seconds, wall_s=time.perf_counter() - wall_start, error=error,
+        run_id=task.run_id,
+        setting=task.setting,
+        seed=task.seed,
+        run_dir=task.run_dir,
+        status=status,
+        n_trials=rec.n_trials,
+        summary=dict(summary),
+        run_s=run_s,
+        io_s=rec.io_seconds,
+        wall_s=time.perf_counter() - wall_start,
+        error=error,
     )

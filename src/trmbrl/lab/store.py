@@ -39,9 +39,11 @@ QUARANTINE = "quarantine"
 # Derived outputs that `trmbrl plot` and `trmbrl video` write into a run directory.
 DERIVED_DIRS = ("figures", "videos")
 _TMP = re.compile(r"^\..+\.tmp\d+(\.\w+)?$")
-_TRIAL_FILE = {R.STEPS_DIR: re.compile(r"^trial_\d+\.parquet$"),
-               R.ARRAYS_DIR: re.compile(r"^[\w.-]+\.npz$"),
-               R.MODELS_DIR: re.compile(r"^trial_\d+\.npz$")}
+_TRIAL_FILE = {
+    R.STEPS_DIR: re.compile(r"^trial_\d+\.parquet$"),
+    R.ARRAYS_DIR: re.compile(r"^[\w.-]+\.npz$"),
+    R.MODELS_DIR: re.compile(r"^trial_\d+\.npz$"),
+}
 
 
 class RunLockedError(R.ResultsError):
@@ -94,8 +96,9 @@ class DirLock:
                 f"share a {self.what} directory: wait for it, or stop that process"
             ) from None
         self.token = uuid.uuid4().hex
-        text = json.dumps({"token": self.token, "pid": os.getpid(),
-                           "host": socket.gethostname(), "since": R.now_iso()})
+        text = json.dumps(
+            {"token": self.token, "pid": os.getpid(), "host": socket.gethostname(), "since": R.now_iso()}
+        )
         os.ftruncate(fd, 0)
         os.pwrite(fd, text.encode(), 0)
         self._fd = fd
@@ -141,9 +144,11 @@ def foreign_files(run_dir: str | os.PathLike) -> list[str]:
         if name in (R.CONFIG, R.META, R.TRIALS, LOCK) and entry.is_file() or _is_tmp(name):
             continue
         if name in _TRIAL_FILE and entry.is_dir():
-            foreign += [f"{name}/{p.name}" for p in sorted(entry.iterdir())
-                        if not (_TRIAL_FILE[name].match(p.name) or _is_tmp(p.name))
-                        or not p.is_file()]
+            foreign += [
+                f"{name}/{p.name}"
+                for p in sorted(entry.iterdir())
+                if not (_TRIAL_FILE[name].match(p.name) or _is_tmp(p.name)) or not p.is_file()
+            ]
             continue
         if name in DERIVED_DIRS and entry.is_dir():
             continue
@@ -174,8 +179,9 @@ def check_writable_run_dir(run_dir: str | os.PathLike) -> None:
     if not entries:
         return
     if R.SWEEP in entries:
-        raise R.ResultsError(f"{run_dir} is a sweep directory, not a run directory; choose a "
-                             f"new or empty --out")
+        raise R.ResultsError(
+            f"{run_dir} is a sweep directory, not a run directory; choose a new or empty --out"
+        )
     owned = LOCK in entries or _legacy_run(run_dir)
     foreign = foreign_files(run_dir)
     if not owned or foreign:

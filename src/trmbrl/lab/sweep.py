@@ -97,8 +97,7 @@ def expand_grid(grid: dict[str, Sequence[Any]]) -> list[dict[str, Any]]:
         seen: list[Any] = []
         for value in grid[key]:
             if value in seen:
-                raise ConfigError(f"grid key {key!r} repeats the value {value!r}; give each "
-                                  f"value once")
+                raise ConfigError(f"grid key {key!r} repeats the value {value!r}; give each value once")
             seen.append(value)
     return [dict(zip(keys, values)) for values in itertools.product(*(grid[k] for k in keys))]
 
@@ -130,16 +129,26 @@ def plan(
         config = replace_fields(base, overrides)
         sid = setting_id(overrides)
         if sid in settings:  # e.g. "a/b" and "a_b" give the same directory name
-            raise ConfigError(f"grid settings {settings[sid]} and {overrides} share the "
-                              f"directory name {sid!r}; make the values differ in letters "
-                              f"or digits")
+            raise ConfigError(
+                f"grid settings {settings[sid]} and {overrides} share the "
+                f"directory name {sid!r}; make the values differ in letters "
+                f"or digits"
+            )
         settings[sid] = overrides
         for seed in seeds:
             run_dir = sweep_dir / "runs" / sid / f"seed_{seed:03d}"
-            tasks.append(make_task(
-                experiment, config, seed, run_dir, run_id=f"{sid}/seed_{seed:03d}",
-                setting=sid, overrides=overrides, provenance=provenance,
-            ))
+            tasks.append(
+                make_task(
+                    experiment,
+                    config,
+                    seed,
+                    run_dir,
+                    run_id=f"{sid}/seed_{seed:03d}",
+                    setting=sid,
+                    overrides=overrides,
+                    provenance=provenance,
+                )
+            )
     return tasks
 
 
@@ -149,8 +158,7 @@ MAX_SEED = 2**31 - 1  # the largest seed every RNG the tasks use (NumPy, JAX) ac
 def check_seeds(seeds: Sequence[int]) -> None:
     """Raise ConfigError unless the seeds are distinct integers in [0, MAX_SEED]."""
     for seed in seeds:
-        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) \
-                or not 0 <= seed <= MAX_SEED:
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed <= MAX_SEED:
             raise ConfigError(f"seeds must be integers in [0, {MAX_SEED}], got {seed!r}")
     if len(set(seeds)) != len(seeds):
         raise ConfigError(f"seeds must be distinct, got {list(seeds)}")
@@ -166,8 +174,9 @@ def check_sweep_dir(sweep_dir: Path) -> None:
         return
     if not sweep_dir.is_dir():
         raise R.ResultsError(f"{sweep_dir} is a file, not a directory; choose another --out")
-    foreign = sorted(p.name for p in sweep_dir.iterdir()
-                     if p.name not in SWEEP_LAYOUT and not p.name.startswith("."))
+    foreign = sorted(
+        p.name for p in sweep_dir.iterdir() if p.name not in SWEEP_LAYOUT and not p.name.startswith(".")
+    )
     if foreign:
         raise R.ResultsError(
             f"{sweep_dir} is not a sweep directory: it holds {', '.join(foreign[:5])}"
@@ -191,8 +200,12 @@ def _check_or_write_spec(sweep_dir: Path, spec: dict[str, Any]) -> None:
                     f"{sweep_dir} holds a sweep with a different {key}: {old.get(key)!r} "
                     f"vs {spec[key]!r} now; use a new output directory"
                 )
-        spec = dict(spec, seeds=sorted(set(old["seeds"]) | set(spec["seeds"])),
-                    created=old.get("created"), invocations=old.get("invocations", []))
+        spec = dict(
+            spec,
+            seeds=sorted(set(old["seeds"]) | set(spec["seeds"])),
+            created=old.get("created"),
+            invocations=old.get("invocations", []),
+        )
     else:
         spec = dict(spec, created=R.now_iso(), invocations=[])
     R.atomic_write_json(path, spec)
@@ -209,9 +222,16 @@ def write_summary(sweep_dir: Path, results: Sequence[RunResult]) -> Path:
     """Write ``summary.parquet``: one row per run with status, timings and summary numbers."""
     rows = []
     for r in results:
-        row = {"run_id": r.run_id, "setting": r.setting, "seed": r.seed,
-               "status": "done" if r.status == "skipped" else r.status,
-               "n_trials": r.n_trials, "run_s": r.run_s, "io_s": r.io_s, "error": r.error}
+        row = {
+            "run_id": r.run_id,
+            "setting": r.setting,
+            "seed": r.seed,
+            "status": "done" if r.status == "skipped" else r.status,
+            "n_trials": r.n_trials,
+            "run_s": r.run_s,
+            "io_s": r.io_s,
+            "error": r.error,
+        }
         row.update({f"summary.{k}": v for k, v in r.summary.items()})
         rows.append(row)
     return R.atomic_write_parquet(sweep_dir / R.SUMMARY, pa.Table.from_pylist(rows))
@@ -259,10 +279,15 @@ def run_sweep(
     tasks = plan(experiment, base, grid, list(seeds), sweep_dir)
     check_sweep_dir(sweep_dir)
     with store.DirLock(sweep_dir, "sweep"):
-        _check_or_write_spec(sweep_dir, {
-            "experiment": experiment.name, "base": config_to_dict(base),
-            "grid": config_to_dict(grid), "seeds": list(seeds),
-        })
+        _check_or_write_spec(
+            sweep_dir,
+            {
+                "experiment": experiment.name,
+                "base": config_to_dict(base),
+                "grid": config_to_dict(grid),
+                "seeds": list(seeds),
+            },
+        )
         finished, todo = split_finished(tasks, keep_failed=not rerun_failed)
         by_id: dict[str, RunResult] = {}
         for task in tasks:
@@ -281,8 +306,9 @@ def run_sweep(
             except (OSError, R.ResultsError) as exc:  # e.g. a live orphan still writes it
                 text = R.error_text(exc)
                 warn(f"{task.run_id} cannot be redone now: {text}")
-                by_id[task.run_id] = RunResult(task.run_id, task.setting, task.seed,
-                                               task.run_dir, "failed", error=text)
+                by_id[task.run_id] = RunResult(
+                    task.run_id, task.setting, task.seed, task.run_dir, "failed", error=text
+                )
         executed = []
         for result in executor.run(runnable, emit or (lambda event: None)):
             by_id[result.run_id] = result
@@ -292,11 +318,18 @@ def run_sweep(
         ordered = [by_id[t.run_id] for t in tasks]
         write_summary(sweep_dir, ordered)
         wall = time.perf_counter() - start
-        _append_invocation(sweep_dir, {
-            "end": R.now_iso(), "wall_s": wall, "executor": executor.name,
-            "workers": executor.workers, "executed": len(executed),
-            "skipped": len(finished), "quarantined": quarantined,
-        })
+        _append_invocation(
+            sweep_dir,
+            {
+                "end": R.now_iso(),
+                "wall_s": wall,
+                "executor": executor.name,
+                "workers": executor.workers,
+                "executed": len(executed),
+                "skipped": len(finished),
+                "quarantined": quarantined,
+            },
+        )
     return SweepResult(sweep_dir, ordered, wall, executor.workers, executed)
 
 
@@ -304,8 +337,10 @@ class ResultsWarning(UserWarning):
     """A run of a resumed sweep was found unfinished or corrupt and is redone."""
 
 
-def split_finished(tasks: Sequence[RunTask], keep_failed: bool = False,
-                   ) -> tuple[dict[str, RunResult], list[tuple[RunTask, str | None]]]:
+def split_finished(
+    tasks: Sequence[RunTask],
+    keep_failed: bool = False,
+) -> tuple[dict[str, RunResult], list[tuple[RunTask, str | None]]]:
     """Finished runs (``{run_id: result}``) and the rest, each with why its directory
     must be moved aside first (None: there is nothing to move).
 

@@ -79,16 +79,16 @@ def _check_mocap(model: mujoco.MjModel, mocap_pos, t: int) -> np.ndarray | None:
 def _check_states(model: mujoco.MjModel, qpos, qvel) -> tuple[np.ndarray, np.ndarray | None]:
     qpos = np.asarray(qpos, dtype=np.float64)
     if qpos.ndim != 2 or qpos.shape[1] != model.nq:
-        raise ShapeError(f"qpos must have shape (T, nq={model.nq}), got {qpos.shape}; a run "
-                         f"recorded with another model (e.g. by an older trmbrl) must be re-run")
+        raise ShapeError(
+            f"qpos must have shape (T, nq={model.nq}), got {qpos.shape}; a run "
+            f"recorded with another model (e.g. by an older trmbrl) must be re-run"
+        )
     if qpos.shape[0] == 0:
         raise ShapeError("qpos holds no states (T = 0); a video needs at least one frame")
     if qvel is not None:
         qvel = np.asarray(qvel, dtype=np.float64)
         if qvel.shape != (qpos.shape[0], model.nv):
-            raise ShapeError(
-                f"qvel must have shape (T={qpos.shape[0]}, nv={model.nv}), got {qvel.shape}"
-            )
+            raise ShapeError(f"qvel must have shape (T={qpos.shape[0]}, nv={model.nv}), got {qvel.shape}")
     return qpos, qvel
 
 
@@ -235,13 +235,13 @@ def render_states_to_mp4(
     qpos, qvel = _check_states(model, qpos, qvel)
     mocap_pos = _check_mocap(model, mocap_pos, qpos.shape[0])
     try:
-        frames = render_frames(model, qpos, qvel, width=width, height=height, camera=camera,
-                               mocap_pos=mocap_pos)
+        frames = render_frames(
+            model, qpos, qvel, width=width, height=height, camera=camera, mocap_pos=mocap_pos
+        )
     except RenderError:
         if gl_backend() != "egl" or os.environ.get("_TRMBRL_VIDEO_CHILD"):
             raise
-        return _render_in_child(model, qpos, qvel, Path(path), fps, width, height, camera,
-                                mocap_pos)
+        return _render_in_child(model, qpos, qvel, Path(path), fps, width, height, camera, mocap_pos)
     return write_mp4(frames, path, fps)
 
 
@@ -257,7 +257,9 @@ def _render_in_child(model, qpos, qvel, path, fps, width, height, camera, mocap_
         env = dict(os.environ, MUJOCO_GL="osmesa", PYOPENGL_PLATFORM="osmesa", _TRMBRL_VIDEO_CHILD="1")
         proc = subprocess.run(
             [sys.executable, "-m", "trmbrl.lab.video", *args],
-            env=env, capture_output=True, text=True,
+            env=env,
+            capture_output=True,
+            text=True,
         )
         if proc.returncode != 0:
             raise RenderError(f"EGL failed and the OSMesa fallback failed too:\n{proc.stderr}")
@@ -271,8 +273,15 @@ def _child_main(argv: list[str]) -> None:
     qvel = states["qvel"] if "qvel" in states.files else None
     mocap_pos = states["mocap_pos"] if "mocap_pos" in states.files else None
     render_states_to_mp4(
-        model, states["qpos"], qvel, path=path, fps=float(fps), width=int(width),
-        height=int(height), camera=_camera_from_json(camera), mocap_pos=mocap_pos,
+        model,
+        states["qpos"],
+        qvel,
+        path=path,
+        fps=float(fps),
+        width=int(width),
+        height=int(height),
+        camera=_camera_from_json(camera),
+        mocap_pos=mocap_pos,
     )
 
 

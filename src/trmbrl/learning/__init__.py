@@ -12,11 +12,20 @@ dataclass an experiment config holds) loads without JAX.
 import importlib
 
 _EXPORTS = {
-    "LoopConfig": "config", "Dataset": "dataset",
-    "LearningResult": "loop", "TrialLog": "loop", "default_fit": "loop", "learn": "loop",
-    "run_trial": "loop", "RealTimeLog": "realtime", "RealTimeRunner": "realtime",
-    "ControlStep": "step", "Observation": "step", "Plan": "step",
-    "Phase": "task", "Task": "task",
+    "LoopConfig": "config",
+    "Dataset": "dataset",
+    "LearningResult": "loop",
+    "TrialLog": "loop",
+    "default_fit": "loop",
+    "learn": "loop",
+    "run_trial": "loop",
+    "RealTimeLog": "realtime",
+    "RealTimeRunner": "realtime",
+    "ControlStep": "step",
+    "Observation": "step",
+    "Plan": "step",
+    "Phase": "task",
+    "Task": "task",
 }
 
 

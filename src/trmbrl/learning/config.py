@@ -45,10 +45,10 @@ class LoopConfig:
 
     def __post_init__(self):
         if self.explore_in not in ("standard", "control_space"):
-            raise ConfigError(f"LoopConfig.explore_in must be 'standard' or 'control_space', "
-                              f"got {self.explore_in!r}")
-        for name in ("trials", "max_steps", "exploration_trials", "num_frequencies",
-                     "fit_restarts"):
+            raise ConfigError(
+                f"LoopConfig.explore_in must be 'standard' or 'control_space', got {self.explore_in!r}"
+            )
+        for name in ("trials", "max_steps", "exploration_trials", "num_frequencies", "fit_restarts"):
             v = getattr(self, name)
             if not (isinstance(v, int) and v >= 1):
                 raise ConfigError(f"LoopConfig.{name} must be an int >= 1, got {v!r}")

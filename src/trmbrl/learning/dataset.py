@@ -50,16 +50,20 @@ class Dataset:
 
     def extend(self, x, u, y, trial: int = 0) -> None:
         """Append samples: x (N, D), u (N, U), y (N, D); all finite."""
-        x, u, y = (check_finite(n, np.asarray(a, np.float64)) for n, a in
-                   (("x", x), ("u", u), ("y", y)))
+        x, u, y = (check_finite(n, np.asarray(a, np.float64)) for n, a in (("x", x), ("u", u), ("y", y)))
         n = x.shape[0]
-        if x.shape != (n, self.state_dim) or u.shape != (n, self.control_dim) or \
-                y.shape != (n, self.state_dim):
-            raise ShapeError(f"need x (N, {self.state_dim}), u (N, {self.control_dim}), "
-                             f"y (N, {self.state_dim}); got {x.shape}, {u.shape}, {y.shape}")
+        if (
+            x.shape != (n, self.state_dim)
+            or u.shape != (n, self.control_dim)
+            or y.shape != (n, self.state_dim)
+        ):
+            raise ShapeError(
+                f"need x (N, {self.state_dim}), u (N, {self.control_dim}), "
+                f"y (N, {self.state_dim}); got {x.shape}, {u.shape}, {y.shape}"
+            )
         self._grow(self._n + n)
         sl = slice(self._n, self._n + n)
-        self._x[sl, : self.state_dim], self._x[sl, self.state_dim:] = x, u
+        self._x[sl, : self.state_dim], self._x[sl, self.state_dim :] = x, u
         self._y[sl] = y
         self._trial[sl] = trial
         self._n += n

@@ -82,8 +82,11 @@ class TrialLog:
 
     def as_dict(self) -> dict[str, np.ndarray]:
         """Flat mapping of NumPy arrays (extras prefixed ``info.``), e.g. for ``np.savez``."""
-        out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)
-               if f.name not in ("extras", "exploration")}
+        out = {
+            f.name: getattr(self, f.name)
+            for f in dataclasses.fields(self)
+            if f.name not in ("extras", "exploration")
+        }
         out.update({f"info.{k}": v for k, v in self.extras.items()})
         out["exploration"] = np.asarray(self.exploration)
         return out
@@ -127,17 +130,32 @@ def default_fit(config: LoopConfig) -> Callable[[np.ndarray, np.ndarray, jax.Arr
 
     def fit(X, Y, key):
         nonlocal last
-        last = LGMFF.fit(X, Y, num_frequencies=config.num_frequencies, key=key,
-                         shared_features=config.shared_features,
-                         delta_targets=config.delta_targets, options=options, init=last)
+        last = LGMFF.fit(
+            X,
+            Y,
+            num_frequencies=config.num_frequencies,
+            key=key,
+            shared_features=config.shared_features,
+            delta_targets=config.delta_targets,
+            options=options,
+            init=last,
+        )
         return last
 
     return fit
 
 
-def run_trial(task: Task, models: Mapping[Hashable, Any], spaces: Mapping[Hashable, Any],
-              datasets: dict[Hashable, Dataset], *, trial: int, config: LoopConfig,
-              key: jax.Array, rng: np.random.Generator) -> TrialLog:
+def run_trial(
+    task: Task,
+    models: Mapping[Hashable, Any],
+    spaces: Mapping[Hashable, Any],
+    datasets: dict[Hashable, Dataset],
+    *,
+    trial: int,
+    config: LoopConfig,
+    key: jax.Array,
+    rng: np.random.Generator,
+) -> TrialLog:
     """One trial of Algorithm 1; appends its samples to ``datasets`` and returns its log.
 
     Args:
@@ -155,8 +173,11 @@ def run_trial(task: Task, models: Mapping[Hashable, Any], spaces: Mapping[Hashab
     ctl = ControlStep(task, models, spaces, key, rng, config.explore_in)
     log = StepLog(task)
     ob = ctl.observe(*env.reset(seed=int(rng.integers(2**31))))
-    steps = config.exploration_steps if (trial < config.exploration_trials and
-                                         config.exploration_steps) else config.max_steps
+    steps = (
+        config.exploration_steps
+        if (trial < config.exploration_trials and config.exploration_steps)
+        else config.max_steps
+    )
     seen = {label: len(data) for label, data in datasets.items()}  # what the models hold
     for t in range(steps):
         plan = ctl.plan(ob, t)
@@ -165,21 +186,18 @@ def run_trial(task: Task, models: Mapping[Hashable, Any], spaces: Mapping[Hashab
         nxt = ctl.observe(obs, info)
         target = ctl.target(ob, nxt)
         if ob.phase not in datasets:
-            datasets[ob.phase] = Dataset(ob.x.shape[0], task.phases[ob.phase].control_dim,
-                                         phase=ob.phase)
+            datasets[ob.phase] = Dataset(ob.x.shape[0], task.phases[ob.phase].control_dim, phase=ob.phase)
         datasets[ob.phase].add(ob.x, plan.u, target, trial)
         if config.online_every and (t + 1) % config.online_every == 0:
             _update_online(ctl, datasets, seen)
         log.record(ob, plan, action, target, reward, nxt.info)
         ob = nxt
-        if terminated or truncated or (task.terminate is not None
-                                       and task.terminate(ob.x, ob.info)):
+        if terminated or truncated or (task.terminate is not None and task.terminate(ob.x, ob.info)):
             break
     return log.finish()
 
 
-def _update_online(ctl: ControlStep, datasets: dict[Hashable, Dataset],
-                   seen: dict[Hashable, int]) -> None:
+def _update_online(ctl: ControlStep, datasets: dict[Hashable, Dataset], seen: dict[Hashable, int]) -> None:
     """Add each modelled phase's samples since its last update to its model (``update``)."""
     for label, data in datasets.items():
         start = seen.get(label, 0)
@@ -189,11 +207,15 @@ def _update_online(ctl: ControlStep, datasets: dict[Hashable, Dataset],
         seen[label] = len(data)
 
 
-def learn(task: Task, config: LoopConfig | None = None, *,
-          on_trial_end: Callable[[int, TrialLog, dict], None] | None = None,
-          fit: Callable[[np.ndarray, np.ndarray, jax.Array], Any] | None = None,
-          stop: Callable[[int, TrialLog], bool] | None = None,
-          run: Callable[..., TrialLog] | None = None) -> LearningResult:
+def learn(
+    task: Task,
+    config: LoopConfig | None = None,
+    *,
+    on_trial_end: Callable[[int, TrialLog, dict], None] | None = None,
+    fit: Callable[[np.ndarray, np.ndarray, jax.Array], Any] | None = None,
+    stop: Callable[[int, TrialLog], bool] | None = None,
+    run: Callable[..., TrialLog] | None = None,
+) -> LearningResult:
     """Run Algorithm 1 on ``task`` for ``config.trials`` trials (or until ``stop`` says so).
 
     Before each trial every phase's model is refit on that phase's samples (Eq. 4.13) and
@@ -225,11 +247,13 @@ def learn(task: Task, config: LoopConfig | None = None, *,
             for i, (label, data) in enumerate(sorted(datasets.items(), key=_order(task))):
                 k = k_fit if len(task.phases) == 1 else jax.random.fold_in(k_fit, i)
                 models[label] = fits[label](data.inputs, data.targets, k)
-        spaces = {label: phase.space if label not in datasets else
-                  phase.space.for_trial(max(1, len(datasets[label])))
-                  for label, phase in task.phases.items()}
-        log = run(task, models, spaces, datasets, trial=trial, config=config, key=k_plan,
-                  rng=rng)
+        spaces = {
+            label: phase.space
+            if label not in datasets
+            else phase.space.for_trial(max(1, len(datasets[label])))
+            for label, phase in task.phases.items()
+        }
+        log = run(task, models, spaces, datasets, trial=trial, config=config, key=k_plan, rng=rng)
         logs.append(log)
         if on_trial_end is not None:
             on_trial_end(trial, log, dict(models))

@@ -91,11 +91,17 @@ class RealTimeLog:
         """Misses, jitter (mean/p99/max, ms) and plan latency (p50/p99/max, ms)."""
         j = np.abs(self.jitter) * 1e3
         lat = self.plan_latency * 1e3 if self.plan_latency.size else np.zeros(1)
-        return {"ticks": int(self.scheduled.size), "deadline_misses": self.deadline_misses,
-                "skipped_jobs": int(self.skipped_jobs), "jitter_mean_ms": float(j.mean()),
-                "jitter_p99_ms": float(np.percentile(j, 99)), "jitter_max_ms": float(j.max()),
-                "plan_p50_ms": float(np.percentile(lat, 50)),
-                "plan_p99_ms": float(np.percentile(lat, 99)), "plan_max_ms": float(lat.max())}
+        return {
+            "ticks": int(self.scheduled.size),
+            "deadline_misses": self.deadline_misses,
+            "skipped_jobs": int(self.skipped_jobs),
+            "jitter_mean_ms": float(j.mean()),
+            "jitter_p99_ms": float(np.percentile(j, 99)),
+            "jitter_max_ms": float(j.max()),
+            "plan_p50_ms": float(np.percentile(lat, 50)),
+            "plan_p99_ms": float(np.percentile(lat, 99)),
+            "plan_max_ms": float(lat.max()),
+        }
 
 
 class _Worker(threading.Thread):
@@ -144,8 +150,7 @@ class _Worker(threading.Thread):
 
 def _fallback_plan(u: np.ndarray, d: int) -> Plan:
     nan_u, nan_d = np.full(u.shape, np.nan), np.full(d, np.nan)
-    return Plan(u, nan_u, nan_u.copy(), np.nan, nan_u.copy(), np.nan, 0, np.nan, nan_d,
-                nan_d.copy(), False)
+    return Plan(u, nan_u, nan_u.copy(), np.nan, nan_u.copy(), np.nan, 0, np.nan, nan_d, nan_d.copy(), False)
 
 
 @dataclasses.dataclass
@@ -175,8 +180,7 @@ class RealTimeRunner:
         for label, phase in self.task.phases.items():
             n = phase.planner.steps_ahead
             if n < 1:
-                raise ConfigError(f"phase {label!r}: steps_ahead must be >= 1 for real-time "
-                                  f"use, got {n}")
+                raise ConfigError(f"phase {label!r}: steps_ahead must be >= 1 for real-time use, got {n}")
         if self.priority is not None and not 1 <= int(self.priority) <= 99:
             raise ConfigError(f"priority must be in [1, 99], got {self.priority!r}")
         sc = self.safe_control
@@ -193,8 +197,7 @@ class RealTimeRunner:
             return lambda ob: np.asarray(sc(ob), dtype=np.float64)
         arr = np.asarray(sc, dtype=np.float64)
         if arr.shape != (u_dim,):
-            raise ConfigError(f"safe_control of phase {label!r} must have shape ({u_dim},), "
-                              f"got {arr.shape}")
+            raise ConfigError(f"safe_control of phase {label!r} must have shape ({u_dim},), got {arr.shape}")
         return lambda ob: arr
 
     def _raise_priority(self):
@@ -208,12 +211,20 @@ class RealTimeRunner:
             raise ConfigError(f"cannot set SCHED_FIFO priority {self.priority}: {e}") from e
         return old
 
-    def run_trial(self, models: Mapping[Hashable, Any] | None = None, *, ticks: int,
-                  spaces: Mapping[Hashable, Any] | None = None, key: jax.Array | None = None,
-                  rng: np.random.Generator | None = None, seed: int | None = None,
-                  datasets: dict[Hashable, Dataset] | None = None, trial: int = 0,
-                  explore_in: str = "standard", job: PlanJob | None = None
-                  ) -> tuple[TrialLog, RealTimeLog]:
+    def run_trial(
+        self,
+        models: Mapping[Hashable, Any] | None = None,
+        *,
+        ticks: int,
+        spaces: Mapping[Hashable, Any] | None = None,
+        key: jax.Array | None = None,
+        rng: np.random.Generator | None = None,
+        seed: int | None = None,
+        datasets: dict[Hashable, Dataset] | None = None,
+        trial: int = 0,
+        explore_in: str = "standard",
+        job: PlanJob | None = None,
+    ) -> tuple[TrialLog, RealTimeLog]:
         """One trial of at most ``ticks`` ticks from ``env.reset(seed=seed)``.
 
         Args:
@@ -272,8 +283,9 @@ class RealTimeRunner:
                 action = ctl.act(ob, plan.u)
                 obs, reward, terminated, truncated, info = env.step(action)
                 if not ctl.explores(ob.phase):
-                    pending = np.stack([plan.u] + [self._pending(ctl, ob, planned.get(t + i))
-                                                   for i in range(1, n)])
+                    pending = np.stack(
+                        [plan.u] + [self._pending(ctl, ob, planned.get(t + i)) for i in range(1, n)]
+                    )
                     skipped += not worker.submit(ob, pending, t, t + n)
                 for k in [k for k in planned if k <= t]:
                     del planned[k]
@@ -282,12 +294,12 @@ class RealTimeRunner:
                 if datasets is not None:
                     if ob.phase not in datasets:
                         datasets[ob.phase] = Dataset(
-                            ob.x.shape[0], task.phases[ob.phase].control_dim, phase=ob.phase)
+                            ob.x.shape[0], task.phases[ob.phase].control_dim, phase=ob.phase
+                        )
                     datasets[ob.phase].add(ob.x, plan.u, target, trial)
                 log.record(ob, plan, action, target, reward, nxt.info)
                 ob = nxt
-                if terminated or truncated or (task.terminate is not None
-                                               and task.terminate(ob.x, ob.info)):
+                if terminated or truncated or (task.terminate is not None and task.terminate(ob.x, ob.info)):
                     break
         finally:
             sys.setswitchinterval(switch)
@@ -300,9 +312,15 @@ class RealTimeRunner:
         if planned_by_us:  # a custom job's "models" need not be models
             self._fill_predictions(ctl, log)
         trial_log = log.finish()
-        timing = RealTimeLog(np.asarray(sched), np.asarray(actual), trial_log.controls,
-                             np.asarray(fallback, bool), trial_log.states,
-                             np.asarray(worker.latency), skipped_jobs=skipped)
+        timing = RealTimeLog(
+            np.asarray(sched),
+            np.asarray(actual),
+            trial_log.controls,
+            np.asarray(fallback, bool),
+            trial_log.states,
+            np.asarray(worker.latency),
+            skipped_jobs=skipped,
+        )
         self.timing.append(timing)
         return trial_log, timing
 
@@ -320,10 +338,23 @@ class RealTimeRunner:
             pending = np.asarray(ctl._ahead.pending)
             for i, info in enumerate(ctl._infos):
                 u = pending[i]
-                planned[i] = (ob.phase, u, Plan(
-                    u, np.asarray(info.lo[0]), np.asarray(info.hi[0]), float(info.k_s[0]),
-                    np.asarray(info.k_t[0]), float(info.cost), int(info.iterations), np.nan,
-                    np.full(ob.x.shape[0], np.nan), np.full(ob.x.shape[0], np.nan), False))
+                planned[i] = (
+                    ob.phase,
+                    u,
+                    Plan(
+                        u,
+                        np.asarray(info.lo[0]),
+                        np.asarray(info.hi[0]),
+                        float(info.k_s[0]),
+                        np.asarray(info.k_t[0]),
+                        float(info.cost),
+                        int(info.iterations),
+                        np.nan,
+                        np.full(ob.x.shape[0], np.nan),
+                        np.full(ob.x.shape[0], np.nan),
+                        False,
+                    ),
+                )
         return planned
 
     def _control(self, ctl: ControlStep, ob: Observation, entry) -> tuple[Plan, bool]:
@@ -351,19 +382,30 @@ class RealTimeRunner:
             m, v = ctl.predict(label, rows["states"][i], rows["controls"][i][:width])
             rows["predicted_mean"][i], rows["predicted_var"][i] = m, v
 
-    def learn(self, config: LoopConfig | None = None, *,
-              on_trial_end: Callable[[int, TrialLog, dict], None] | None = None,
-              fit: Callable | None = None,
-              stop: Callable[[int, TrialLog], bool] | None = None) -> LearningResult:
+    def learn(
+        self,
+        config: LoopConfig | None = None,
+        *,
+        on_trial_end: Callable[[int, TrialLog, dict], None] | None = None,
+        fit: Callable | None = None,
+        stop: Callable[[int, TrialLog], bool] | None = None,
+    ) -> LearningResult:
         """Algorithm 1 against the wall clock: :func:`~trmbrl.learning.learn`'s trials,
         each run by :meth:`run_trial` (``config.max_steps`` ticks), refits in between.
         ``self.timing`` collects each trial's :class:`RealTimeLog`."""
 
         def trial_fn(task, models, spaces, datasets, *, trial, config, key, rng):
-            log, _ = self.run_trial(models, ticks=config.max_steps, spaces=spaces, key=key,
-                                    rng=rng, seed=int(rng.integers(2**31)), datasets=datasets,
-                                    trial=trial, explore_in=config.explore_in)
+            log, _ = self.run_trial(
+                models,
+                ticks=config.max_steps,
+                spaces=spaces,
+                key=key,
+                rng=rng,
+                seed=int(rng.integers(2**31)),
+                datasets=datasets,
+                trial=trial,
+                explore_in=config.explore_in,
+            )
             return log
 
-        return learn(self.task, config, on_trial_end=on_trial_end, fit=fit, stop=stop,
-                     run=trial_fn)
+        return learn(self.task, config, on_trial_end=on_trial_end, fit=fit, stop=stop, run=trial_fn)

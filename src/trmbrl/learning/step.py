@@ -78,16 +78,21 @@ class ControlStep:
         explore_in: "standard" or "control_space" (see the module docstring).
     """
 
-    def __init__(self, task: Task, models: Mapping[Hashable, Any] | None,
-                 spaces: Mapping[Hashable, Any], key: jax.Array, rng: np.random.Generator,
-                 explore_in: str = "standard"):
+    def __init__(
+        self,
+        task: Task,
+        models: Mapping[Hashable, Any] | None,
+        spaces: Mapping[Hashable, Any],
+        key: jax.Array,
+        rng: np.random.Generator,
+        explore_in: str = "standard",
+    ):
         self.task, self.rng, self.explore_in = task, rng, explore_in
         self.models = dict(models or {})
         self.spaces = dict(spaces)
         self._key = key
         # NumPy copies of each standard space: exploration draws on the tick, without JAX
-        self._box = {k: (np.asarray(sp.box.u_min), np.asarray(sp.box.u_max))
-                     for k, sp in self.spaces.items()}
+        self._box = {k: (np.asarray(sp.box.u_min), np.asarray(sp.box.u_max)) for k, sp in self.spaces.items()}
         self._starts = 0
         self._active: Hashable | None = None
         self._ahead = None
@@ -120,14 +125,24 @@ class ControlStep:
             lo, hi = np.asarray(b.lo), np.asarray(b.hi)
         u = self.rng.uniform(lo, hi)
         nan_d = np.full(d, np.nan)
-        return Plan(u, lo, hi, np.nan, np.full(u_dim, np.nan), np.nan, 0,
-                    time.perf_counter() - tic, nan_d, nan_d.copy(), True)
+        return Plan(
+            u,
+            lo,
+            hi,
+            np.nan,
+            np.full(u_dim, np.nan),
+            np.nan,
+            0,
+            time.perf_counter() - tic,
+            nan_d,
+            nan_d.copy(),
+            True,
+        )
 
     def _start(self, ob: Observation, t: int) -> None:
         """Alg. 1's initial loop for the phase of ``ob`` (trial start or phase switch)."""
         phase, model = self.task.phases[ob.phase], self.models[ob.phase]
-        self._ahead, infos = phase.planner.start(self._planner_key(), ob.x, model,
-                                                 self.spaces[ob.phase], t)
+        self._ahead, infos = phase.planner.start(self._planner_key(), ob.x, model, self.spaces[ob.phase], t)
         self._infos = collections.deque(infos)
         self._active = ob.phase
 
@@ -140,17 +155,26 @@ class ControlStep:
         from trmbrl.planning.ahead import AheadState
 
         tic = time.perf_counter()
-        phase, model, space = (self.task.phases[ob.phase], self.models[ob.phase],
-                               self.spaces[ob.phase])
+        phase, model, space = (self.task.phases[ob.phase], self.models[ob.phase], self.spaces[ob.phase])
         if self._active != ob.phase:
             self._start(ob, t)
         state = AheadState(self._ahead.planner, jnp.asarray(pending))
         _, self._ahead, info, _ = phase.planner.step(state, ob.x, model, space, t)
         u = np.asarray(jax.block_until_ready(self._ahead.pending[-1]))
         nan_d = np.full(ob.x.shape[0], np.nan)
-        return u, Plan(u, np.asarray(info.lo[0]), np.asarray(info.hi[0]), float(info.k_s[0]),
-                       np.asarray(info.k_t[0]), float(info.cost), int(info.iterations),
-                       time.perf_counter() - tic, nan_d, nan_d.copy(), False)
+        return u, Plan(
+            u,
+            np.asarray(info.lo[0]),
+            np.asarray(info.hi[0]),
+            float(info.k_s[0]),
+            np.asarray(info.k_t[0]),
+            float(info.cost),
+            int(info.iterations),
+            time.perf_counter() - tic,
+            nan_d,
+            nan_d.copy(),
+            False,
+        )
 
     def predict(self, phase: Hashable, x: np.ndarray, u: np.ndarray):
         """The phase model's one-step prediction (mean, var) of x_{t+1} from (x_t, u_t)."""
@@ -172,9 +196,19 @@ class ControlStep:
         self._infos.append(plan_info)
         applied = self._infos.popleft()  # the plan that produced u_t (n steps ago)
         pred_m, pred_v = self.predict(ob.phase, ob.x, u)
-        return Plan(u, np.asarray(applied.lo[0]), np.asarray(applied.hi[0]),
-                    float(applied.k_s[0]), np.asarray(applied.k_t[0]), float(plan_info.cost),
-                    int(plan_info.iterations), time.perf_counter() - tic, pred_m, pred_v, False)
+        return Plan(
+            u,
+            np.asarray(applied.lo[0]),
+            np.asarray(applied.hi[0]),
+            float(applied.k_s[0]),
+            np.asarray(applied.k_t[0]),
+            float(plan_info.cost),
+            int(plan_info.iterations),
+            time.perf_counter() - tic,
+            pred_m,
+            pred_v,
+            False,
+        )
 
     def act(self, ob: Observation, u: np.ndarray) -> np.ndarray:
         """The env action for pMPC control u in the current phase (NumPy only)."""
@@ -205,15 +239,20 @@ class StepLog:
     def record(self, ob: Observation, plan: Plan, action, x_next, reward, info_next) -> None:
         """One step: x_t, u_t (NaN-padded to the widest phase), the plan and the outcome."""
         r = self.rows
-        for name, val in (("states", ob.x), ("next_states", x_next),
-                          ("predicted_mean", plan.predicted_mean),
-                          ("predicted_var", plan.predicted_var), ("k_s", plan.k_s),
-                          ("plan_time", plan.plan_time), ("plan_cost", plan.cost),
-                          ("plan_iterations", plan.iterations), ("rewards", reward),
-                          ("actions", action)):
+        for name, val in (
+            ("states", ob.x),
+            ("next_states", x_next),
+            ("predicted_mean", plan.predicted_mean),
+            ("predicted_var", plan.predicted_var),
+            ("k_s", plan.k_s),
+            ("plan_time", plan.plan_time),
+            ("plan_cost", plan.cost),
+            ("plan_iterations", plan.iterations),
+            ("rewards", reward),
+            ("actions", action),
+        ):
             r[name].append(np.asarray(val, dtype=np.float64))
-        for name, val in (("controls", plan.u), ("lo", plan.lo), ("hi", plan.hi),
-                          ("k_t", plan.k_t)):
+        for name, val in (("controls", plan.u), ("lo", plan.lo), ("hi", plan.hi), ("k_t", plan.k_t)):
             r[name].append(self._pad(val))
         r["phases"].append(self.task.labels.index(ob.phase))
         r["exploration"].append(plan.exploration)

@@ -57,20 +57,31 @@ class Phase:
 
     def __post_init__(self):
         if not isinstance(self.space, ControlSpace):
-            raise ConfigError(f"space must implement ControlSpace (control_dim, box, bounds, "
-                              f"for_trial), got {type(self.space).__name__}")
+            raise ConfigError(
+                f"space must implement ControlSpace (control_dim, box, bounds, "
+                f"for_trial), got {type(self.space).__name__}"
+            )
         if self.planner.pmpc.loss is not self.loss:
             raise ConfigError("the phase's planner must plan with the phase's loss")
         if self.planner.pmpc.control_dim != self.space.control_dim:
-            raise ConfigError(f"planner control_dim {self.planner.pmpc.control_dim} differs from "
-                              f"the space's {self.space.control_dim}")
+            raise ConfigError(
+                f"planner control_dim {self.planner.pmpc.control_dim} differs from "
+                f"the space's {self.space.control_dim}"
+            )
 
     @classmethod
-    def create(cls, loss: StageLoss, space: ControlSpace, *, horizon: int = 3,
-               optimizer: Any = None, steps_ahead: int = 1, act: ActFn | None = None) -> Phase:
+    def create(
+        cls,
+        loss: StageLoss,
+        space: ControlSpace,
+        *,
+        horizon: int = 3,
+        optimizer: Any = None,
+        steps_ahead: int = 1,
+        act: ActFn | None = None,
+    ) -> Phase:
         """A phase with an ahead pMPC (default: gradient optimiser, 20 iterations, lr 0.1)."""
-        opt = GradientOptimizer(Budget(iterations=20), learning_rate=0.1) if optimizer is None \
-            else optimizer
+        opt = GradientOptimizer(Budget(iterations=20), learning_rate=0.1) if optimizer is None else optimizer
         pmpc = PMPC(loss, horizon=horizon, control_dim=space.control_dim, optimizer=opt)
         return cls(loss, space, AheadPMPC(pmpc, steps_ahead), act)
 

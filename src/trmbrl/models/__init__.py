@@ -5,5 +5,4 @@ from trmbrl.models.hyperfit import FitOptions
 from trmbrl.models.lgmff import LGMFF
 from trmbrl.models.moments import Predictive, feature_moments, propagate, rollout
 
-__all__ = ["LGMFF", "FitOptions", "HyperBounds", "Predictive", "feature_moments",
-           "propagate", "rollout"]
+__all__ = ["LGMFF", "FitOptions", "HyperBounds", "Predictive", "feature_moments", "propagate", "rollout"]

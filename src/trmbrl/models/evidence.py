@@ -83,14 +83,14 @@ def _nle_parts(gram, phi_y, yty, count, noise, signal):
     logdet, s_inv = spd_inverse(gram + var * lam * jnp.eye(m, dtype=gram.dtype))
     alpha = s_inv @ phi_y
     resid = yty - phi_y @ alpha
-    value = 0.5 * (resid / var + (count - m) * jnp.log(var) - m * jnp.log(lam) + logdet
-                   + count * LOG_2PI)
+    value = 0.5 * (resid / var + (count - m) * jnp.log(var) - m * jnp.log(lam) + logdet + count * LOG_2PI)
     return value, (s_inv, alpha, resid, var, lam)
 
 
 @jax.custom_vjp
-def neg_log_evidence(gram: jax.Array, phi_y: jax.Array, yty: jax.Array, count: jax.Array,
-                     noise: jax.Array, signal: jax.Array) -> jax.Array:
+def neg_log_evidence(
+    gram: jax.Array, phi_y: jax.Array, yty: jax.Array, count: jax.Array, noise: jax.Array, signal: jax.Array
+) -> jax.Array:
     """-log p(y) from sufficient statistics (module docstring).
 
     Args:
@@ -118,8 +118,14 @@ def _nle_bwd(saved, g):
     d_jitter = jnp.trace(d_gram)
     d_var = 0.5 * (-resid / var**2 + (count - m) / var) + lam * d_jitter
     d_lam = -0.5 * m / lam + var * d_jitter
-    return (g * d_gram, g * (-alpha / var), g * 0.5 / var, g * 0.5 * (jnp.log(var) + LOG_2PI),
-            g * d_var * 2.0 * noise, g * d_lam * (-2.0 / signal**3))
+    return (
+        g * d_gram,
+        g * (-alpha / var),
+        g * 0.5 / var,
+        g * 0.5 * (jnp.log(var) + LOG_2PI),
+        g * d_var * 2.0 * noise,
+        g * d_lam * (-2.0 / signal**3),
+    )
 
 
 neg_log_evidence.defvjp(_nle_fwd, _nle_bwd)
@@ -130,13 +136,13 @@ def features_normalised(xn: jax.Array, omega: jax.Array, lengthscales: jax.Array
     n = omega.shape[0]
     a = xn @ (omega / lengthscales[None, :]).T
     s = 1.0 / jnp.sqrt(jnp.asarray(n, dtype=xn.dtype))
-    return jnp.concatenate([jnp.ones((xn.shape[0], 1), xn.dtype), s * jnp.cos(a),
-                            s * jnp.sin(a)], axis=1)
+    return jnp.concatenate([jnp.ones((xn.shape[0], 1), xn.dtype), s * jnp.cos(a), s * jnp.sin(a)], axis=1)
 
 
 @jax.custom_vjp
-def feature_statistics(lengthscales: jax.Array, xn: jax.Array, y: jax.Array, mask: jax.Array,
-                       omega: jax.Array) -> tuple[jax.Array, jax.Array]:
+def feature_statistics(
+    lengthscales: jax.Array, xn: jax.Array, y: jax.Array, mask: jax.Array, omega: jax.Array
+) -> tuple[jax.Array, jax.Array]:
     """Sufficient statistics G = ΦᵀΦ and B = ΦᵀY of masked features, differentiable in ℓ.
 
     Args:
@@ -161,9 +167,9 @@ def _stats_bwd(saved, cot):
     g_gram, g_b = cot
     n = omega.shape[0]
     phi_bar = phi @ (g_gram + g_gram.T) + y @ g_b.T  # (N, M)
-    cos_part, sin_part = phi[:, 1:n + 1], phi[:, n + 1:]
+    cos_part, sin_part = phi[:, 1 : n + 1], phi[:, n + 1 :]
     # dΦ_cos/da = -Φ_sin, dΦ_sin/da = Φ_cos (the mask is already inside Φ)
-    a_bar = sin_part * (-phi_bar[:, 1:n + 1]) + cos_part * phi_bar[:, n + 1:]
+    a_bar = sin_part * (-phi_bar[:, 1 : n + 1]) + cos_part * phi_bar[:, n + 1 :]
     # a = xn (Ω/ℓ)ᵀ  =>  ∂a_tk/∂ℓ_j = -xn_tj Ω_kj / ℓ_j²
     l_bar = -jnp.sum((xn.T @ a_bar) * omega.T, axis=1) / lengthscales**2
     return l_bar, None, None, None, None
@@ -172,8 +178,9 @@ def _stats_bwd(saved, cot):
 feature_statistics.defvjp(_stats_fwd, _stats_bwd)
 
 
-def per_output_objective(raw: dict, xn: jax.Array, y: jax.Array, mask: jax.Array,
-                         omega: jax.Array, bounds: HyperBounds) -> jax.Array:
+def per_output_objective(
+    raw: dict, xn: jax.Array, y: jax.Array, mask: jax.Array, omega: jax.Array, bounds: HyperBounds
+) -> jax.Array:
     """-log p(y)/N for one output with its own features.
 
     Args:
@@ -190,8 +197,9 @@ def per_output_objective(raw: dict, xn: jax.Array, y: jax.Array, mask: jax.Array
     return nle / count
 
 
-def shared_objective(raw: dict, xn: jax.Array, Y: jax.Array, mask: jax.Array,
-                     omega: jax.Array, bounds: HyperBounds) -> jax.Array:
+def shared_objective(
+    raw: dict, xn: jax.Array, Y: jax.Array, mask: jax.Array, omega: jax.Array, bounds: HyperBounds
+) -> jax.Array:
     """Σ_i -log p(y_i)/N with one shared feature map (ℓ shared, σ_n and s_f per output).
 
     Shapes as :func:`per_output_objective`, with Y (N, D), noise and signal (D,).
@@ -200,6 +208,6 @@ def shared_objective(raw: dict, xn: jax.Array, Y: jax.Array, mask: jax.Array,
     gram, phi_y = feature_statistics(p["lengthscales"], xn, Y, mask, omega)
     count = jnp.sum(mask)
     nle = jax.vmap(neg_log_evidence, in_axes=(None, 1, 0, None, 0, 0))(
-        gram, phi_y, jnp.sum(Y * Y * mask[:, None], axis=0), count, p["noise"],
-        p["signal"])
+        gram, phi_y, jnp.sum(Y * Y * mask[:, None], axis=0), count, p["noise"], p["signal"]
+    )
     return jnp.sum(nle) / count

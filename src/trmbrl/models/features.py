@@ -22,8 +22,9 @@ import jax
 import jax.numpy as jnp
 
 
-def draw_base_frequencies(key: jax.Array, num_outputs: int, num_frequencies: int,
-                          input_dim: int, dtype=jnp.float64) -> jax.Array:
+def draw_base_frequencies(
+    key: jax.Array, num_outputs: int, num_frequencies: int, input_dim: int, dtype=jnp.float64
+) -> jax.Array:
     """Fixed standard-normal base draws Ω.
 
     Args:
@@ -38,8 +39,9 @@ def draw_base_frequencies(key: jax.Array, num_outputs: int, num_frequencies: int
     return jax.random.normal(key, (num_outputs, num_frequencies, input_dim), dtype=dtype)
 
 
-def affine_frequencies(omega: jax.Array, lengthscales: jax.Array, x_mean: jax.Array,
-                       x_std: jax.Array) -> tuple[jax.Array, jax.Array]:
+def affine_frequencies(
+    omega: jax.Array, lengthscales: jax.Array, x_mean: jax.Array, x_std: jax.Array
+) -> tuple[jax.Array, jax.Array]:
     """Frequency map in raw input units: a(x) = W x + b.
 
     Args:
@@ -73,4 +75,3 @@ def feature_map(x: jax.Array, W: jax.Array, b: jax.Array) -> jax.Array:
     scale = 1.0 / jnp.sqrt(jnp.asarray(n, dtype=a.dtype))
     ones = jnp.ones((x.shape[0], 1), dtype=a.dtype)
     return jnp.concatenate([ones, scale * jnp.cos(a), scale * jnp.sin(a)], axis=1)
-

@@ -68,8 +68,9 @@ class FitOptions:
     bounds: HyperBounds = HyperBounds()
 
 
-def _initial_values(key: jax.Array, restarts: int, lead: tuple[int, ...], input_dim: int,
-                    num_outputs: int, shared: bool) -> dict:
+def _initial_values(
+    key: jax.Array, restarts: int, lead: tuple[int, ...], input_dim: int, num_outputs: int, shared: bool
+) -> dict:
     """Initial hyperparameters with leading axes (restarts, *lead); restart 0 is default."""
     k1, k2, k3 = jax.random.split(key, 3)
     shape_l = (restarts, *lead, input_dim)
@@ -87,20 +88,18 @@ def _values(raw, xn, yn, mask, omega, shared, bounds):
     """Per-problem objectives: (R, D) per-output or (R,) shared."""
     if shared:
         return jax.vmap(shared_objective, in_axes=(0, None, None, None, None, None))(
-            raw, xn, yn, mask, omega[0], bounds)
+            raw, xn, yn, mask, omega[0], bounds
+        )
     per_out = jax.vmap(per_output_objective, in_axes=(0, None, 1, None, 0, None))
-    return jax.vmap(per_out, in_axes=(0, None, None, None, None, None))(
-        raw, xn, yn, mask, omega, bounds)
+    return jax.vmap(per_out, in_axes=(0, None, None, None, None, None))(raw, xn, yn, mask, omega, bounds)
 
 
 @partial(jax.jit, static_argnames=("shared", "bounds"))
 def _total_and_grad(raw, xn, yn, mask, omega, shared, bounds):
-    return jax.value_and_grad(lambda r: jnp.sum(_values(r, xn, yn, mask, omega, shared,
-                                                        bounds)))(raw)
+    return jax.value_and_grad(lambda r: jnp.sum(_values(r, xn, yn, mask, omega, shared, bounds)))(raw)
 
 
-def _lbfgs(raw0: dict, data: tuple, shared: bool, bounds: HyperBounds, max_steps: int,
-           tolerance: float):
+def _lbfgs(raw0: dict, data: tuple, shared: bool, bounds: HyperBounds, max_steps: int, tolerance: float):
     """Minimise the summed objective with SciPy L-BFGS-B; returns (raw, per-problem values)."""
     flat0, unravel = ravel_pytree(raw0)
 
@@ -112,10 +111,13 @@ def _lbfgs(raw0: dict, data: tuple, shared: bool, bounds: HyperBounds, max_steps
             return 1e30, np.zeros_like(grad)  # forces the line search to step back
         return value, grad
 
-    res = scipy.optimize.minimize(fun, np.asarray(flat0, np.float64), jac=True,
-                                  method="L-BFGS-B",
-                                  options={"maxiter": max_steps, "ftol": tolerance,
-                                           "gtol": 1e-6})
+    res = scipy.optimize.minimize(
+        fun,
+        np.asarray(flat0, np.float64),
+        jac=True,
+        method="L-BFGS-B",
+        options={"maxiter": max_steps, "ftol": tolerance, "gtol": 1e-6},
+    )
     raw = unravel(jnp.asarray(res.x))
     values = np.asarray(_values(raw, *data, shared, bounds))
     return raw, np.where(np.isfinite(values), values, np.inf)
@@ -150,8 +152,13 @@ def _escape_starts(raw: dict, bounds: HyperBounds) -> dict:
     lo = 1.5 * bounds.noise[0]
     starts = []
     for ls_scale in (1.0, 0.5):
-        starts.append({"lengthscales": p["lengthscales"] * ls_scale,
-                       "noise": jnp.maximum(p["noise"] / 30.0, lo), "signal": p["signal"]})
+        starts.append(
+            {
+                "lengthscales": p["lengthscales"] * ls_scale,
+                "noise": jnp.maximum(p["noise"] / 30.0, lo),
+                "signal": p["signal"],
+            }
+        )
     values = jax.tree.map(lambda *xs: jnp.concatenate(xs), *starts)
     return unconstrain(values, bounds)
 
@@ -182,8 +189,15 @@ def padded(xn: np.ndarray, yn: np.ndarray) -> tuple:
     return jnp.asarray(np.pad(xn, pad)), jnp.asarray(np.pad(yn, pad)), jnp.asarray(mask)
 
 
-def fit_hyperparameters(xn: np.ndarray, yn: np.ndarray, omega: np.ndarray, shared: bool,
-                        key: jax.Array, options: FitOptions, init: dict | None = None) -> dict:
+def fit_hyperparameters(
+    xn: np.ndarray,
+    yn: np.ndarray,
+    omega: np.ndarray,
+    shared: bool,
+    key: jax.Array,
+    options: FitOptions,
+    init: dict | None = None,
+) -> dict:
     """Maximise the evidence for normalised data (call inside ``jax.enable_x64``).
 
     Args:
@@ -228,16 +242,27 @@ def fit_hyperparameters(xn: np.ndarray, yn: np.ndarray, omega: np.ndarray, share
         scores = np.asarray(_values(raw0, *data, shared, bounds))
         order = np.argsort(np.where(np.isfinite(scores), scores, np.inf), axis=0)[:restarts]
         raw0 = jax.tree.map(lambda x: _take_best(x, order, shared), raw0)
-    raw, values = _keep_best(*_lbfgs(raw0, data, shared, bounds, options.max_steps,
-                                     options.tolerance), shared)
+    raw, values = _keep_best(
+        *_lbfgs(raw0, data, shared, bounds, options.max_steps, options.tolerance), shared
+    )
     if options.escape:
-        raw_e, values_e = _lbfgs(_escape_starts(raw, bounds), data, shared, bounds,
-                                 options.max_steps, options.tolerance)
-        raw, values = _keep_best(jax.tree.map(lambda a, b: jnp.concatenate([a, b]), raw, raw_e),
-                                 np.concatenate([values, values_e]), shared)
+        raw_e, values_e = _lbfgs(
+            _escape_starts(raw, bounds), data, shared, bounds, options.max_steps, options.tolerance
+        )
+        raw, values = _keep_best(
+            jax.tree.map(lambda a, b: jnp.concatenate([a, b]), raw, raw_e),
+            np.concatenate([values, values_e]),
+            shared,
+        )
     if subsampled and options.refine_steps > 0:
-        raw, values = _lbfgs(raw, (*padded(xn, yn), jnp.asarray(omega)), shared, bounds,
-                             options.refine_steps, options.tolerance)
+        raw, values = _lbfgs(
+            raw,
+            (*padded(xn, yn), jnp.asarray(omega)),
+            shared,
+            bounds,
+            options.refine_steps,
+            options.tolerance,
+        )
     out = constrain(jax.tree.map(lambda x: x[0], raw), bounds)
     ls = np.asarray(out["lengthscales"], dtype=np.float64)
     return {

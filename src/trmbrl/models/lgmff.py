@@ -75,9 +75,18 @@ class LGMFF:
 
     # ------------------------------------------------------------------ construction
     @classmethod
-    def fit(cls, X, Y, *, num_frequencies: int = 32, key: jax.Array | None = None,
-            shared_features: bool = False, delta_targets: bool = False,
-            options: FitOptions = FitOptions(), init: LGMFF | None = None) -> LGMFF:
+    def fit(
+        cls,
+        X,
+        Y,
+        *,
+        num_frequencies: int = 32,
+        key: jax.Array | None = None,
+        shared_features: bool = False,
+        delta_targets: bool = False,
+        options: FitOptions = FitOptions(),
+        init: LGMFF | None = None,
+    ) -> LGMFF:
         """Fit hyperparameters by maximum evidence, then the posterior.
 
         Args:
@@ -98,26 +107,43 @@ class LGMFF:
         if init is not None:
             g = 1 if shared_features else Y.shape[1]
             if (init.shared, init.lengthscales.shape) != (shared_features, (g, X.shape[1])):
-                raise ShapeError(f"init model has lengthscales {init.lengthscales.shape} "
-                                 f"(shared={init.shared}); this fit needs {(g, X.shape[1])} "
-                                 f"(shared={shared_features})")
-            warm = {k: np.asarray(getattr(init, k)) for k in ("lengthscales", "noise",
-                                                             "signal")}
+                raise ShapeError(
+                    f"init model has lengthscales {init.lengthscales.shape} "
+                    f"(shared={init.shared}); this fit needs {(g, X.shape[1])} "
+                    f"(shared={shared_features})"
+                )
+            warm = {k: np.asarray(getattr(init, k)) for k in ("lengthscales", "noise", "signal")}
         key = jax.random.key(0) if key is None else key
         k_omega, k_fit = jax.random.split(key)
         prep = _prepare(X, Y, num_frequencies, k_omega, shared_features, delta_targets)
         with jax.enable_x64(True):
-            hyp = fit_hyperparameters(prep["xn"], prep["yn"], prep["omega"], shared_features,
-                                      k_fit, options, init=warm)
+            hyp = fit_hyperparameters(
+                prep["xn"], prep["yn"], prep["omega"], shared_features, k_fit, options, init=warm
+            )
         return cls._from_hyperparameters(
-            lengthscales=hyp["lengthscales"], noise=hyp["noise"], signal=hyp["signal"],
-            **prep, state_dim=Y.shape[1], shared=shared_features, delta=delta_targets)
+            lengthscales=hyp["lengthscales"],
+            noise=hyp["noise"],
+            signal=hyp["signal"],
+            **prep,
+            state_dim=Y.shape[1],
+            shared=shared_features,
+            delta=delta_targets,
+        )
 
     @classmethod
-    def with_hyperparameters(cls, X, Y, *, lengthscales, noise, signal,
-                             num_frequencies: int = 32, key: jax.Array | None = None,
-                             shared_features: bool = False,
-                             delta_targets: bool = False) -> LGMFF:
+    def with_hyperparameters(
+        cls,
+        X,
+        Y,
+        *,
+        lengthscales,
+        noise,
+        signal,
+        num_frequencies: int = 32,
+        key: jax.Array | None = None,
+        shared_features: bool = False,
+        delta_targets: bool = False,
+    ) -> LGMFF:
         """The posterior on (X, Y) at given hyperparameters (no evidence maximisation).
 
         Hyperparameters are in normalised units (inputs and targets standardised):
@@ -131,19 +157,53 @@ class LGMFF:
         g, d = prep["omega"].shape[0], Y.shape[1]
         ls = np.broadcast_to(np.asarray(lengthscales, np.float64), (g, X.shape[1])).copy()
         return cls._from_hyperparameters(
-            lengthscales=ls, noise=np.broadcast_to(np.asarray(noise, np.float64), (d,)).copy(),
-            signal=np.broadcast_to(np.asarray(signal, np.float64), (d,)).copy(), **prep,
-            state_dim=d, shared=shared_features, delta=delta_targets)
+            lengthscales=ls,
+            noise=np.broadcast_to(np.asarray(noise, np.float64), (d,)).copy(),
+            signal=np.broadcast_to(np.asarray(signal, np.float64), (d,)).copy(),
+            **prep,
+            state_dim=d,
+            shared=shared_features,
+            delta=delta_targets,
+        )
 
     @classmethod
-    def _from_hyperparameters(cls, *, omega, lengthscales, noise, signal, x_mean, x_std,
-                              y_mean, y_std, xn, yn, state_dim, shared, delta) -> LGMFF:
+    def _from_hyperparameters(
+        cls,
+        *,
+        omega,
+        lengthscales,
+        noise,
+        signal,
+        x_mean,
+        x_std,
+        y_mean,
+        y_std,
+        xn,
+        yn,
+        state_dim,
+        shared,
+        delta,
+    ) -> LGMFF:
         gram, phi_y = _statistics(xn, yn, omega, lengthscales, shared)
-        model = cls(omega=omega, lengthscales=lengthscales, noise=noise, signal=signal,
-                    x_mean=x_mean, x_std=x_std, y_mean=y_mean, y_std=y_std, gram=gram,
-                    phi_y=phi_y, yty=np.sum(yn * yn, axis=0), count=np.float64(len(xn)),
-                    predictive=None, state_dim=state_dim,
-                    control_dim=omega.shape[2] - state_dim, shared=shared, delta=delta)
+        model = cls(
+            omega=omega,
+            lengthscales=lengthscales,
+            noise=noise,
+            signal=signal,
+            x_mean=x_mean,
+            x_std=x_std,
+            y_mean=y_mean,
+            y_std=y_std,
+            gram=gram,
+            phi_y=phi_y,
+            yty=np.sum(yn * yn, axis=0),
+            count=np.float64(len(xn)),
+            predictive=None,
+            state_dim=state_dim,
+            control_dim=omega.shape[2] - state_dim,
+            shared=shared,
+            delta=delta,
+        )
         return model._with_posterior()
 
     def _with_posterior(self) -> LGMFF:
@@ -171,16 +231,24 @@ class LGMFF:
         second = (cov_user + w_user[:, :, None] * w_user[:, None, :])[:, 1:, 1:]
         n = self.omega.shape[1]
         s_cc, s_cs, s_ss = second[:, :n, :n], second[:, :n, n:], second[:, n:, n:]
-        W, b = affine_frequencies(np.asarray(self.omega, np.float64),
-                                  np.asarray(self.lengthscales, np.float64),
-                                  np.asarray(self.x_mean, np.float64),
-                                  np.asarray(self.x_std, np.float64))
+        W, b = affine_frequencies(
+            np.asarray(self.omega, np.float64),
+            np.asarray(self.lengthscales, np.float64),
+            np.asarray(self.x_mean, np.float64),
+            np.asarray(self.x_std, np.float64),
+        )
         pred = moments.Predictive(
-            W=np.asarray(W), b=np.asarray(b), weights=w_user, weight_cov=cov_user,
+            W=np.asarray(W),
+            b=np.asarray(b),
+            weights=w_user,
+            weight_cov=cov_user,
             weight_root=root_user,
             s_blocks=np.stack([0.5 * (s_cc + s_ss), 0.5 * (s_cc - s_ss), 2.0 * s_cs], axis=1),
             out_mean=np.asarray(self.y_mean, np.float64),
-            noise_var=noise_var * y_std**2, shared=self.shared, delta=self.delta)
+            noise_var=noise_var * y_std**2,
+            shared=self.shared,
+            delta=self.delta,
+        )
         return dataclasses.replace(self, predictive=pred)
 
     # ------------------------------------------------------------------ data updates
@@ -195,29 +263,38 @@ class LGMFF:
         """
         X, Y = _validate_data(X, Y, None, expect=(self.input_dim, self.state_dim))
         xn, yn = self._normalise(X, Y)
-        gram, phi_y = _statistics(xn, yn, np.asarray(self.omega), np.asarray(self.lengthscales),
-                                  self.shared)
+        gram, phi_y = _statistics(xn, yn, np.asarray(self.omega), np.asarray(self.lengthscales), self.shared)
         gram = np.asarray(self.gram, np.float64) + gram
         phi_y = np.asarray(self.phi_y, np.float64) + phi_y
-        new = dataclasses.replace(self, gram=gram, phi_y=phi_y,
-                                  yty=np.asarray(self.yty) + np.sum(yn * yn, axis=0),
-                                  count=np.float64(self.count) + len(X))
+        new = dataclasses.replace(
+            self,
+            gram=gram,
+            phi_y=phi_y,
+            yty=np.asarray(self.yty) + np.sum(yn * yn, axis=0),
+            count=np.float64(self.count) + len(X),
+        )
         return new._with_posterior()
 
     def refit_posterior(self, X, Y) -> LGMFF:
         """Posterior on exactly (X, Y), keeping hyperparameters and normalisation."""
         X, Y = _validate_data(X, Y, None, expect=(self.input_dim, self.state_dim))
         xn, yn = self._normalise(X, Y)
-        fields = ("omega", "lengthscales", "noise", "signal", "x_mean", "x_std", "y_mean",
-                  "y_std")
+        fields = ("omega", "lengthscales", "noise", "signal", "x_mean", "x_std", "y_mean", "y_std")
         return LGMFF._from_hyperparameters(
-            **{k: np.asarray(getattr(self, k)) for k in fields}, xn=xn, yn=yn,
-            state_dim=self.state_dim, shared=self.shared, delta=self.delta)
+            **{k: np.asarray(getattr(self, k)) for k in fields},
+            xn=xn,
+            yn=yn,
+            state_dim=self.state_dim,
+            shared=self.shared,
+            delta=self.delta,
+        )
 
     def _normalise(self, X: np.ndarray, Y: np.ndarray):
         T = Y - X[:, : self.state_dim] if self.delta else Y
-        return ((X - np.asarray(self.x_mean)) / np.asarray(self.x_std),
-                (T - np.asarray(self.y_mean)) / np.asarray(self.y_std))
+        return (
+            (X - np.asarray(self.x_mean)) / np.asarray(self.x_std),
+            (T - np.asarray(self.y_mean)) / np.asarray(self.y_std),
+        )
 
     # ------------------------------------------------------------------ prediction
     def predict(self, x, include_noise: bool = False):
@@ -232,8 +309,7 @@ class LGMFF:
         """
         x = jnp.asarray(x)
         if x.ndim not in (1, 2) or x.shape[-1] != self.input_dim:
-            raise ShapeError(f"x must have shape ({self.input_dim},) or (B, {self.input_dim}),"
-                             f" got {x.shape}")
+            raise ShapeError(f"x must have shape ({self.input_dim},) or (B, {self.input_dim}), got {x.shape}")
         mean, var = _predict(self.predictive, x[None] if x.ndim == 1 else x, include_noise)
         return (mean[0], var[0]) if x.ndim == 1 else (mean, var)
 
@@ -293,10 +369,12 @@ def _statistics(xn, yn, omega, lengthscales, shared: bool):
     """(ΣΦΦᵀ (G, M, M), ΣΦy (D, M)) in float64, over rows padded to a capacity (no compile
     per sample count)."""
     with jax.enable_x64(True):
-        gram, phi_y = _statistics_padded(*padded(np.asarray(xn, np.float64),
-                                                 np.asarray(yn, np.float64)),
-                                         jnp.asarray(omega), jnp.asarray(lengthscales),
-                                         shared)
+        gram, phi_y = _statistics_padded(
+            *padded(np.asarray(xn, np.float64), np.asarray(yn, np.float64)),
+            jnp.asarray(omega),
+            jnp.asarray(lengthscales),
+            shared,
+        )
         return np.asarray(gram), np.asarray(phi_y)
 
 
@@ -317,13 +395,19 @@ def _prepare(X, Y, num_frequencies, key, shared, delta) -> dict:
     """Base draws and normalisation shared by :meth:`LGMFF.fit` and friends."""
     d = Y.shape[1]
     with jax.enable_x64(True):
-        omega = np.asarray(draw_base_frequencies(key, 1 if shared else d, num_frequencies,
-                                                 X.shape[1]))
+        omega = np.asarray(draw_base_frequencies(key, 1 if shared else d, num_frequencies, X.shape[1]))
     T = Y - X[:, :d] if delta else Y
     x_mean, x_std = _moments_of(X)
     y_mean, y_std = _moments_of(T)
-    return dict(omega=omega, x_mean=x_mean, x_std=x_std, y_mean=y_mean, y_std=y_std,
-                xn=(X - x_mean) / x_std, yn=(T - y_mean) / y_std)
+    return dict(
+        omega=omega,
+        x_mean=x_mean,
+        x_std=x_std,
+        y_mean=y_mean,
+        y_std=y_std,
+        xn=(X - x_mean) / x_std,
+        yn=(T - y_mean) / y_std,
+    )
 
 
 def _moments_of(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -336,20 +420,22 @@ def _validate_data(X, Y, num_frequencies, expect=None):
     X = check_finite("X", check_ndim("X", X, 2)).astype(np.float64)
     Y = check_finite("Y", check_ndim("Y", Y, 2)).astype(np.float64)
     if X.shape[0] != Y.shape[0]:
-        raise ShapeError(f"X and Y must have the same number of rows, got X {X.shape} "
-                         f"and Y {Y.shape}")
+        raise ShapeError(f"X and Y must have the same number of rows, got X {X.shape} and Y {Y.shape}")
     if X.shape[1] < Y.shape[1]:
-        raise ShapeError(f"X must hold [state, control] with at least Y's {Y.shape[1]} "
-                         f"state columns, got X {X.shape}")
+        raise ShapeError(
+            f"X must hold [state, control] with at least Y's {Y.shape[1]} state columns, got X {X.shape}"
+        )
     if expect is not None and (X.shape[1], Y.shape[1]) != expect:
-        raise ShapeError(f"expected X (N, {expect[0]}) and Y (N, {expect[1]}), got X "
-                         f"{X.shape} and Y {Y.shape}")
+        raise ShapeError(
+            f"expected X (N, {expect[0]}) and Y (N, {expect[1]}), got X {X.shape} and Y {Y.shape}"
+        )
     if num_frequencies is not None:
         if int(num_frequencies) < 1:
             raise ShapeError(f"num_frequencies must be ≥ 1, got {num_frequencies}")
         if X.shape[0] < 2:
             raise InsufficientDataError(
-                f"fitting needs at least 2 samples to normalise, got N = {X.shape[0]}")
+                f"fitting needs at least 2 samples to normalise, got N = {X.shape[0]}"
+            )
     elif X.shape[0] < 1:
         raise InsufficientDataError("update needs at least 1 sample, got N = 0")
     return X, Y
@@ -365,7 +451,6 @@ def _check_belief(mean, var, u, d, nu):
         v = np.asarray(var)
         if not np.all(np.isfinite(v)) or np.any(v < 0):
             i = int(np.argmax(~np.isfinite(v) | (v < 0)))
-            raise InvalidBeliefError(f"var[{i}] = {float(v[i])}: belief variances must be finite "
-                                     f"and ≥ 0")
+            raise InvalidBeliefError(f"var[{i}] = {float(v[i])}: belief variances must be finite and ≥ 0")
         check_finite("mean", mean)
         check_finite("u", u)

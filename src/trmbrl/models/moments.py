@@ -176,8 +176,9 @@ def _output_second_moment(W, b, s_blocks, mean_in, var_in):
     return q, even / n + odd / (2 * n)
 
 
-def propagate(pred: Predictive, mean: jax.Array, var: jax.Array, u: jax.Array,
-              include_noise: bool = False) -> tuple[jax.Array, jax.Array]:
+def propagate(
+    pred: Predictive, mean: jax.Array, var: jax.Array, u: jax.Array, include_noise: bool = False
+) -> tuple[jax.Array, jax.Array]:
     """One exact moment-matching step, Eq. (2.14).
 
     Args:
@@ -197,7 +198,8 @@ def propagate(pred: Predictive, mean: jax.Array, var: jax.Array, u: jax.Array,
         qs = jnp.broadcast_to(q, pred.weights.shape)
     else:
         qs, inner = jax.vmap(_output_second_moment, in_axes=(0, 0, 0, None, None))(
-            pred.W, pred.b, pred.s_blocks, mean_in, var_in)
+            pred.W, pred.b, pred.s_blocks, mean_in, var_in
+        )
     out_mean = pred.out_mean + jnp.sum(pred.weights * qs, axis=1)
     out_var = inner + jnp.sum(jnp.square(jnp.einsum("ijk,ik->ij", pred.weight_root, qs)), axis=1)
     if include_noise:
@@ -212,8 +214,8 @@ def _state_delta_cov(pred: Predictive, qs: jax.Array, var: jax.Array) -> jax.Arr
     """cov(x_i, Δ_i) = σ_i² ∂E[Δ_i]/∂μ_i (Stein's lemma), shape (D,)."""
     d = var.shape[0]
     n = pred.W.shape[1]
-    qc, qsn = qs[:, 1:n + 1], qs[:, n + 1:]
-    wc, ws = pred.weights[:, 1:n + 1], pred.weights[:, n + 1:]
+    qc, qsn = qs[:, 1 : n + 1], qs[:, n + 1 :]
+    wc, ws = pred.weights[:, 1 : n + 1], pred.weights[:, n + 1 :]
     # ∂q_cos/∂μ_i = -q_sin W[:, i],  ∂q_sin/∂μ_i = q_cos W[:, i]
     W_state = jnp.broadcast_to(pred.W, (d,) + pred.W.shape[1:])[:, :, :d]
     w_ii = jnp.diagonal(W_state, axis1=0, axis2=2).T  # (D, n): W_i[k, i]
@@ -221,8 +223,9 @@ def _state_delta_cov(pred: Predictive, qs: jax.Array, var: jax.Array) -> jax.Arr
     return var * dmean
 
 
-def rollout(model, mean: jax.Array, var: jax.Array, controls: jax.Array,
-            include_noise: bool = False) -> tuple[jax.Array, jax.Array]:
+def rollout(
+    model, mean: jax.Array, var: jax.Array, controls: jax.Array, include_noise: bool = False
+) -> tuple[jax.Array, jax.Array]:
     """Multi-step moment-matched prediction p(x̂_{k+1}) = f_MM(p(x̂_k), u_k).
 
     Args:
@@ -241,6 +244,5 @@ def rollout(model, mean: jax.Array, var: jax.Array, controls: jax.Array,
 
     horizon = controls.shape[0]
     # MPC horizons are short: unrolling removes the CPU loop overhead of scan
-    _, (means, variances) = jax.lax.scan(step, (mean, var), controls,
-                                         unroll=horizon if horizon <= 16 else 1)
+    _, (means, variances) = jax.lax.scan(step, (mean, var), controls, unroll=horizon if horizon <= 16 else 1)
     return means, variances

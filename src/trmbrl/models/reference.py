@@ -34,8 +34,7 @@ def propagate_reference(model, mean: np.ndarray, var: np.ndarray, u: np.ndarray)
         CC = G * np.cos(am) + H * np.cos(ap)  # Eq. (A.3)
         SS = G * np.cos(am) - H * np.cos(ap)  # Eq. (A.5)
         CS = H * np.sin(ap) - G * np.sin(am)  # Eq. (A.4), CS[k, l] = E[cos_k sin_l]
-        Q = np.block([[np.ones((1, 1)), q[None, 1:]],
-                      [q[1:, None], np.block([[CC, CS], [CS.T, SS]])]])
+        Q = np.block([[np.ones((1, 1)), q[None, 1:]], [q[1:, None], np.block([[CC, CS], [CS.T, SS]])]])
         w, Ainv = np.asarray(p.weights[i]), np.asarray(p.weight_cov[i])
         out_m[i] = p.out_mean[i] + w @ q
         out_v[i] = np.trace(Ainv @ Q) + w @ Q @ w - (w @ q) ** 2  # Eq. (2.11)

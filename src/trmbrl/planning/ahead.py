@@ -94,8 +94,7 @@ class AheadPMPC:
             and the ahead-predicted belief p(x̂_{t+n}) that plan started from.
         """
         belief = predict_ahead(model, Belief.observed(x_t), state.pending)
-        u_new, ps, info = self.pmpc.jitted_plan(state.planner, belief, model, space,
-                                         t + self.steps_ahead)
+        u_new, ps, info = self.pmpc.jitted_plan(state.planner, belief, model, space, t + self.steps_ahead)
         if self.steps_ahead == 0:
             return u_new, AheadState(ps, state.pending), info, belief
         pending = jnp.concatenate([state.pending[1:], u_new[None, :]], axis=0)

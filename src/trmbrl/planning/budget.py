@@ -55,14 +55,14 @@ class Budget:
         if not (isinstance(self.iterations, int) and self.iterations >= 1):
             raise ConfigError(f"Budget.iterations must be an int >= 1, got {self.iterations!r}")
         if self.time_s is not None and not (0 < self.time_s < _WRAP_S):
-            raise ConfigError(f"Budget.time_s must be in (0, {_WRAP_S}) s or None, "
-                              f"got {self.time_s!r}")
+            raise ConfigError(f"Budget.time_s must be in (0, {_WRAP_S}) s or None, got {self.time_s!r}")
         if not (isinstance(self.check_every, int) and self.check_every >= 1):
             raise ConfigError(f"Budget.check_every must be an int >= 1, got {self.check_every!r}")
 
 
-def run(budget: Budget, body: Callable[[jax.Array, C], C], carry: C,
-        witness: Callable[[C], jax.Array]) -> tuple[C, jax.Array]:
+def run(
+    budget: Budget, body: Callable[[jax.Array, C], C], carry: C, witness: Callable[[C], jax.Array]
+) -> tuple[C, jax.Array]:
     """Run ``carry = body(i, carry)`` under ``budget``.
 
     Args:
@@ -90,8 +90,9 @@ def run(budget: Budget, body: Callable[[jax.Array, C], C], carry: C,
     def chunk(c):
         i, inner, _ = c
         stop = jnp.minimum(i + budget.check_every, n)
-        i, inner = jax.lax.while_loop(lambda a: a[0] < stop,
-                                      lambda a: (a[0] + 1, body(a[0], a[1])), (i, inner))
+        i, inner = jax.lax.while_loop(
+            lambda a: a[0] < stop, lambda a: (a[0] + 1, body(a[0], a[1])), (i, inner)
+        )
         return i, inner, _read_clock(witness(inner))
 
     i, carry, _ = jax.lax.while_loop(cond, chunk, (jnp.asarray(0, jnp.int32), carry, t0))

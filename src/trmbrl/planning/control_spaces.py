@@ -103,8 +103,7 @@ def _concrete(leaf) -> bool:
 def _read(s: jax.Array, indices: tuple[int, ...], name: str, offset: int = 0) -> jax.Array:
     """``s[offset + indices]``, refusing indices past the state (JAX would clamp them)."""
     if s.shape[-1] % 2:
-        raise ShapeError(f"a reformulated state s = [μ, diag Σ] has even length 2D, got "
-                         f"shape {s.shape}")
+        raise ShapeError(f"a reformulated state s = [μ, diag Σ] has even length 2D, got shape {s.shape}")
     d = s.shape[-1] // 2  # static under jit: the check runs once, at trace time
     if max(indices) >= d:
         raise ConfigError(f"{name}={indices} index past the state's D = {d} entries")
@@ -145,8 +144,9 @@ class Box:
         if _concrete(self.u_min) and _concrete(self.u_max):
             lo, hi = np.asarray(self.u_min), np.asarray(self.u_max)
             if lo.ndim != 1 or lo.shape != hi.shape:
-                raise ConfigError(f"Box needs u_min and u_max of one shape (U,), got "
-                                  f"{lo.shape} and {hi.shape}")
+                raise ConfigError(
+                    f"Box needs u_min and u_max of one shape (U,), got {lo.shape} and {hi.shape}"
+                )
             _check_box(lo, hi, lo.shape[0])
 
     @classmethod
@@ -214,22 +214,41 @@ class UncertaintyAware:
     clip: bool = True
 
     @classmethod
-    def create(cls, u_min, u_max, *, alpha_s: float, alpha_t: float, beta_s: float = 0.3,
-               gamma_t: float = 0.2, position_indices, velocity_indices,
-               clip: bool = True) -> UncertaintyAware:
+    def create(
+        cls,
+        u_min,
+        u_max,
+        *,
+        alpha_s: float,
+        alpha_t: float,
+        beta_s: float = 0.3,
+        gamma_t: float = 0.2,
+        position_indices,
+        velocity_indices,
+        clip: bool = True,
+    ) -> UncertaintyAware:
         """Validate and build (thesis defaults β_s = 0.3, γ_t = 0.2)."""
         vel = _indices("velocity_indices", velocity_indices)
         if max(np.size(u_min), np.size(u_max)) not in (1, len(vel)):
-            raise ConfigError(f"need one velocity index per control entry, got "
-                              f"velocity_indices={vel} for u_min={u_min!r}, u_max={u_max!r}")
+            raise ConfigError(
+                f"need one velocity index per control entry, got "
+                f"velocity_indices={vel} for u_min={u_min!r}, u_max={u_max!r}"
+            )
         box = Box.create(u_min, u_max, len(vel))
         if not 0.0 <= beta_s < 1.0:
             raise ConfigError(f"beta_s must be in [0, 1) so that K_s is in (0, 1], got {beta_s!r}")
         if beta_s == 0.0:
             raise ConfigError("beta_s = 0 lets K_s reach 0 (an empty control space, A2); use > 0")
-        return cls(box, _check_nonneg("alpha_s", alpha_s), _check_nonneg("alpha_t", alpha_t),
-                   jnp.asarray(float(beta_s)), _check_nonneg("gamma_t", gamma_t),
-                   _indices("position_indices", position_indices), vel, bool(clip))
+        return cls(
+            box,
+            _check_nonneg("alpha_s", alpha_s),
+            _check_nonneg("alpha_t", alpha_t),
+            jnp.asarray(float(beta_s)),
+            _check_nonneg("gamma_t", gamma_t),
+            _indices("position_indices", position_indices),
+            vel,
+            bool(clip),
+        )
 
     def uncertainty(self, s: jax.Array) -> jax.Array:
         """‖Σ_p‖₂: Euclidean norm of the position variances in s = [μ, diag Σ], shape ().
@@ -247,8 +266,16 @@ class UncertaintyAware:
 
     def bounds(self, s: jax.Array) -> Bounds:
         mu_vel = _finite_or(_read(s, self.velocity_indices, "velocity_indices"), 0.0)
-        return _scale_translate(self.box, self.uncertainty(s), mu_vel, self.alpha_s,
-                                self.alpha_t, self.beta_s, self.gamma_t, self.clip)
+        return _scale_translate(
+            self.box,
+            self.uncertainty(s),
+            mu_vel,
+            self.alpha_s,
+            self.alpha_t,
+            self.beta_s,
+            self.gamma_t,
+            self.clip,
+        )
 
     def for_trial(self, num_samples: int) -> UncertaintyAware:
         del num_samples
@@ -273,14 +300,40 @@ class LinearChanging:
     clip: bool = True
 
     @classmethod
-    def create(cls, u_min, u_max, *, alpha_s: float, alpha_t: float, beta_s: float = 0.3,
-               gamma_t: float = 0.2, velocity_indices, num_samples: int = 1,
-               clip: bool = True) -> LinearChanging:
-        ua = UncertaintyAware.create(u_min, u_max, alpha_s=alpha_s, alpha_t=alpha_t,
-                                     beta_s=beta_s, gamma_t=gamma_t, position_indices=(0,),
-                                     velocity_indices=velocity_indices, clip=clip)
-        out = cls(ua.box, ua.alpha_s, ua.alpha_t, ua.beta_s, ua.gamma_t, jnp.asarray(1.0),
-                  ua.velocity_indices, ua.clip)
+    def create(
+        cls,
+        u_min,
+        u_max,
+        *,
+        alpha_s: float,
+        alpha_t: float,
+        beta_s: float = 0.3,
+        gamma_t: float = 0.2,
+        velocity_indices,
+        num_samples: int = 1,
+        clip: bool = True,
+    ) -> LinearChanging:
+        ua = UncertaintyAware.create(
+            u_min,
+            u_max,
+            alpha_s=alpha_s,
+            alpha_t=alpha_t,
+            beta_s=beta_s,
+            gamma_t=gamma_t,
+            position_indices=(0,),
+            velocity_indices=velocity_indices,
+            clip=clip,
+        )
+        out = cls(
+            ua.box,
+            ua.alpha_s,
+            ua.alpha_t,
+            ua.beta_s,
+            ua.gamma_t,
+            jnp.asarray(1.0),
+            ua.velocity_indices,
+            ua.clip,
+        )
         return out.with_num_samples(num_samples)
 
     def with_num_samples(self, num_samples: int) -> LinearChanging:
@@ -295,8 +348,16 @@ class LinearChanging:
 
     def bounds(self, s: jax.Array) -> Bounds:
         mu_vel = _finite_or(_read(s, self.velocity_indices, "velocity_indices"), 0.0)
-        return _scale_translate(self.box, 1.0 / self.num_samples, mu_vel, self.alpha_s,
-                                self.alpha_t, self.beta_s, self.gamma_t, self.clip)
+        return _scale_translate(
+            self.box,
+            1.0 / self.num_samples,
+            mu_vel,
+            self.alpha_s,
+            self.alpha_t,
+            self.beta_s,
+            self.gamma_t,
+            self.clip,
+        )
 
     def for_trial(self, num_samples: int) -> LinearChanging:
         """The per-trial update: N = ``num_samples``."""
@@ -346,26 +407,40 @@ class EnergyStateAware:
 
 
 Box = _pytree(Box, ("u_min", "u_max"), ())
-UncertaintyAware = _pytree(UncertaintyAware, ("box", "alpha_s", "alpha_t", "beta_s", "gamma_t"),
-                           ("position_indices", "velocity_indices", "clip"))
-LinearChanging = _pytree(LinearChanging,
-                         ("box", "alpha_s", "alpha_t", "beta_s", "gamma_t", "num_samples"),
-                         ("velocity_indices", "clip"))
+UncertaintyAware = _pytree(
+    UncertaintyAware,
+    ("box", "alpha_s", "alpha_t", "beta_s", "gamma_t"),
+    ("position_indices", "velocity_indices", "clip"),
+)
+LinearChanging = _pytree(
+    LinearChanging,
+    ("box", "alpha_s", "alpha_t", "beta_s", "gamma_t", "num_samples"),
+    ("velocity_indices", "clip"),
+)
 EnergyStateAware = _pytree(EnergyStateAware, ("box", "delta"), ("theoretical",))
 
 
 SPACE_NAMES = ("box", "fixed", "linear", "uncertainty")
 
 
-def space_from_name(name: str, u_max: float, *, ln_alpha_s: float | None,
-                    ln_alpha_t: float | None, position_indices, velocity_indices,
-                    beta_s: float = 0.3, gamma_t: float = 0.2):
+def space_from_name(
+    name: str,
+    u_max: float,
+    *,
+    ln_alpha_s: float | None,
+    ln_alpha_t: float | None,
+    position_indices,
+    velocity_indices,
+    beta_s: float = 0.3,
+    gamma_t: float = 0.2,
+):
     """The control spaces of thesis §3.3.3 by name, on U = [-u_max, u_max] per entry.
 
     ``"box"``: U itself; ``"fixed"``: Eq. 3.5-3.7 with α_s = α_t = 0 (K_s = 1, K_t = 0, the
     contact-unsafe baseline); ``"uncertainty"``: Eq. 3.5-3.7 on ‖Σ_p‖₂ (ours);
     ``"linear"``: ‖Σ_p‖₂ replaced by 1/N. ``ln_alpha_*`` = None means α = 0.
     """
+
     def alpha(ln):
         return 0.0 if ln is None else math.exp(ln)
 
@@ -373,13 +448,20 @@ def space_from_name(name: str, u_max: float, *, ln_alpha_s: float | None,
     if name == "box":
         return Box.create(-u_max, u_max, len(tuple(velocity_indices)))
     if name == "fixed":
-        return UncertaintyAware.create(-u_max, u_max, alpha_s=0.0, alpha_t=0.0,
-                                       position_indices=position_indices, **common)
+        return UncertaintyAware.create(
+            -u_max, u_max, alpha_s=0.0, alpha_t=0.0, position_indices=position_indices, **common
+        )
     if name == "uncertainty":
-        return UncertaintyAware.create(-u_max, u_max, alpha_s=alpha(ln_alpha_s),
-                                       alpha_t=alpha(ln_alpha_t),
-                                       position_indices=position_indices, **common)
+        return UncertaintyAware.create(
+            -u_max,
+            u_max,
+            alpha_s=alpha(ln_alpha_s),
+            alpha_t=alpha(ln_alpha_t),
+            position_indices=position_indices,
+            **common,
+        )
     if name == "linear":
-        return LinearChanging.create(-u_max, u_max, alpha_s=alpha(ln_alpha_s),
-                                     alpha_t=alpha(ln_alpha_t), **common)
+        return LinearChanging.create(
+            -u_max, u_max, alpha_s=alpha(ln_alpha_s), alpha_t=alpha(ln_alpha_t), **common
+        )
     raise ConfigError(f"unknown control space {name!r}; valid: {', '.join(SPACE_NAMES)}")

@@ -47,8 +47,7 @@ class GradientOptimizer:
         if not self.learning_rate > 0:
             raise ConfigError(f"learning_rate must be > 0, got {self.learning_rate!r}")
 
-    def solve(self, objective: Callable[[jax.Array], jax.Array], z0: jax.Array,
-              key: jax.Array) -> Solution:
+    def solve(self, objective: Callable[[jax.Array], jax.Array], z0: jax.Array, key: jax.Array) -> Solution:
         """Minimise ``objective`` (z (H, U) -> ()) from ``z0``; ``key`` is unused."""
         del key
         tx = _RULES[self.rule](self.learning_rate)
@@ -67,8 +66,7 @@ class GradientOptimizer:
             return z, opt_state, best_z, best_c
 
         carry = (z0, tx.init(z0), z0, inf)
-        (z, _, best_z, best_c), iters = budget_lib.run(
-            self.budget, body, carry, witness=lambda c: c[3])
+        (z, _, best_z, best_c), iters = budget_lib.run(self.budget, body, carry, witness=lambda c: c[3])
         # The last iterate was never evaluated; one more evaluation keeps it if it is best.
         last = objective(z)
         use_last = last < best_c

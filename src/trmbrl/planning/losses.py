@@ -58,7 +58,8 @@ class QuadraticLoss:
 
 
 QuadraticLoss = jax.tree_util.register_dataclass(
-    QuadraticLoss, data_fields=["q", "r", "target"], meta_fields=[])
+    QuadraticLoss, data_fields=["q", "r", "target"], meta_fields=[]
+)
 
 
 # Smooths ‖e‖₂ at e = 0 so its gradient exists; 0.1 mm (or 1e-4 rad) is far below any target.
@@ -129,8 +130,7 @@ class SampledReference:
             raise ConfigError(f"orientations must have shape ({p.shape[0]}, O), got {o.shape}")
         if not (dt > 0 and control_dt > 0):
             raise ConfigError(f"need dt > 0 and control_dt > 0, got {dt}, {control_dt}")
-        return cls(jnp.asarray(p), None if o is None else jnp.asarray(o), float(dt),
-                   float(control_dt))
+        return cls(jnp.asarray(p), None if o is None else jnp.asarray(o), float(dt), float(control_dt))
 
     def _at(self, table, t):
         x = jnp.clip(jnp.asarray(t) * self.control_dt / self.dt, 0.0, table.shape[0] - 1)

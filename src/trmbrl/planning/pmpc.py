@@ -198,11 +198,11 @@ class PMPC:
         """
         z0 = planner_state.z
         if z0.shape != (self.horizon, self.control_dim):
-            raise ShapeError(f"planner_state.z must have shape {(self.horizon, self.control_dim)}, "
-                             f"got {z0.shape}")
+            raise ShapeError(
+                f"planner_state.z must have shape {(self.horizon, self.control_dim)}, got {z0.shape}"
+            )
         if belief.mean.ndim != 1 or belief.var.shape != belief.mean.shape:
-            raise ShapeError(f"belief mean/var must be (D,), got {belief.mean.shape}, "
-                             f"{belief.var.shape}")
+            raise ShapeError(f"belief mean/var must be (D,), got {belief.mean.shape}, {belief.var.shape}")
         key, sub = jax.random.split(planner_state.key)
         sol = self.optimizer.solve(self.objective(model, space, belief, t), z0, sub)
         states, controls, b = predict(model, space, belief, sol.z)

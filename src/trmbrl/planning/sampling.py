@@ -49,29 +49,32 @@ class CEMOptimizer:
         if not (isinstance(self.population, int) and self.population >= 2):
             raise ConfigError(f"population must be an int >= 2, got {self.population!r}")
         if not (isinstance(self.elites, int) and 1 <= self.elites <= self.population):
-            raise ConfigError(f"elites must be an int in [1, population={self.population}], "
-                              f"got {self.elites!r}")
+            raise ConfigError(
+                f"elites must be an int in [1, population={self.population}], got {self.elites!r}"
+            )
         if not (self.init_std > 0 and 0 <= self.min_std <= self.init_std):
-            raise ConfigError(f"need 0 <= min_std <= init_std and init_std > 0, got "
-                              f"init_std={self.init_std!r}, min_std={self.min_std!r}")
+            raise ConfigError(
+                f"need 0 <= min_std <= init_std and init_std > 0, got "
+                f"init_std={self.init_std!r}, min_std={self.min_std!r}"
+            )
         if not 0 <= self.smoothing < 1:
             raise ConfigError(f"smoothing must be in [0, 1), got {self.smoothing!r}")
 
-    def solve(self, objective: Callable[[jax.Array], jax.Array], z0: jax.Array,
-              key: jax.Array) -> Solution:
+    def solve(self, objective: Callable[[jax.Array], jax.Array], z0: jax.Array, key: jax.Array) -> Solution:
         """Minimise ``objective`` (z (H, U) -> ()) from ``z0`` with PRNG ``key``."""
+
         # cache-sized blocks of a vmap: a full-population vmap streams (P, D, n, n) arrays
         # through memory per op and was 2× slower per evaluation (bench_moments.py)
         def batched(z):
             return jax.lax.map(objective, z, batch_size=min(_BLOCK, self.population))
+
         z0 = jnp.clip(z0, -1.0, 1.0)
         std0 = jnp.full_like(z0, self.init_std)
         a = self.smoothing
 
         def body(i, carry):
             mean, std, best_z, best_c = carry
-            eps = jax.random.normal(jax.random.fold_in(key, i),
-                                    (self.population - 1,) + z0.shape, z0.dtype)
+            eps = jax.random.normal(jax.random.fold_in(key, i), (self.population - 1,) + z0.shape, z0.dtype)
             samples = jnp.clip(mean[None] + std[None] * eps, -1.0, 1.0)
             samples = jnp.concatenate([mean[None], samples], axis=0)  # the mean is a candidate
             costs = batched(samples)
@@ -86,6 +89,5 @@ class CEMOptimizer:
             return (a * mean + (1 - a) * new_mean, a * std + (1 - a) * new_std, best_z, best_c)
 
         carry = (z0, std0, z0, jnp.asarray(jnp.inf, z0.dtype))
-        (_, _, best_z, best_c), iters = budget_lib.run(
-            self.budget, body, carry, witness=lambda c: c[3])
+        (_, _, best_z, best_c), iters = budget_lib.run(self.budget, body, carry, witness=lambda c: c[3])
         return Solution(best_z, best_c, iters)

@@ -36,8 +36,7 @@ class ArmState:
         if not (isinstance(self.num_joints, int) and self.num_joints >= 1):
             raise ConfigError(f"num_joints must be an int >= 1, got {self.num_joints!r}")
         k = range(self.num_joints)
-        names = tuple(f"sin_q{i}" for i in k) + tuple(f"cos_q{i}" for i in k) + tuple(
-            f"dq{i}" for i in k)
+        names = tuple(f"sin_q{i}" for i in k) + tuple(f"cos_q{i}" for i in k) + tuple(f"dq{i}" for i in k)
         object.__setattr__(self, "names", names)
 
     @property
@@ -60,16 +59,17 @@ class ArmState:
         del info
         obs = np.asarray(observation, dtype=np.float64)
         if obs.shape != (2 * self.num_joints,):
-            raise ShapeError(f"observation must have shape ({2 * self.num_joints},) = [q, dq], "
-                             f"got {obs.shape}")
-        q, dq = obs[: self.num_joints], obs[self.num_joints:]
+            raise ShapeError(
+                f"observation must have shape ({2 * self.num_joints},) = [q, dq], got {obs.shape}"
+            )
+        q, dq = obs[: self.num_joints], obs[self.num_joints :]
         return np.concatenate([np.sin(q), np.cos(q), dq])
 
     def joint_angles(self, mean):
         """Eq. 3.10: Θ̂ = atan2(μ_sin, μ_cos) from a state mean (..., 3k) -> (..., k), rad."""
         k = self.num_joints
-        return jnp.arctan2(mean[..., :k], mean[..., k: 2 * k])
+        return jnp.arctan2(mean[..., :k], mean[..., k : 2 * k])
 
     def joint_velocities(self, mean):
         """Θ̇ from a state mean (..., 3k) -> (..., k), rad/s."""
-        return mean[..., 2 * self.num_joints: 3 * self.num_joints]
+        return mean[..., 2 * self.num_joints : 3 * self.num_joints]

@@ -31,8 +31,7 @@ def samples():
 
 
 def test_dimensions_and_documented_order():
-    assert list(StandardState.names) == [*THETA, "theta_T", *THETA_DOT, "P_z", "Pdot_R", "Pdot_T",
-                                         *SPRINGS]
+    assert list(StandardState.names) == [*THETA, "theta_T", *THETA_DOT, "P_z", "Pdot_R", "Pdot_T", *SPRINGS]
     assert list(TDE2State.names) == [*THETA, "theta_T", *THETA_DOT, *ENERGY]
     assert list(EnergyState.names) == [*THETA, "theta_T", *ENERGY]
     assert (len(StandardState.names), len(TDE2State.names), len(EnergyState.names)) == (16, 13, 9)
@@ -46,13 +45,20 @@ def test_values_follow_the_names(samples):
         # expected entries built independently from the per-leg arrays
         spr = info["theta_spr"]
         expect = {
-            "phi_swg": info["phi"][swg], "psi_swg": info["psi"][swg],
-            "phi_sup": info["phi"][sup], "psi_sup": info["psi"][sup],
-            "phi_dot_swg": info["phi_dot"][swg], "psi_dot_swg": info["psi_dot"][swg],
-            "phi_dot_sup": info["phi_dot"][sup], "psi_dot_sup": info["psi_dot"][sup],
-            "theta_T": obs[12], "P_z": info["com_pos"][1] - info["foot_pos"][sup, 1],
-            "theta_spr1_swg": spr[swg, 0], "theta_spr2_swg": spr[swg, 1],
-            "theta_spr1_sup": spr[sup, 0], "theta_spr2_sup": spr[sup, 1],
+            "phi_swg": info["phi"][swg],
+            "psi_swg": info["psi"][swg],
+            "phi_sup": info["phi"][sup],
+            "psi_sup": info["psi"][sup],
+            "phi_dot_swg": info["phi_dot"][swg],
+            "psi_dot_swg": info["psi_dot"][swg],
+            "phi_dot_sup": info["phi_dot"][sup],
+            "psi_dot_sup": info["psi_dot"][sup],
+            "theta_T": obs[12],
+            "P_z": info["com_pos"][1] - info["foot_pos"][sup, 1],
+            "theta_spr1_swg": spr[swg, 0],
+            "theta_spr2_swg": spr[swg, 1],
+            "theta_spr1_sup": spr[sup, 0],
+            "theta_spr2_sup": spr[sup, 1],
             "E_S": 0.5 * 150.0 * np.sum(spr**2),
             "E_g": 11.25 * 9.807 * (info["com_pos"][1] - info["foot_pos"][sup, 1]),
         }
@@ -85,9 +91,15 @@ def test_radial_tangential_and_kinetic_entries(samples):
 
 def test_states_swap_roles_with_the_support_leg(samples):
     obs, info = samples[0]
-    flipped = {**info, "support": info["swing"], "swing": info["support"],
-               "phi_swg": info["phi_sup"], "phi_sup": info["phi_swg"],
-               "psi_swg": info["psi_sup"], "psi_sup": info["psi_swg"]}
+    flipped = {
+        **info,
+        "support": info["swing"],
+        "swing": info["support"],
+        "phi_swg": info["phi_sup"],
+        "phi_sup": info["phi_swg"],
+        "psi_swg": info["psi_sup"],
+        "psi_sup": info["psi_swg"],
+    }
     a, b = EnergyState()(obs, info), EnergyState()(obs, flipped)
     np.testing.assert_array_equal(a[[0, 1, 2, 3]], b[[2, 3, 0, 1]])
 

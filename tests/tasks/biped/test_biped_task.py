@@ -19,7 +19,8 @@ from trmbrl.tasks.biped.states import EnergyState
 from trmbrl.tasks.biped.task import make_biped
 
 _spec = importlib.util.spec_from_file_location(
-    "linear_gaussian", pathlib.Path(__file__).parents[2] / "planning" / "linear_gaussian.py")
+    "linear_gaussian", pathlib.Path(__file__).parents[2] / "planning" / "linear_gaussian.py"
+)
 _lg = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(_lg)
 
@@ -29,8 +30,9 @@ TASK = make_biped(iterations=3, holds=LITERAL)
 
 def test_scripted_no_pmpc_controllers_drive_a_trial_through_both_phases():
     env = TASK.environment
-    ctl = ControlStep(TASK, {}, {k: p.space for k, p in TASK.phases.items()},
-                      jax.random.key(0), np.random.default_rng(0))
+    ctl = ControlStep(
+        TASK, {}, {k: p.space for k, p in TASK.phases.items()}, jax.random.key(0), np.random.default_rng(0)
+    )
     ob = ctl.observe(*env.reset(seed=0))
     seen = set()
     for _ in range(400):
@@ -91,8 +93,12 @@ def lstsq_fit(X, Y, key):
 
 def test_each_phase_plans_with_its_own_model_and_restarts_at_a_switch():
     seen = []
-    res = learn(TASK, LoopConfig(trials=3, max_steps=60, seed=0), fit=lstsq_fit,
-                on_trial_end=lambda i, log, models: seen.append(dict(models)))
+    res = learn(
+        TASK,
+        LoopConfig(trials=3, max_steps=60, seed=0),
+        fit=lstsq_fit,
+        on_trial_end=lambda i, log, models: seen.append(dict(models)),
+    )
     assert seen[0] == {} and set(seen[1]) == {"DS", "SS"}
     assert seen[1]["DS"].b.shape[1] == 1 and seen[1]["SS"].b.shape[1] == 2  # Eq. 4.13
     log = res.trials[1]

@@ -14,7 +14,8 @@ def test_target_energy_is_thesis_value():
     assert gait.target_energy(p) == pytest.approx(54.426, abs=5e-4)
     # independent: m g (0.5 cos 14°) + ½ m 0.4²
     assert gait.target_energy(p) == pytest.approx(
-        11.25 * 9.807 * 0.5 * math.cos(math.radians(14)) + 0.5 * 11.25 * 0.16, rel=1e-12)
+        11.25 * 9.807 * 0.5 * math.cos(math.radians(14)) + 0.5 * 11.25 * 0.16, rel=1e-12
+    )
     assert p.l_stance == pytest.approx(0.5 * math.cos(math.radians(14)))
     assert p.l_lift == pytest.approx(0.5 * math.cos(math.radians(37)))
     eg, ek = gait.reference_energies(p)
@@ -47,8 +48,9 @@ def test_energy_vector_entries_and_direction():
     s = np.array([0.1, -0.2, 0.05, 0.0])
     e = energies.energy_vector(0.47, 0.2, -0.5, s)
     assert e.shape == (4,)
-    np.testing.assert_allclose(e, [11.25 * 9.807 * 0.47, 0.5 * 11.25 * 0.04, -0.5 * 11.25 * 0.25,
-                                   75.0 * (0.01 + 0.04 + 0.0025)])
+    np.testing.assert_allclose(
+        e, [11.25 * 9.807 * 0.47, 0.5 * 11.25 * 0.04, -0.5 * 11.25 * 0.25, 75.0 * (0.01 + 0.04 + 0.0025)]
+    )
     assert energies.energy_vector(0.47, 0.2, 0.5, s)[2] > 0  # forward is positive
 
 

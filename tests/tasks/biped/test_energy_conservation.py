@@ -14,10 +14,19 @@ DT = 2e-4
 
 
 def _model(linkage):
-    cfg = BipedModelConfig(fixed_torso=True, lock_motors=True, locked_act=LOCK, joint_damping=0.0,
-                           spring_damping=0.0,
-                           joint_friction=0.0, integrator="RK4", timestep=DT, linkage=linkage,
-                           eq_solref=(2.5 * DT, 1.0), eq_solimp=(0.9999, 0.9999, 0.001))
+    cfg = BipedModelConfig(
+        fixed_torso=True,
+        lock_motors=True,
+        locked_act=LOCK,
+        joint_damping=0.0,
+        spring_damping=0.0,
+        joint_friction=0.0,
+        integrator="RK4",
+        timestep=DT,
+        linkage=linkage,
+        eq_solref=(2.5 * DT, 1.0),
+        eq_solimp=(0.9999, 0.9999, 0.001),
+    )
     m = mujoco.MjModel.from_xml_string(build_mjcf(cfg))
     d = mujoco.MjData(m)
     adr = {m.joint(j).name: m.jnt_qposadr[j] for j in range(m.njnt)}

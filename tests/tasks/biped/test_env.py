@@ -144,8 +144,9 @@ def test_uneven_terrain_is_seeded_and_matches_the_height_field():
     e.reset(seed=0)
     geom = np.zeros(1, np.int32)
     for xq in np.linspace(0.5, 19.5, 40):
-        dist = mujoco.mj_ray(e.model, e.data, np.array([xq, 0.0, 1.0]), np.array([0, 0, -1.0]),
-                             None, 1, -1, geom)
+        dist = mujoco.mj_ray(
+            e.model, e.data, np.array([xq, 0.0, 1.0]), np.array([0, 0, -1.0]), None, 1, -1, geom
+        )
         assert 1.0 - dist == pytest.approx(float(e.ground_height(xq)), abs=1e-5)
     # a new terrain seed on reset regenerates the heights in place
     e.reset(seed=0, options={"terrain_seed": 2})

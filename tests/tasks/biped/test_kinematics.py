@@ -77,8 +77,9 @@ def test_inverses_round_trip():
     # knee joint of the parallelogram is exactly 2φ
     np.testing.assert_allclose(kin.knee_angle(t1, t2), 2 * phi, atol=1e-12)
     pd, sd = rng.normal(size=50), rng.normal(size=50)
-    np.testing.assert_allclose(kin.joint_to_task_rates(*kin.task_to_joint_rates(pd, sd)), (pd, sd),
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        kin.joint_to_task_rates(*kin.task_to_joint_rates(pd, sd)), (pd, sd), atol=1e-12
+    )
 
 
 def test_rates_match_finite_differences():
@@ -105,5 +106,8 @@ def test_kinematics_jit_with_jax():
 
     f = jax.jit(lambda a, b: kin.foot_offset(*kin.joints_to_task(a, b)))
     t1, t2 = np.array([1.3, 1.0]), np.array([-0.1, 0.2])
-    np.testing.assert_allclose(np.asarray(f(jnp.asarray(t1), jnp.asarray(t2))),
-                               kin.foot_offset(*kin.joints_to_task(t1, t2)), atol=1e-12)
+    np.testing.assert_allclose(
+        np.asarray(f(jnp.asarray(t1), jnp.asarray(t2))),
+        kin.foot_offset(*kin.joints_to_task(t1, t2)),
+        atol=1e-12,
+    )

@@ -79,12 +79,12 @@ def test_act_drives_only_the_pmpc_joints(env):
     a0, a1 = orc.act([0.0], info, DS, cfg), orc.act([1.0], info, DS, cfg)
     sup, swg = info["support"], info["swing"]
     d = a1 - a0  # θ̇1 = -ψ̇ - φ̇, θ̇2 = -ψ̇ + φ̇: a unit φ̇ moves them by (-1, +1)
-    np.testing.assert_allclose(d[2 * sup:2 * sup + 2], [-1.0, 1.0], atol=1e-12)
-    np.testing.assert_allclose(d[2 * swg:2 * swg + 2], 0.0, atol=1e-12)
+    np.testing.assert_allclose(d[2 * sup : 2 * sup + 2], [-1.0, 1.0], atol=1e-12)
+    np.testing.assert_allclose(d[2 * swg : 2 * swg + 2], 0.0, atol=1e-12)
     ss_info = {**info, "phase": SS}
     b0, b1 = orc.act([0.0, 0.0], ss_info, SS, cfg), orc.act([0.0, 0.5], ss_info, SS, cfg)
-    np.testing.assert_allclose((b1 - b0)[2 * swg:2 * swg + 2], [-0.5, -0.5], atol=1e-12)
-    np.testing.assert_allclose((b1 - b0)[2 * sup:2 * sup + 2], 0.0, atol=1e-12)
+    np.testing.assert_allclose((b1 - b0)[2 * swg : 2 * swg + 2], [-0.5, -0.5], atol=1e-12)
+    np.testing.assert_allclose((b1 - b0)[2 * sup : 2 * sup + 2], 0.0, atol=1e-12)
 
 
 def test_kick_floor_stops_the_kick_at_the_floor(env):
@@ -123,15 +123,18 @@ def test_total_energy_of_the_standard_state_equals_the_energy_vector(env):
     for t in log[::5]:
         z16 = oe.STATES["standard-16"](None, t.info)
         z9 = oe.STATES["energy-9"](None, t.info)
-        assert oe.total_energy(z16, "standard-16") == pytest.approx(
-            oe.total_energy(z9, "energy-9"), abs=1e-9)
+        assert oe.total_energy(z16, "standard-16") == pytest.approx(oe.total_energy(z9, "energy-9"), abs=1e-9)
 
 
 def test_chains_stay_in_one_episode_and_one_support():
-    d = oe.PhaseData(z=np.zeros((8, 1)), u=np.zeros((8, 1)), z_next=np.zeros((8, 1)),
-                     episode=np.array([0, 0, 0, 0, 1, 1, 1, 1]),
-                     step=np.array([0, 1, 2, 3, 5, 6, 8, 9]),
-                     support=np.array([0, 0, 0, 1, 1, 1, 1, 1]))
+    d = oe.PhaseData(
+        z=np.zeros((8, 1)),
+        u=np.zeros((8, 1)),
+        z_next=np.zeros((8, 1)),
+        episode=np.array([0, 0, 0, 0, 1, 1, 1, 1]),
+        step=np.array([0, 1, 2, 3, 5, 6, 8, 9]),
+        support=np.array([0, 0, 0, 1, 1, 1, 1, 1]),
+    )
     np.testing.assert_array_equal(oe.chains(d, 3), [0])
 
 
@@ -139,10 +142,15 @@ def test_predict_chains_equals_three_propagations():
     rng = np.random.default_rng(0)
     X = rng.normal(size=(60, 3))
     Y = X[:, :2] + 0.1 * np.sin(X[:, 2:3])
-    model = LGMFF.with_hyperparameters(X, Y, lengthscales=1.0, noise=0.1, signal=1.0,
-                                       num_frequencies=8)
-    d = oe.PhaseData(z=X[:5, :2], u=X[:5, 2:], z_next=Y[:5], episode=np.zeros(5, int),
-                     step=np.arange(5), support=np.zeros(5, int))
+    model = LGMFF.with_hyperparameters(X, Y, lengthscales=1.0, noise=0.1, signal=1.0, num_frequencies=8)
+    d = oe.PhaseData(
+        z=X[:5, :2],
+        u=X[:5, 2:],
+        z_next=Y[:5],
+        episode=np.zeros(5, int),
+        step=np.arange(5),
+        support=np.zeros(5, int),
+    )
     got = oe.predict_chains(model, d, np.array([0, 1]), 3)
     for row, i in enumerate([0, 1]):
         m, v = jnp.asarray(d.z[i]), jnp.zeros(2)

@@ -29,7 +29,15 @@ def test_scripted_step_sequence_with_hysteresis():
         (120, 25),  # right touchdown -> DS
     ]
     assert _run(seq) == [
-        (DS, 0), (DS, 0), (SS, 1), (SS, 1), (SS, 1), (DS, 1), (SS, 0), (SS, 0), (DS, 0),
+        (DS, 0),
+        (DS, 0),
+        (SS, 1),
+        (SS, 1),
+        (SS, 1),
+        (DS, 1),
+        (SS, 0),
+        (SS, 0),
+        (DS, 0),
     ]
 
 

@@ -37,8 +37,7 @@ def _belief(x, var=None):
 @pytest.mark.parametrize("m,v", [(0.3, 0.5), (-2.0, 0.01), (4.0, 3.0), (0.0, 1e-14)])
 def test_expected_abs_exp_matches_monte_carlo(m, v):
     y = np.random.default_rng(0).normal(m, np.sqrt(v), 1_000_000)
-    assert float(ob.expected_neg_abs_exp(m, v)) == pytest.approx(np.exp(-np.abs(y)).mean(),
-                                                                  rel=3e-3)
+    assert float(ob.expected_neg_abs_exp(m, v)) == pytest.approx(np.exp(-np.abs(y)).mean(), rel=3e-3)
 
 
 def test_standard_energy_moments_match_monte_carlo(infos):
@@ -58,8 +57,7 @@ def test_standard_energy_moments_match_monte_carlo(infos):
 
 
 def test_losses_at_zero_variance_equal_eqs_4_30_and_4_31(infos):
-    states = (("energy", EnergyState()), ("standard", StandardState()),
-              ("tde2-elastic", TDE2ElasticState()))
+    states = (("energy", EnergyState()), ("standard", StandardState()), ("tde2-elastic", TDE2ElasticState()))
     for info in infos[::7]:
         for name, st in states:
             s = _belief(st(None, info))
@@ -154,8 +152,9 @@ def test_refitter_updates_equal_a_posterior_refit():
     updated = fit(X, Y, jax.random.key(1))  # grew by 50 % < 100 %: an update
     assert fit.full_fits == 1
     reference = first.refit_posterior(X, Y)
-    np.testing.assert_allclose(np.asarray(updated.predict(X[:5])[0]),
-                               np.asarray(reference.predict(X[:5])[0]), rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(
+        np.asarray(updated.predict(X[:5])[0]), np.asarray(reference.predict(X[:5])[0]), rtol=1e-5, atol=1e-6
+    )
     fit(np.concatenate([X, X]), np.concatenate([Y, Y]), jax.random.key(2))
     assert fit.full_fits == 2  # doubled since the last full fit: a full refit
 
@@ -163,9 +162,10 @@ def test_refitter_updates_equal_a_posterior_refit():
 def test_pooled_success_bins_trials_by_sample_time_before_them():
     from trmbrl.tasks.biped.claims import pooled
 
-    trials = [{"sample_time_start": t, "success": s, "distance": d}
-              for t, s, d in [(0, False, 1), (50, False, 2), (130, True, 20), (150, True, 20),
-                              (300, False, 5)]]
+    trials = [
+        {"sample_time_start": t, "success": s, "distance": d}
+        for t, s, d in [(0, False, 1), (50, False, 2), (130, True, 20), (150, True, 20), (300, False, 5)]
+    ]
     r = pooled(trials)
     by = {(b["from_s"], b["to_s"]): (b["k"], b["n"]) for b in r["bins"]}
     assert by[(0.0, 30.0)] == (0, 1) and by[(30.0, 60.0)] == (0, 1)

@@ -10,11 +10,11 @@ from trmbrl.tasks.gymnasium import figures
 def _fake_run(root, setting, seed, settle):
     run = root / f"{setting}_seed{seed}"
     rec = Recorder(run)
-    R.atomic_write_json(run / R.CONFIG, {"experiment": "pendulum", "setting": setting,
-                                         "seed": seed, "config": {}})
+    R.atomic_write_json(
+        run / R.CONFIG, {"experiment": "pendulum", "setting": setting, "seed": seed, "config": {}}
+    )
     for k, (ok, at) in enumerate(settle):
-        rec.log_trial({"success": ok, "settle_at": at, "interactions": 30 + 200 * k,
-                       "cost": 5.0 - k})
+        rec.log_trial({"success": ok, "settle_at": at, "interactions": 30 + 200 * k, "cost": 5.0 - k})
     rec.flush()
 
 
@@ -40,12 +40,24 @@ def test_model_error_is_the_rms_of_the_logged_one_step_prediction(tmp_path):
     rng = np.random.default_rng(0)
     nxt, pred = rng.normal(size=(20, 3)), rng.normal(size=(20, 3))
     var = np.full((20, 3), 0.04)
-    rec.log_trial({"success": False}, arrays={"exploration": np.asarray(True),
-                                              "next_states": nxt, "predicted_mean": pred,
-                                              "predicted_var": var})
-    rec.log_trial({"success": False}, arrays={"exploration": np.asarray(False),
-                                              "next_states": nxt, "predicted_mean": pred,
-                                              "predicted_var": var})
+    rec.log_trial(
+        {"success": False},
+        arrays={
+            "exploration": np.asarray(True),
+            "next_states": nxt,
+            "predicted_mean": pred,
+            "predicted_var": var,
+        },
+    )
+    rec.log_trial(
+        {"success": False},
+        arrays={
+            "exploration": np.asarray(False),
+            "next_states": nxt,
+            "predicted_mean": pred,
+            "predicted_var": var,
+        },
+    )
     rec.flush()
     rows = figures.model_error(tmp_path)
     assert [r["trial"] for r in rows] == [1]  # the exploration trial has no model

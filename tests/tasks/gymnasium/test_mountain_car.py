@@ -12,8 +12,10 @@ from trmbrl.tasks.gymnasium.repeat import ActionRepeat
 
 
 def test_action_repeat_equals_stepping_the_env_by_hand():
-    plain, wrapped = gym.make("MountainCarContinuous-v0"), ActionRepeat(
-        gym.make("MountainCarContinuous-v0"), 5)
+    plain, wrapped = (
+        gym.make("MountainCarContinuous-v0"),
+        ActionRepeat(gym.make("MountainCarContinuous-v0"), 5),
+    )
     o1, _ = plain.reset(seed=4)
     o2, info = wrapped.reset(seed=4)
     np.testing.assert_array_equal(o1, o2)
@@ -38,8 +40,9 @@ def test_action_repeat_stops_at_the_episode_end():
 
 
 def test_mountain_car_smoke_run():
-    loop = LoopConfig(trials=2, max_steps=4, exploration_steps=3, online_every=2,
-                      num_frequencies=4, fit_restarts=1)
+    loop = LoopConfig(
+        trials=2, max_steps=4, exploration_steps=3, online_every=2, num_frequencies=4, fit_restarts=1
+    )
     task = make_mountain_car(horizon=3, iterations=2, population=8, loop=loop)
     res = learn(task, loop)
     assert [t.steps for t in res.trials] == [3, 4]

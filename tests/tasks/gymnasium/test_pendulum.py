@@ -1,7 +1,6 @@
 """Pendulum-v1 task: state, objective and metrics against independent computations, and a
 short end-to-end smoke run of the experiment on the unmodified Gymnasium env."""
 
-
 import gymnasium as gym
 import jax.numpy as jnp
 import mujoco
@@ -60,8 +59,7 @@ def test_success_needs_the_last_50_steps_upright_and_counts_when_it_settled():
 def test_interactions_are_counted_from_scratch():
     np.testing.assert_array_equal(interactions.before_each([30, 200, 200]), [0, 30, 230])
     np.testing.assert_array_equal(interactions.before_each([10, 40], repeat=5), [0, 50])
-    assert interactions.first_success([False, False, True], [0, 30, 230], [np.nan, np.nan, 61]) \
-        == (2, 291.0)
+    assert interactions.first_success([False, False, True], [0, 30, 230], [np.nan, np.nan, 61]) == (2, 291.0)
     k, at = interactions.first_success([False], [0], [np.nan])
     assert k is None and np.isnan(at)
 
@@ -80,8 +78,9 @@ def test_rendering_model_is_upright_at_theta_zero():
 
 
 def test_experiment_smoke_run_records_interactions_and_video_arrays(tmp_path):
-    loop = LoopConfig(trials=2, max_steps=8, exploration_steps=5, online_every=4,
-                      num_frequencies=4, fit_restarts=1)
+    loop = LoopConfig(
+        trials=2, max_steps=8, exploration_steps=5, online_every=4, num_frequencies=4, fit_restarts=1
+    )
     cfg = PendulumConfig(loop=loop, horizon=3, iterations=2, stop_on_success=False)
     rec = Recorder(tmp_path)
     out = run(cfg, 0, rec)

@@ -14,10 +14,13 @@ from trmbrl.tasks.mixing import claims as C
 
 def _write_run(root, name, config, seed, trials, steps=None):
     run = root / name / f"seed_{seed}"
-    R.atomic_write_json(run / R.CONFIG, {"config": config, "seed": seed, "experiment": "fig3_7",
-                                         "setting": name, "overrides": {}})
-    R.atomic_write_parquet(run / R.TRIALS, pa.table({"trial": np.arange(len(trials["tracking_error"])),
-                                                     **trials}))
+    R.atomic_write_json(
+        run / R.CONFIG,
+        {"config": config, "seed": seed, "experiment": "fig3_7", "setting": name, "overrides": {}},
+    )
+    R.atomic_write_parquet(
+        run / R.TRIALS, pa.table({"trial": np.arange(len(trials["tracking_error"])), **trials})
+    )
     if steps is not None:
         R.atomic_write_parquet(run / R.STEPS_DIR / "trial_000.parquet", pa.table(steps))
     return run
@@ -26,17 +29,25 @@ def _write_run(root, name, config, seed, trials, steps=None):
 def _sweep(tmp_path, n_seeds=8, shift=-2.0, seed=0):
     rng = np.random.default_rng(seed)
     runs = {"fixed": [], "ours(6,6)": [], "linear(6,6)": []}
-    configs = {"fixed": {"space": "fixed", "ln_alpha_s": 6.0, "ln_alpha_t": 6.0},
-               "ours(6,6)": {"space": "uncertainty", "ln_alpha_s": 6.0, "ln_alpha_t": 6.0},
-               "linear(6,6)": {"space": "linear", "ln_alpha_s": 6.0, "ln_alpha_t": 6.0}}
+    configs = {
+        "fixed": {"space": "fixed", "ln_alpha_s": 6.0, "ln_alpha_t": 6.0},
+        "ours(6,6)": {"space": "uncertainty", "ln_alpha_s": 6.0, "ln_alpha_t": 6.0},
+        "linear(6,6)": {"space": "linear", "ln_alpha_s": 6.0, "ln_alpha_t": 6.0},
+    }
     for s in range(n_seeds):
         base = 30 + rng.normal(0, 3, 12)
         for label, cfg in configs.items():
             force = base + (shift if label == "ours(6,6)" else 0.0) + rng.normal(0, 1, 12)
             err = np.linspace(0.06, 0.01, 12) + (0.05 if label == "linear(6,6)" and s < 3 else 0)
-            runs[label].append(_write_run(tmp_path, label.replace("(", "_").replace(")", "")
-                                          .replace(",", "_"), cfg, s,
-                                          {"tracking_error": err, "force_top5": force}))
+            runs[label].append(
+                _write_run(
+                    tmp_path,
+                    label.replace("(", "_").replace(")", "").replace(",", "_"),
+                    cfg,
+                    s,
+                    {"tracking_error": err, "force_top5": force},
+                )
+            )
     return runs
 
 
@@ -67,8 +78,13 @@ def test_force_comparison_matches_an_exact_sign_flip_test_and_direct_statistics(
     np.testing.assert_allclose(res["cohen_dz"], d.mean() / d.std(ddof=1))
     np.testing.assert_allclose(res["relative"], d.mean() / fixed.mean())
     np.testing.assert_allclose(res["wilcoxon_p_one_sided"], _exact_wilcoxon_less(d))
-    per_trial = np.mean([R.load_trials(a)["force_top5"] - R.load_trials(b)["force_top5"]
-                         for a, b in zip(runs["ours(6,6)"], runs["fixed"])], axis=0)
+    per_trial = np.mean(
+        [
+            R.load_trials(a)["force_top5"] - R.load_trials(b)["force_top5"]
+            for a, b in zip(runs["ours(6,6)"], runs["fixed"])
+        ],
+        axis=0,
+    )
     np.testing.assert_allclose(res["diff_by_trial"], per_trial)
     np.testing.assert_allclose(np.mean(res["diff_by_trial"]), d.mean())
     assert res["wilcoxon_p_one_sided"] < 0.05  # a 2 N shift against 1 N noise is found
@@ -87,7 +103,8 @@ def test_learning_rate_and_spread_match_direct_counts(tmp_path):
     lin = C.learning(groups["linear(6,6)"])
     assert lin["learned_by_8"] == expected and lin["seeds"] == 8
     assert C.learning(groups["fixed"])["learned_by_8"] == sum(
-        bool(np.any(R.load_trials(r)["tracking_error"][:8] < 0.02)) for r in runs["fixed"])
+        bool(np.any(R.load_trials(r)["tracking_error"][:8] < 0.02)) for r in runs["fixed"]
+    )
     spread = C.spread_comparison(groups["ours(6,6)"], groups["linear(6,6)"])
     for t in C.LATE_TRIALS:
         want = np.std([R.load_trials(r)["force_top5"][t - 1] for r in runs["ours(6,6)"]], ddof=1)
@@ -103,11 +120,20 @@ def test_novel_entry_speed_takes_the_first_visit_of_each_cell():
 
 def test_report_section_lists_every_present_claim(tmp_path):
     runs = _sweep(tmp_path)
-    steps = {"tip_0": np.array([0.0, 0.02]), "tip_1": np.array([0.0, 0.0]),
-             "tip_speed": np.array([0.1, 0.3]), "stick_force": np.array([5.0, 9.0])}
-    extra = _write_run(tmp_path, "ours_9_6", {"space": "uncertainty", "ln_alpha_s": 9.0,
-                                              "ln_alpha_t": 6.0}, 0,
-                       {"tracking_error": np.full(12, 0.05), "force_top5": np.full(12, 20.0)}, steps)
+    steps = {
+        "tip_0": np.array([0.0, 0.02]),
+        "tip_1": np.array([0.0, 0.0]),
+        "tip_speed": np.array([0.1, 0.3]),
+        "stick_force": np.array([5.0, 9.0]),
+    }
+    extra = _write_run(
+        tmp_path,
+        "ours_9_6",
+        {"space": "uncertainty", "ln_alpha_s": 9.0, "ln_alpha_t": 6.0},
+        0,
+        {"tracking_error": np.full(12, 0.05), "force_top5": np.full(12, 20.0)},
+        steps,
+    )
     lines, data = C.report_section({"a": [r for rs in runs.values() for r in rs] + [extra]})
     text = "\n".join(lines)
     assert "| ours(9,6) | 1 | 0 | 0 %" in text

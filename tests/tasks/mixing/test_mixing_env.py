@@ -27,8 +27,7 @@ def _containment(env):
 
 def _aggressive(t):
     """Bang-bang acceleration commands: the commanded velocity ramps to ±3 rad/s and back."""
-    return np.array([0.2 * np.sign(np.sin(2 * np.pi * t / 30)),
-                     0.2 * np.sign(np.cos(2 * np.pi * t / 22))])
+    return np.array([0.2 * np.sign(np.sin(2 * np.pi * t / 30)), 0.2 * np.sign(np.cos(2 * np.pi * t / 22))])
 
 
 def _contact_force_on_stick(env):
@@ -140,9 +139,9 @@ def test_force_is_zero_out_of_the_particles_and_positive_through_them():
         _, _, _, _, info = deep.step(np.array([0.1, -0.1]) * a)
         forces.append(info["stick_force"])
         speeds.append(info["stick_tip_speed"])
-        np.testing.assert_allclose(info["stick_force"],
-                                   np.linalg.norm(_contact_force_on_stick(deep)), rtol=1e-6,
-                                   atol=1e-9)
+        np.testing.assert_allclose(
+            info["stick_force"], np.linalg.norm(_contact_force_on_stick(deep)), rtol=1e-6, atol=1e-9
+        )
         assert info["stick_force_max"] >= info["stick_force"]
     assert np.median(forces) > 0.05
     assert max(speeds) > 0.05 and info["stick_tip_speed_max"] >= info["stick_tip_speed"]

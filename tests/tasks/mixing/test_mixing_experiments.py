@@ -15,8 +15,10 @@ def test_registered_with_env_and_plots():
     for name in ("fig3_6", "fig3_7", "fig3_8"):
         exp = registry.get(name)  # the CLI dispatches by name: one config class for all three
         assert exp.env_id == "trmbrl/Mixing-v0" and exp.config_cls is MixingRunConfig
-    assert registry.get("fig3_8").plot.heatmaps == (("tip_0", "tip_1", "stick_force"),
-                                                     ("tip_0", "tip_1", "tip_speed"))
+    assert registry.get("fig3_8").plot.heatmaps == (
+        ("tip_0", "tip_1", "stick_force"),
+        ("tip_0", "tip_1", "tip_speed"),
+    )
     assert mujoco_model(MixingRunConfig()).nq == 2  # no particles unless record_qpos
     assert mujoco_model(MixingRunConfig(num_particles=5, record_qpos=True)).nq == 2 + 3 * 5  # slide joints
 
@@ -32,16 +34,31 @@ def test_trial_record_matches_independent_computation():
     k_s = np.r_[np.nan, rng.uniform(0.3, 1.0, t - 1)]
     nan2 = np.full((t, 2), np.nan)
     log = TrialLog(
-        states=states, controls=rng.normal(size=(t, 2)), next_states=states,
-        predicted_mean=states, predicted_var=np.ones_like(states), lo=-np.ones((t, 2)),
-        hi=np.ones((t, 2)), k_s=k_s, k_t=nan2, plan_time=np.zeros(t), plan_cost=np.zeros(t),
-        plan_iterations=np.zeros(t), rewards=-err, actions=np.zeros((t, 2)),
-        phases=np.zeros(t, int), exploration=False,
-        extras={"tracking_error": err, "stick_force_max": force,
-                "stick_tip_speed_max": rng.uniform(0, 1, t), "stick_tip": rng.normal(size=(t, 3)),
-                "particles_in_bowl": np.ones(t, bool)})
-    metrics, steps, arrays = _trial_record(log, task, task.phases["main"].loss, 3,
-                                           MixingRunConfig())
+        states=states,
+        controls=rng.normal(size=(t, 2)),
+        next_states=states,
+        predicted_mean=states,
+        predicted_var=np.ones_like(states),
+        lo=-np.ones((t, 2)),
+        hi=np.ones((t, 2)),
+        k_s=k_s,
+        k_t=nan2,
+        plan_time=np.zeros(t),
+        plan_cost=np.zeros(t),
+        plan_iterations=np.zeros(t),
+        rewards=-err,
+        actions=np.zeros((t, 2)),
+        phases=np.zeros(t, int),
+        exploration=False,
+        extras={
+            "tracking_error": err,
+            "stick_force_max": force,
+            "stick_tip_speed_max": rng.uniform(0, 1, t),
+            "stick_tip": rng.normal(size=(t, 3)),
+            "particles_in_bowl": np.ones(t, bool),
+        },
+    )
+    metrics, steps, arrays = _trial_record(log, task, task.phases["main"].loss, 3, MixingRunConfig())
     top5 = np.sort(force)[-5:].mean()
     assert metrics["force_top5"] == pytest.approx(top5)
     assert metrics["force_top3"] == pytest.approx(np.sort(force)[-3:].mean())

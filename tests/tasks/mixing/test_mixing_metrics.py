@@ -54,8 +54,12 @@ def test_location_max_map_matches_a_loop_over_cells():
     for i in range(bins):
         for j in range(bins):
             rel = xy - center
-            inside = ((rel[:, 0] >= edges[i]) & (rel[:, 0] < edges[i + 1])
-                      & (rel[:, 1] >= edges[j]) & (rel[:, 1] < edges[j + 1]))
+            inside = (
+                (rel[:, 0] >= edges[i])
+                & (rel[:, 0] < edges[i + 1])
+                & (rel[:, 1] >= edges[j])
+                & (rel[:, 1] < edges[j + 1])
+            )
             if inside.any():
                 assert grid[i, j] == pytest.approx(v[inside].max())
             else:

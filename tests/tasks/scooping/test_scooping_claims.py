@@ -13,15 +13,20 @@ from trmbrl.tasks.scooping import claims
 
 def _run(root, space, seed, successes, scattered, distances):
     d = root / f"{space}_{seed}"
-    R.atomic_write_json(d / R.CONFIG, {"config": {"space": space, "ln_alpha_s": 5.0,
-                                                  "ln_alpha_t": 5.0}, "seed": seed})
+    R.atomic_write_json(
+        d / R.CONFIG, {"config": {"space": space, "ln_alpha_s": 5.0, "ln_alpha_t": 5.0}, "seed": seed}
+    )
     rec = Recorder(d)
     for k, (ok, sc) in enumerate(zip(successes, scattered)):
         n = len(distances[k])
-        rec.log_trial({"success": bool(ok), "scattered": int(sc)},
-                      steps={"top_view_distance": distances[k],
-                             "spoon": np.column_stack([np.full(n, 0.2), np.zeros(n)])},
-                      arrays={"particles_end": np.array([[0.2, -0.2, 0.01], [0.5, 0.5, 0.0]])})
+        rec.log_trial(
+            {"success": bool(ok), "scattered": int(sc)},
+            steps={
+                "top_view_distance": distances[k],
+                "spoon": np.column_stack([np.full(n, 0.2), np.zeros(n)]),
+            },
+            arrays={"particles_end": np.array([[0.2, -0.2, 0.01], [0.5, 0.5, 0.0]])},
+        )
     rec.flush()
     return d
 
@@ -45,7 +50,8 @@ def test_claims_on_recorded_runs(tmp_path):
     ours = [p95[("uncertainty", s)] for s in range(6)]
     fixed = [p95[("fixed", s)] for s in range(6)]
     assert test["spread_p95"]["p_one_sided"] == pytest.approx(
-        st.wilcoxon(ours, fixed, alternative="less", method="exact").pvalue)
+        st.wilcoxon(ours, fixed, alternative="less", method="exact").pvalue
+    )
     # after the 6th success: trial index 5 for both (ours 5 + s, fixed 15 + s)
     assert test["scattered_at_6"]["mean_a"] == pytest.approx(5 + 2.5)
     assert test["scattered_at_6"]["mean_b"] == pytest.approx(15 + 2.5)

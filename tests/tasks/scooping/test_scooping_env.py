@@ -39,11 +39,18 @@ def test_reset_and_step_are_deterministic_under_a_seed():
     assert not np.array_equal(env.reset(seed=1)[0], env.reset(seed=2)[0])
 
 
-@pytest.mark.parametrize("action, error", [
-    ([np.nan, 0, 0, 0], NonFiniteError), ([0.1, 0.0, 0.0], ShapeError),
-    ("fast", TrmbrlError), (["a", "b", "c", "d"], TrmbrlError), ({"yaw": 0.1}, TrmbrlError),
-    ([None, None, None, None], NonFiniteError), (np.zeros((2, 2)), ShapeError),
-])
+@pytest.mark.parametrize(
+    "action, error",
+    [
+        ([np.nan, 0, 0, 0], NonFiniteError),
+        ([0.1, 0.0, 0.0], ShapeError),
+        ("fast", TrmbrlError),
+        (["a", "b", "c", "d"], TrmbrlError),
+        ({"yaw": 0.1}, TrmbrlError),
+        ([None, None, None, None], NonFiniteError),
+        (np.zeros((2, 2)), ShapeError),
+    ],
+)
 def test_bad_actions_raise_the_projects_errors(action, error):
     env = ScoopingEnv(num_particles=0)
     env.reset(seed=0)
@@ -127,8 +134,9 @@ def test_a_particle_dropped_into_the_target_is_counted_and_rewarded():
     assert env._in_target == 0
     _, reward, _, _, info = env.step(np.zeros(4))
     assert reward == 1.0 and info["particles_target"] == 1
-    counts = [info[k] for k in ("particles_source", "particles_target", "particles_spoon",
-                                "particles_outside")]
+    counts = [
+        info[k] for k in ("particles_source", "particles_target", "particles_spoon", "particles_outside")
+    ]
     assert sum(counts) == 5
 
 

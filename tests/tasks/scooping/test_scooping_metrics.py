@@ -13,8 +13,13 @@ from trmbrl.tasks.scooping.metrics import (
 
 
 def _info(pos, force=0.0, target=0, outside=0, spoon=0):
-    return {"spoon_pos": np.asarray(pos, float), "wrist_force_max": force,
-            "particles_target": target, "particles_outside": outside, "particles_spoon": spoon}
+    return {
+        "spoon_pos": np.asarray(pos, float),
+        "wrist_force_max": force,
+        "particles_target": target,
+        "particles_outside": outside,
+        "particles_spoon": spoon,
+    }
 
 
 def test_top_view_distance_ignores_height():
@@ -37,9 +42,12 @@ def test_success_is_half_of_the_reference_transfer():
 
 def test_trial_metrics_by_hand():
     ref = np.zeros((4, 3))
-    infos = [_info([0, 0, 0], target=5), _info([0.01, 0, 0], 1.0, target=5),
-             _info([0.02, 0, 0], 3.0, target=9, outside=2),
-             _info([0.0, 0.03, 0], 2.0, target=17, outside=3, spoon=1)]
+    infos = [
+        _info([0, 0, 0], target=5),
+        _info([0.01, 0, 0], 1.0, target=5),
+        _info([0.02, 0, 0], 3.0, target=9, outside=2),
+        _info([0.0, 0.03, 0], 2.0, target=17, outside=3, spoon=1),
+    ]
     m = trial_metrics(infos, ref, reference_transfer=20)
     d = np.array([0, 0.01, 0.02, 0.03])
     assert m["distance_mean"] == pytest.approx(d.mean())

@@ -37,8 +37,9 @@ def test_every_joint_acceleration_is_within_the_command_bound(ref):
 def test_positions_and_orientations_agree_with_forward_kinematics(ref):
     p, rot = kinematics.forward(ref.joints)
     np.testing.assert_allclose(p, ref.positions, atol=1e-12)
-    np.testing.assert_allclose(rot @ np.swapaxes(rot, 1, 2), np.broadcast_to(np.eye(3), rot.shape),
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        rot @ np.swapaxes(rot, 1, 2), np.broadcast_to(np.eye(3), rot.shape), atol=1e-12
+    )
 
 
 def test_scoops_in_the_source_and_pours_over_the_target(ref):

@@ -42,7 +42,11 @@ def test_replay_transfers_over_seeds_and_over_persistent_trials():
         assert m["transferred"] >= 10 and m["scattered"] <= 3, (seed, m)
     env = ScoopingEnv(init_noise=0.01)
     controller = ReplayController(env.reference)
-    moved = [trial_metrics(run_replay(env, controller, seed=t)["infos"],
-                           env.reference.positions, 1.0)["transferred"] for t in range(3)]
+    moved = [
+        trial_metrics(run_replay(env, controller, seed=t)["infos"], env.reference.positions, 1.0)[
+            "transferred"
+        ]
+        for t in range(3)
+    ]
     assert min(moved) >= 5, moved
     assert env.particle_counts()["particles_target"] == sum(moved)

@@ -75,15 +75,32 @@ def test_trial_record_matches_independent_computation():
     states = np.stack([_state(x) for x in q])
     nan4 = np.full((t, 4), np.nan)
     log = TrialLog(
-        states=states, controls=nan4, next_states=states, predicted_mean=states,
-        predicted_var=np.ones_like(states), lo=-np.ones((t, 4)), hi=np.ones((t, 4)),
-        k_s=np.full(t, 0.5), k_t=nan4, plan_time=np.zeros(t), plan_cost=np.zeros(t),
-        plan_iterations=np.zeros(t), rewards=rewards, actions=nan4, phases=np.zeros(t, int),
+        states=states,
+        controls=nan4,
+        next_states=states,
+        predicted_mean=states,
+        predicted_var=np.ones_like(states),
+        lo=-np.ones((t, 4)),
+        hi=np.ones((t, 4)),
+        k_s=np.full(t, 0.5),
+        k_t=nan4,
+        plan_time=np.zeros(t),
+        plan_cost=np.zeros(t),
+        plan_iterations=np.zeros(t),
+        rewards=rewards,
+        actions=nan4,
+        phases=np.zeros(t, int),
         exploration=False,
-        extras={"spoon_pos": spoon, "wrist_force_max": force, "particles_source": 250 - target,
-                "particles_target": target, "particles_spoon": np.zeros(t, int),
-                "particles_outside": np.r_[np.zeros(t - 1), 4],
-                "top_view_distance": np.hypot(*(spoon - ref[1:])[:, :2].T)})
+        extras={
+            "spoon_pos": spoon,
+            "wrist_force_max": force,
+            "particles_source": 250 - target,
+            "particles_target": target,
+            "particles_spoon": np.zeros(t, int),
+            "particles_outside": np.r_[np.zeros(t - 1), 4],
+            "top_view_distance": np.hypot(*(spoon - ref[1:])[:, :2].T),
+        },
+    )
     metrics, steps, arrays = _trial_record(log, env, task.state, 0, 16.0, ScoopingRunConfig())
     d = np.hypot(*(spoon - ref[1:])[:, :2].T)
     assert metrics["distance_mean"] == pytest.approx(d.mean())
@@ -100,8 +117,9 @@ def test_trial_record_matches_independent_computation():
 def test_smoke_run_records_every_trial():
     rec = NullRecorder()
     loop = LoopConfig(trials=2, max_steps=3, fit_restarts=1, num_frequencies=4)
-    out = run_scooping(ScoopingRunConfig(num_particles=10, loop=loop, iterations=2,
-                                         reference_transfer=10.0), 0, rec)
+    out = run_scooping(
+        ScoopingRunConfig(num_particles=10, loop=loop, iterations=2, reference_transfer=10.0), 0, rec
+    )
     trials = rec.trials
     assert [t["trial"] for t in trials] == [0, 1] and trials[0]["exploration"]
     assert not trials[1]["exploration"] and np.isfinite(trials[1]["k_s_mean"])

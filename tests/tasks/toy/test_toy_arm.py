@@ -22,7 +22,7 @@ def test_acceleration_commands_integrate_the_velocity_and_the_arm_follows():
     env = ToyArmEnv()
     env.reset(seed=0)
     for _ in range(3):
-        obs, *_ , info = env.step(np.array([0.2, -0.1]))
+        obs, *_, info = env.step(np.array([0.2, -0.1]))
     np.testing.assert_allclose(info["v_cmd"], [0.6, -0.3])
     np.testing.assert_allclose(obs[2:], [0.6, -0.3], rtol=0.03)  # the actuator tracks v_cmd
     obs, *_, info = env.step(np.array([5.0, 0.0]))  # clipped to the ±0.2 rad/s limit

@@ -25,11 +25,20 @@ import importlib
 # name -> module: re-exported lazily, so importing a pure-NumPy module of this package
 # (energies, states, gait, phases, pd) never imports MuJoCo.
 _EXPORTS = {
-    "ACTION_NAMES": "env", "OBS_NAMES": "env", "SpringBipedEnv": "env", "termination": "env",
-    "SpringBipedConfig": "config", "make_config": "config",
-    "BipedModelConfig": "model", "build_mjcf": "model",
-    "DS": "phases", "SS": "phases", "PhaseState": "phases", "PhaseThresholds": "phases",
-    "update_phase": "phases", "TerrainConfig": "terrain",
+    "ACTION_NAMES": "env",
+    "OBS_NAMES": "env",
+    "SpringBipedEnv": "env",
+    "termination": "env",
+    "SpringBipedConfig": "config",
+    "make_config": "config",
+    "BipedModelConfig": "model",
+    "build_mjcf": "model",
+    "DS": "phases",
+    "SS": "phases",
+    "PhaseState": "phases",
+    "PhaseThresholds": "phases",
+    "update_phase": "phases",
+    "TerrainConfig": "terrain",
 }
 
 

@@ -44,30 +44,54 @@ def pooled(trials: list[dict]) -> dict:
         sel = (start >= lo) & (start < hi)
         k, n = int(ok[sel].sum()), int(sel.sum())
         ci = wilson_interval(k, n) if n else (float("nan"), float("nan"))
-        bins.append({"from_s": lo, "to_s": hi, "k": k, "n": n, "rate": k / n if n else float("nan"),
-                     "ci": list(ci), "distance_mean": float(np.nanmean(dist[sel])) if n else float("nan")})
+        bins.append(
+            {
+                "from_s": lo,
+                "to_s": hi,
+                "k": k,
+                "n": n,
+                "rate": k / n if n else float("nan"),
+                "ci": list(ci),
+                "distance_mean": float(np.nanmean(dist[sel])) if n else float("nan"),
+            }
+        )
     late = start >= CLAIM_AFTER_S
     k, n = int(ok[late].sum()), int(late.sum())
     ci = wilson_interval(k, n) if n else (float("nan"), float("nan"))
-    return {"bins": bins, "after_120s": {"k": k, "n": n, "rate": k / n if n else float("nan"),
-                                         "ci": list(ci), "claim_holds": bool(n and ci[0] >= CLAIM_RATE)},
-            "trials": len(trials), "distance_mean": float(np.nanmean(dist)) if len(dist) else float("nan")}
+    return {
+        "bins": bins,
+        "after_120s": {
+            "k": k,
+            "n": n,
+            "rate": k / n if n else float("nan"),
+            "ci": list(ci),
+            "claim_holds": bool(n and ci[0] >= CLAIM_RATE),
+        },
+        "trials": len(trials),
+        "distance_mean": float(np.nanmean(dist)) if len(dist) else float("nan"),
+    }
 
 
 def report_section(groups: dict[str, list[Path]]) -> tuple[list[str], dict]:
     """The pooled-success section of a biped sweep's report."""
     result = {setting: pooled(_trials(runs)) for setting, runs in groups.items()}
-    lines = ["## Pooled 20 m success vs collected sample time", "",
-             "| setting | " + " | ".join(f"{b[0]:g}–{b[1]:g} s" for b in zip(BINS[:-1], BINS[1:]))
-             + " | after 120 s (claim ≥ 90 %) | mean distance |",
-             "|---|" + "---|" * (len(BINS) - 1) + "---|---|"]
+    lines = [
+        "## Pooled 20 m success vs collected sample time",
+        "",
+        "| setting | "
+        + " | ".join(f"{b[0]:g}–{b[1]:g} s" for b in zip(BINS[:-1], BINS[1:]))
+        + " | after 120 s (claim ≥ 90 %) | mean distance |",
+        "|---|" + "---|" * (len(BINS) - 1) + "---|---|",
+    ]
     for setting, r in result.items():
         cells = [f"{b['k']}/{b['n']}" for b in r["bins"]]
         a = r["after_120s"]
-        claim = (f"{a['k']}/{a['n']} = {a['rate']:.1%} [{a['ci'][0]:.1%}, {a['ci'][1]:.1%}]"
-                 if a["n"] else "no trials")
-        lines.append(f"| {setting} | " + " | ".join(cells) + f" | {claim} | "
-                     f"{r['distance_mean']:.2f} m |")
+        claim = (
+            f"{a['k']}/{a['n']} = {a['rate']:.1%} [{a['ci'][0]:.1%}, {a['ci'][1]:.1%}]"
+            if a["n"]
+            else "no trials"
+        )
+        lines.append(f"| {setting} | " + " | ".join(cells) + f" | {claim} | {r['distance_mean']:.2f} m |")
     lines.append("")
     return lines, result
 

@@ -63,8 +63,7 @@ class SpringBipedConfig:
             raise ConfigError(f"initial_support must be 0 or 1, got {self.initial_support!r}")
         if self.terrain.length <= self.goal_distance:
             raise ConfigError(
-                f"terrain.length={self.terrain.length!r} must exceed "
-                f"goal_distance={self.goal_distance!r}"
+                f"terrain.length={self.terrain.length!r} must exceed goal_distance={self.goal_distance!r}"
             )
 
     @property

@@ -78,15 +78,16 @@ def phase_action(u, info: dict, phase: int, holds: Holds = Holds()) -> np.ndarra
     cfg = holds.scripted
     u = np.asarray(u, dtype=np.float64)
     if u.shape != ((1,) if phase == DS else (2,)):
-        raise ConfigError(f"the {'DS' if phase == DS else 'SS'} control has shape "
-                          f"{(1,) if phase == DS else (2,)}, got {u.shape}")
+        raise ConfigError(
+            f"the {'DS' if phase == DS else 'SS'} control has shape "
+            f"{(1,) if phase == DS else (2,)}, got {u.shape}"
+        )
     _, r = scripted_action({**info, "phase": phase}, cfg)
     if holds.length_hold == "actuator":
         held = "phi_dot_swg" if phase == DS else "phi_dot_sup"
         leg = info["swing"] if phase == DS else info["support"]
         phi_act = kin.inner_angle(*np.asarray(info["theta_act"])[leg])
-        r[held] = float(np.clip(cfg.hold.kp * (cfg.gait.phi_stance - phi_act), -cfg.limit,
-                                cfg.limit))
+        r[held] = float(np.clip(cfg.hold.kp * (cfg.gait.phi_stance - phi_act), -cfg.limit, cfg.limit))
     if holds.pitch_ff and info["foot_force"][info["support"]] >= LOADED:
         # the support leg turns over its planted foot at ψ̇^w = -Ṗ_T/L; ψ follows to keep θ_T
         ff = -info["pt_dot"] / max(float(kin.leg_length(info["phi_sup"])), 0.1)
@@ -96,8 +97,7 @@ def phase_action(u, info: dict, phase: int, holds: Holds = Holds()) -> np.ndarra
     if phase == DS:
         r["phi_dot_sup"] = float(u[0])
         if holds.kick_floor is not None:  # never command φ_sup past the floor within one step
-            r["phi_dot_sup"] = max(r["phi_dot_sup"],
-                                   cfg.gait.alpha * (holds.kick_floor - info["phi_sup"]))
+            r["phi_dot_sup"] = max(r["phi_dot_sup"], cfg.gait.alpha * (holds.kick_floor - info["phi_sup"]))
     else:
         r["phi_dot_swg"], r["psi_dot_swg"] = float(u[0]), float(u[1])
     sup = leg_command(r["phi_dot_sup"], r["psi_dot_sup"], cfg.limit)

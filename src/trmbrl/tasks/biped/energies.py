@@ -51,8 +51,7 @@ def radial_tangential(com_pos, com_vel, foot_pos):
     return pr, pt
 
 
-def energy_vector(height, pr_dot, pt_dot, spring_deflections, mass=MASS, gravity=GRAVITY,
-                  stiffness=SPRING_K):
+def energy_vector(height, pr_dot, pt_dot, spring_deflections, mass=MASS, gravity=GRAVITY, stiffness=SPRING_K):
     """E = [E_g, E_R, sign(Ṗ_T)·E_T, E_S], Eq. (4.27), shape (..., 4) [J].
 
     Args:

@@ -41,8 +41,14 @@ from trmbrl.tasks.biped.roles import role_readings  # noqa: E402
 OBS_NAMES = (
     *(f"{a}_{leg}" for leg in LEGS for a in ("theta1_act", "theta2_act", "theta1_spr", "theta2_spr")),
     *(f"{a}_{leg}" for leg in LEGS for a in ("theta1_dot", "theta2_dot")),
-    "torso_pitch", "torso_pitch_rate", "hip_x", "hip_z", "hip_vx", "hip_vz",
-    "force_left", "force_right",
+    "torso_pitch",
+    "torso_pitch_rate",
+    "hip_x",
+    "hip_z",
+    "hip_vx",
+    "hip_vz",
+    "force_left",
+    "force_right",
 )
 ACTION_NAMES = tuple(f"theta{a}_dot_cmd_{leg}" for leg in LEGS for a in ("1", "2"))
 
@@ -74,15 +80,16 @@ class SpringBipedEnv(gym.Env):
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 40}
 
-    def __init__(self, config: SpringBipedConfig | None = None, render_mode: str | None = None,
-                 **overrides):
+    def __init__(self, config: SpringBipedConfig | None = None, render_mode: str | None = None, **overrides):
         self.config = cfg = make_config(config, **overrides)
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         self.render_mode = render_mode
         if cfg.model.fixed_torso or cfg.model.lock_motors:
-            raise ConfigError("the env needs a free torso and driven motors; build fixed_torso / "
-                              "lock_motors models with trmbrl.tasks.biped.build_mjcf")
+            raise ConfigError(
+                "the env needs a free torso and driven motors; build fixed_torso / "
+                "lock_motors models with trmbrl.tasks.biped.build_mjcf"
+            )
         spec = ter.hfield_spec(cfg.terrain)
         mcfg = dataclasses.replace(cfg.model, hfield=spec)
         self.model = mujoco.MjModel.from_xml_string(build_mjcf(mcfg))
@@ -92,13 +99,13 @@ class SpringBipedEnv(gym.Env):
         self._qadr = {m.joint(j).name: int(m.jnt_qposadr[j]) for j in range(m.njnt)}
         self._vadr = {m.joint(j).name: int(m.jnt_dofadr[j]) for j in range(m.njnt)}
         self._foot_site = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f"foot_{s}") for s in LEGS]
-        self._touch_adr = np.array([int(m.sensor_adr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR,
-                                                               f"touch_{s}")]) for s in LEGS])
+        self._touch_adr = np.array(
+            [int(m.sensor_adr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, f"touch_{s}")]) for s in LEGS]
+        )
         self._physical = cfg.model.linkage == "equality"
         lim = cfg.model.motor_vel_limit
         self.action_space = gym.spaces.Box(-lim, lim, shape=(4,), dtype=np.float64)
-        self.observation_space = gym.spaces.Box(-np.inf, np.inf, shape=(len(OBS_NAMES),),
-                                                dtype=np.float64)
+        self.observation_space = gym.spaces.Box(-np.inf, np.inf, shape=(len(OBS_NAMES),), dtype=np.float64)
         self._phase = PhaseState(DS, cfg.initial_support, 0)
         self._renderer = None
         self._bad_count = 0
@@ -156,8 +163,10 @@ class SpringBipedEnv(gym.Env):
         qpos = check_finite("qpos", qpos)
         qvel = check_finite("qvel", qvel)
         if qpos.shape != (self.model.nq,) or qvel.shape != (self.model.nv,):
-            raise ShapeError(f"qpos/qvel must have shapes ({self.model.nq},)/({self.model.nv},), "
-                             f"got {qpos.shape}/{qvel.shape}")
+            raise ShapeError(
+                f"qpos/qvel must have shapes ({self.model.nq},)/({self.model.nv},), "
+                f"got {qpos.shape}/{qvel.shape}"
+            )
         self.data.qpos[:], self.data.qvel[:] = qpos, qvel
         mujoco.mj_forward(self.model, self.data)
         self._force = self.data.sensordata[self._touch_adr].copy()
@@ -201,8 +210,7 @@ class SpringBipedEnv(gym.Env):
             self._bad_count = self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number
             obs = np.zeros(len(OBS_NAMES))
             # the last good reading, so that a state can still be formed from (obs, info)
-            return obs, 0.0, True, False, {**self._last_info, "termination": "unstable",
-                                           "success": False}
+            return obs, 0.0, True, False, {**self._last_info, "termination": "unstable", "success": False}
         forces = self._forces()
         before = self._phase
         self._phase = update_phase(self._phase, forces, self.config.thresholds)
@@ -252,22 +260,47 @@ class SpringBipedEnv(gym.Env):
         else:
             # θ2^spr = θ1 + knee - θ_knee - θ2^act (the spring tendon), from qpos directly
             # because ten_length is computed before the last integration step
-            spr = np.array([[d.qpos[a[f"spr1_{s}"]],
-                             d.qpos[a[f"act1_{s}"]] + d.qpos[a[f"spr1_{s}"]]
-                             + d.qpos[a[f"knee_{s}"]] - kin.THETA_KNEE - d.qpos[a[f"act2_{s}"]]]
-                            for s in LEGS])
-            spr_rate = np.array([[d.qvel[v[f"spr1_{s}"]],
-                                  d.qvel[v[f"act1_{s}"]] + d.qvel[v[f"spr1_{s}"]]
-                                  + d.qvel[v[f"knee_{s}"]] - d.qvel[v[f"act2_{s}"]]]
-                                 for s in LEGS])
+            spr = np.array(
+                [
+                    [
+                        d.qpos[a[f"spr1_{s}"]],
+                        d.qpos[a[f"act1_{s}"]]
+                        + d.qpos[a[f"spr1_{s}"]]
+                        + d.qpos[a[f"knee_{s}"]]
+                        - kin.THETA_KNEE
+                        - d.qpos[a[f"act2_{s}"]],
+                    ]
+                    for s in LEGS
+                ]
+            )
+            spr_rate = np.array(
+                [
+                    [
+                        d.qvel[v[f"spr1_{s}"]],
+                        d.qvel[v[f"act1_{s}"]]
+                        + d.qvel[v[f"spr1_{s}"]]
+                        + d.qvel[v[f"knee_{s}"]]
+                        - d.qvel[v[f"act2_{s}"]],
+                    ]
+                    for s in LEGS
+                ]
+            )
         rate = act_rate + spr_rate
         theta = act + spr
         pitch, pitch_rate = d.qpos[a["root_pitch"]], d.qvel[v["root_pitch"]]
         hip = np.array([d.qpos[a["root_x"]], d.qpos[a["root_z"]]])
         hip_vel = np.array([d.qvel[v["root_x"]], d.qvel[v["root_z"]]])
         forces = self._forces()
-        obs = np.concatenate([np.concatenate([act, spr], axis=1).ravel(), rate.ravel(),
-                              [pitch, pitch_rate], hip, hip_vel, forces])
+        obs = np.concatenate(
+            [
+                np.concatenate([act, spr], axis=1).ravel(),
+                rate.ravel(),
+                [pitch, pitch_rate],
+                hip,
+                hip_vel,
+                forces,
+            ]
+        )
         phi, psi = kin.joints_to_task(theta[:, 0], theta[:, 1])
         phi_dot, psi_dot = kin.joint_to_task_rates(rate[:, 0], rate[:, 1])
         psi_w = kin.world_orientation(psi, pitch)
@@ -275,18 +308,30 @@ class SpringBipedEnv(gym.Env):
         reason = termination(float(hip[0]), float(hip[1]), float(hip_vel[0]), cfg)
         info = {
             "time": float(d.time),
-            "phase": self._phase.phase, "phase_name": PHASE_NAMES[self._phase.phase],
+            "phase": self._phase.phase,
+            "phase_name": PHASE_NAMES[self._phase.phase],
             "steps": self._phase.steps,
-            "theta_act": act, "theta_spr": spr, "theta": theta, "theta_dot": rate,
-            "phi": phi, "psi": psi, "psi_w": psi_w, "phi_dot": phi_dot, "psi_dot": psi_dot,
-            "torso_pitch": float(pitch), "torso_pitch_rate": float(pitch_rate),
-            "com_pos": hip, "com_vel": hip_vel,
-            "foot_pos": feet, "foot_force": forces,
-            "termination": reason, "success": reason == "goal", "distance": float(hip[0]),
+            "theta_act": act,
+            "theta_spr": spr,
+            "theta": theta,
+            "theta_dot": rate,
+            "phi": phi,
+            "psi": psi,
+            "psi_w": psi_w,
+            "phi_dot": phi_dot,
+            "psi_dot": psi_dot,
+            "torso_pitch": float(pitch),
+            "torso_pitch_rate": float(pitch_rate),
+            "com_pos": hip,
+            "com_vel": hip_vel,
+            "foot_pos": feet,
+            "foot_force": forces,
+            "termination": reason,
+            "success": reason == "goal",
+            "distance": float(hip[0]),
         }
         m = cfg.model
-        info.update(role_readings(info, self._phase.support, m.mass, m.gravity,
-                                  m.spring_stiffness))
+        info.update(role_readings(info, self._phase.support, m.mass, m.gravity, m.spring_stiffness))
         self._last_info = info
         return obs, info
 
@@ -296,8 +341,7 @@ class SpringBipedEnv(gym.Env):
         if self.render_mode != "rgb_array":
             return None
         if self._renderer is None:
-            self._renderer = mujoco.Renderer(self.model, self.config.render_height,
-                                             self.config.render_width)
+            self._renderer = mujoco.Renderer(self.model, self.config.render_height, self.config.render_width)
         self._renderer.update_scene(self.data, camera="side")
         if not self._physical:
             self._draw_linkage(self._renderer.scene)
@@ -308,20 +352,24 @@ class SpringBipedEnv(gym.Env):
         d = self.data
         for side in LEGS:
             hip = d.xpos[mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, f"hip_{side}")]
-            theta2 = sum(d.qpos[self._qadr[f"{n}_{side}"]] for n in ("act1", "spr1", "knee")) \
-                - kin.THETA_KNEE
+            theta2 = sum(d.qpos[self._qadr[f"{n}_{side}"]] for n in ("act1", "spr1", "knee")) - kin.THETA_KNEE
             pitch = d.qpos[self._qadr["root_pitch"]]
             # θ2 is measured in the torso frame about +y; the torso pitches about -y
             ang = theta2 - pitch
             tip = hip + kin.L_LEVER * np.array([np.cos(ang), 0.0, -np.sin(ang)])
-            crank = d.site_xpos[mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE,
-                                                  f"crank_tip_{side}")]
+            crank = d.site_xpos[mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, f"crank_tip_{side}")]
             for p0, p1, width in ((hip, tip, 0.012), (tip, crank, 0.007)):
                 if scene.ngeom >= scene.maxgeom:
                     return
                 g = scene.geoms[scene.ngeom]
-                mujoco.mjv_initGeom(g, mujoco.mjtGeom.mjGEOM_CAPSULE, np.zeros(3), np.zeros(3),
-                                    np.eye(3).ravel(), np.array([0.9, 0.6, 0.1, 1.0], np.float32))
+                mujoco.mjv_initGeom(
+                    g,
+                    mujoco.mjtGeom.mjGEOM_CAPSULE,
+                    np.zeros(3),
+                    np.zeros(3),
+                    np.eye(3).ravel(),
+                    np.array([0.9, 0.6, 0.1, 1.0], np.float32),
+                )
                 mujoco.mjv_connector(g, mujoco.mjtGeom.mjGEOM_CAPSULE, width, p0, p1)
                 scene.ngeom += 1
 

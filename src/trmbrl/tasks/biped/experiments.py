@@ -70,8 +70,10 @@ class BipedRunConfig:
 
     def __post_init__(self):
         if self.iterations < 0 or self.sample_budget_s <= 0:
-            raise ConfigError(f"iterations >= 0 and sample_budget_s > 0 required, got "
-                              f"{self.iterations}, {self.sample_budget_s}")
+            raise ConfigError(
+                f"iterations >= 0 and sample_budget_s > 0 required, got "
+                f"{self.iterations}, {self.sample_budget_s}"
+            )
 
 
 def mujoco_model(config: BipedRunConfig, seed: int = 0):
@@ -88,24 +90,40 @@ def _trial_metrics(log, n_before: int, view, config) -> tuple[dict, dict]:
     phase = np.asarray(ex["phase"], dtype=np.int64)
     pred_total = np.full(len(dist), np.nan)
     if not log.exploration and view is not None:
-        pred_total = np.array([float(view.moments(np.concatenate([m, v]))[2])
-                               for m, v in zip(log.predicted_mean, log.predicted_var)])
+        pred_total = np.array(
+            [
+                float(view.moments(np.concatenate([m, v]))[2])
+                for m, v in zip(log.predicted_mean, log.predicted_var)
+            ]
+        )
     total = energy.sum(axis=1)
     n_after = n_before + log.steps
     metrics = {
-        "distance": float(dist[-1]), "success": bool(dist[-1] >= 20.0),
-        "steps": int(log.steps), "sample_time": n_after * CONTROL_DT,
-        "sample_time_start": n_before * CONTROL_DT, "ds_share": float(np.mean(phase == 0)),
+        "distance": float(dist[-1]),
+        "success": bool(dist[-1] >= 20.0),
+        "steps": int(log.steps),
+        "sample_time": n_after * CONTROL_DT,
+        "sample_time_start": n_before * CONTROL_DT,
+        "ds_share": float(np.mean(phase == 0)),
         "exploration": bool(log.exploration),
         "plan_time_p50": float(np.median(log.plan_time)),
         "plan_time_p95": float(np.percentile(log.plan_time, 95)),
         "plan_iterations": float(np.mean(log.plan_iterations)),
         "energy_err_1step": float(np.sqrt(np.nanmean((pred_total - total) ** 2)))
-        if np.isfinite(pred_total).any() else float("nan"),
+        if np.isfinite(pred_total).any()
+        else float("nan"),
     }
-    steps = {"t": np.asarray(ex["time"], dtype=np.float64), "distance": dist, "energy": energy,
-             "energy_total": total, "energy_total_pred": pred_total, "phase": phase,
-             "u": np.asarray(log.controls), "lo": np.asarray(log.lo), "hi": np.asarray(log.hi)}
+    steps = {
+        "t": np.asarray(ex["time"], dtype=np.float64),
+        "distance": dist,
+        "energy": energy,
+        "energy_total": total,
+        "energy_total_pred": pred_total,
+        "phase": phase,
+        "u": np.asarray(log.controls),
+        "lo": np.asarray(log.lo),
+        "hi": np.asarray(log.hi),
+    }
     return metrics, steps
 
 
@@ -115,10 +133,16 @@ def _run_learning(config: BipedRunConfig, seed: int, rec: Recorder) -> None:
     from trmbrl.tasks.biped.task import Refitter, make_biped
 
     loop = dataclasses.replace(config.loop, seed=seed)
-    task = make_biped(state=config.state, space=config.space,
-                      iterations=config.iterations or None, wall_clock_s=config.wall_clock_s,
-                      holds=Holds() if config.holds == "fixed" else LITERAL,
-                      reset_noise=config.reset_noise, stall_s=config.stall_s, loop=loop)
+    task = make_biped(
+        state=config.state,
+        space=config.space,
+        iterations=config.iterations or None,
+        wall_clock_s=config.wall_clock_s,
+        holds=Holds() if config.holds == "fixed" else LITERAL,
+        reset_noise=config.reset_noise,
+        stall_s=config.stall_s,
+        loop=loop,
+    )
     view = ob.EnergyView(config.state)
     budget = int(round(config.sample_budget_s / CONTROL_DT))
     n = 0
@@ -129,8 +153,13 @@ def _run_learning(config: BipedRunConfig, seed: int, rec: Recorder) -> None:
         n += log.steps
         rec.callback(trial, metrics, steps=steps, arrays=log.as_dict())
 
-    learn(task, loop, on_trial_end=on_trial_end, fit=Refitter(loop, config.refit_growth),
-          stop=lambda trial, log: n >= budget)
+    learn(
+        task,
+        loop,
+        on_trial_end=on_trial_end,
+        fit=Refitter(loop, config.refit_growth),
+        stop=lambda trial, log: n >= budget,
+    )
 
 
 def _run_no_pmpc(config: BipedRunConfig, seed: int, rec: Recorder) -> None:
@@ -158,12 +187,20 @@ def _run_no_pmpc(config: BipedRunConfig, seed: int, rec: Recorder) -> None:
                 break
         k = len(rows["time"])
         dist = np.array(rows["distance"])
-        metrics = {"distance": float(dist[-1]), "success": bool(dist[-1] >= 20.0), "steps": k,
-                   "sample_time": (n + k) * CONTROL_DT, "sample_time_start": n * CONTROL_DT,
-                   "ds_share": float(np.mean(np.array(rows["phase"]) == 0)),
-                   "exploration": False}
-        rec.callback(trial, metrics, steps={"t": np.array(rows["time"]), "distance": dist,
-                                            "energy": np.array(rows["energy"])})
+        metrics = {
+            "distance": float(dist[-1]),
+            "success": bool(dist[-1] >= 20.0),
+            "steps": k,
+            "sample_time": (n + k) * CONTROL_DT,
+            "sample_time_start": n * CONTROL_DT,
+            "ds_share": float(np.mean(np.array(rows["phase"]) == 0)),
+            "exploration": False,
+        }
+        rec.callback(
+            trial,
+            metrics,
+            steps={"t": np.array(rows["time"]), "distance": dist, "energy": np.array(rows["energy"])},
+        )
         n += k
         trial += 1
 
@@ -176,18 +213,26 @@ def run_biped(config: BipedRunConfig, seed: int, rec: Recorder) -> dict:
         _run_learning(config, seed, rec)
     trials = rec.trials
     after = [t for t in trials if t["sample_time_start"] >= 120.0]
-    return {"distance": trials[-1]["distance"], "success": trials[-1]["success"],
-            "trials": len(trials), "best_distance": max(t["distance"] for t in trials),
-            "success_after_120s": float(np.mean([t["success"] for t in after]))
-            if after else float("nan")}
+    return {
+        "distance": trials[-1]["distance"],
+        "success": trials[-1]["success"],
+        "trials": len(trials),
+        "best_distance": max(t["distance"] for t in trials),
+        "success_after_120s": float(np.mean([t["success"] for t in after])) if after else float("nan"),
+    }
 
 
-_PLOT = PlotSpec(metrics=("distance", "energy_err_1step", "ds_share"), time_column="sample_time",
-                 success_column="success", headline="distance", analysis=report_section)
-_COMMON = dict(env_id=ENV_ID, mujoco_model=mujoco_model, plot=_PLOT,
-               wall_clock_keys=("plan_time*",), default_seeds=30)
-register("fig4_7", BipedRunConfig, default_grid=("state=energy,tde2,standard",),
-         **_COMMON)(run_biped)
+_PLOT = PlotSpec(
+    metrics=("distance", "energy_err_1step", "ds_share"),
+    time_column="sample_time",
+    success_column="success",
+    headline="distance",
+    analysis=report_section,
+)
+_COMMON = dict(
+    env_id=ENV_ID, mujoco_model=mujoco_model, plot=_PLOT, wall_clock_keys=("plan_time*",), default_seeds=30
+)
+register("fig4_7", BipedRunConfig, default_grid=("state=energy,tde2,standard",), **_COMMON)(run_biped)
 register("fig4_9", BipedRunConfig, default_grid=("space=none,box,energy",), **_COMMON)(run_biped)
 
 
@@ -203,9 +248,14 @@ class TimingConfig:
     """Iterations per timed plan (time per iteration = plan time / iterations)."""
 
 
-@register("table4_3", TimingConfig, env_id=ENV_ID, default_seeds=1,
-          plot=PlotSpec(headline="ms_per_iteration_energy"),
-          wall_clock_keys=("ms_*", "speedup_*"))
+@register(
+    "table4_3",
+    TimingConfig,
+    env_id=ENV_ID,
+    default_seeds=1,
+    plot=PlotSpec(headline="ms_per_iteration_energy"),
+    wall_clock_keys=("ms_*", "speedup_*"),
+)
 def run_timing(config: TimingConfig, seed: int, rec: Recorder) -> dict:
     """Time one pMPC iteration with the real losses, spaces and fitted per-phase models."""
     import jax
@@ -218,8 +268,9 @@ def run_timing(config: TimingConfig, seed: int, rec: Recorder) -> dict:
 
     out = {}
     for state in ("energy", "tde2", "standard"):
-        loop = dataclasses.replace(BIPED_LOOP, seed=seed, trials=2, max_steps=config.samples,
-                                   exploration_trials=1)
+        loop = dataclasses.replace(
+            BIPED_LOOP, seed=seed, trials=2, max_steps=config.samples, exploration_trials=1
+        )
         task = make_biped(state=state, iterations=config.iterations, loop=loop)
         res = learn(task, loop, stop=lambda trial, log: trial >= 0)  # exploration only
         times = []
@@ -228,7 +279,7 @@ def run_timing(config: TimingConfig, seed: int, rec: Recorder) -> dict:
             model = default_fit(loop)(data.inputs, data.targets, jax.random.key(seed))
             pmpc, space = phase.planner.pmpc, phase.space
             state0 = pmpc.init(jax.random.key(seed))
-            xs = data.inputs[:, :data.inputs.shape[1] - phase.control_dim]
+            xs = data.inputs[:, : data.inputs.shape[1] - phase.control_dim]
             for i in range(config.plans + 1):
                 belief = Belief.observed(jnp.asarray(xs[i % len(xs)]))
                 tic = time.perf_counter()

@@ -132,9 +132,7 @@ class BipedModelConfig:
     fixed_torso: bool = False
     torso_height: float = 0.8
     lock_motors: bool = False
-    locked_act: tuple[tuple[float, float], tuple[float, float]] = field(
-        default=((0.0, 0.0), (0.0, 0.0))
-    )
+    locked_act: tuple[tuple[float, float], tuple[float, float]] = field(default=((0.0, 0.0), (0.0, 0.0)))
     gravity: float = 9.807
     linkage: str = "tendon"
     hfield: tuple[int, int, float, float, float, float] | None = None
@@ -175,9 +173,10 @@ def _rotor(cfg: BipedModelConfig, leg: int, name: str, rng_deg, extra_mass: floa
     mass = ROTOR_MASS + extra_mass
     inertia = 1e-6 + extra_mass * (0.5 * kin.L_LEVER) ** 2
     com = 0.5 * kin.L_LEVER if extra_mass else 0.0
-    out = [f'<body name="rotor{name}_{side}"{rotor_q}>',
-           f'<inertial pos="{com:.6g} 0 0" mass="{mass:.10g}" '
-           f'diaginertia="{_f(inertia, inertia, inertia)}"/>']
+    out = [
+        f'<body name="rotor{name}_{side}"{rotor_q}>',
+        f'<inertial pos="{com:.6g} 0 0" mass="{mass:.10g}" diaginertia="{_f(inertia, inertia, inertia)}"/>',
+    ]
     if not cfg.lock_motors:
         limited = "true" if cfg.motor_stops else "false"
         lo, hi = (math.radians(v) for v in rng_deg)
@@ -190,16 +189,19 @@ def _rotor(cfg: BipedModelConfig, leg: int, name: str, rng_deg, extra_mass: floa
 
 
 def _spring_joint(cfg: BipedModelConfig, name: str, side: str) -> str:
-    return (f'<joint name="spr{name}_{side}" type="hinge" axis="0 1 0" '
-            f'stiffness="{cfg.spring_stiffness}" springref="0" damping="{cfg.spring_damping}"/>')
+    return (
+        f'<joint name="spr{name}_{side}" type="hinge" axis="0 1 0" '
+        f'stiffness="{cfg.spring_stiffness}" springref="0" damping="{cfg.spring_damping}"/>'
+    )
 
 
 def _leg(cfg: BipedModelConfig, leg: int) -> str:
     side = LEGS[leg]
     y = 0.06 if leg == 0 else -0.06
     lm, r = cfg.leg_link_mass, 0.012
-    c_thigh, c_lever = ("0.2 0.45 0.8 1", "0.9 0.6 0.1 1") if leg == 0 else (
-        "0.55 0.7 0.9 1", "0.95 0.8 0.5 1")
+    c_thigh, c_lever = (
+        ("0.2 0.45 0.8 1", "0.9 0.6 0.1 1") if leg == 0 else ("0.55 0.7 0.9 1", "0.95 0.8 0.5 1")
+    )
     crank = (kin.L_KNEE * math.cos(kin.THETA_KNEE), 0.0, kin.L_KNEE * math.sin(kin.THETA_KNEE))
     physical = cfg.linkage == "equality"
     # tendon linkage: the rod (parallel to the thigh) rides on the thigh, the lever on rotor 2
@@ -256,9 +258,11 @@ def _spring2_tendon(cfg: BipedModelConfig, leg: int) -> str:
         rest = kin.THETA_KNEE + lock2 - lock1
     else:
         joints += [f'<joint joint="act1_{side}" coef="1"/>', f'<joint joint="act2_{side}" coef="-1"/>']
-    return (f'<fixed name="spring2_{side}" stiffness="{cfg.spring_stiffness}" '
-            f'springlength="{rest:.12g}" damping="{cfg.spring_damping}" '
-            f'frictionloss="{cfg.joint_friction}">' + "".join(joints) + "</fixed>")
+    return (
+        f'<fixed name="spring2_{side}" stiffness="{cfg.spring_stiffness}" '
+        f'springlength="{rest:.12g}" damping="{cfg.spring_damping}" '
+        f'frictionloss="{cfg.joint_friction}">' + "".join(joints) + "</fixed>"
+    )
 
 
 def build_mjcf(cfg: BipedModelConfig = BipedModelConfig()) -> str:
@@ -275,14 +279,17 @@ def build_mjcf(cfg: BipedModelConfig = BipedModelConfig()) -> str:
         )
     if cfg.hfield is None:
         floor_asset = ""
-        floor = ('<geom name="floor" type="plane" size="0 0 0.05" material="grid" '
-                 'contype="0" conaffinity="1" condim="3"/>')
+        floor = (
+            '<geom name="floor" type="plane" size="0 0 0.05" material="grid" '
+            'contype="0" conaffinity="1" condim="3"/>'
+        )
     else:
         nrow, ncol, sx, sy, sz, base = cfg.hfield
-        floor_asset = (f'<hfield name="terrain" nrow="{nrow}" ncol="{ncol}" '
-                       f'size="{_f(sx, sy, sz, base)}"/>')
-        floor = (f'<geom name="floor" type="hfield" hfield="terrain" pos="{sx - 1.0:.6g} 0 0" '
-                 'material="grid" contype="0" conaffinity="1" condim="3"/>')
+        floor_asset = f'<hfield name="terrain" nrow="{nrow}" ncol="{ncol}" size="{_f(sx, sy, sz, base)}"/>'
+        floor = (
+            f'<geom name="floor" type="hfield" hfield="terrain" pos="{sx - 1.0:.6g} 0 0" '
+            'material="grid" contype="0" conaffinity="1" condim="3"/>'
+        )
     actuators, sensors, equality = [], [], []
     tendons = [] if cfg.linkage == "equality" else [_spring2_tendon(cfg, leg) for leg in (0, 1)]
     for side in LEGS:

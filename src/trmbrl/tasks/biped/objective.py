@@ -79,7 +79,7 @@ def _signed_sq_moments(mu, var):
     z = mu / sd
     pdf = jnp.exp(-0.5 * z * z) / jnp.sqrt(2.0 * jnp.pi)
     mean = (mu * mu + var) * (2.0 * ndtr(z) - 1.0) + 2.0 * mu * sd * pdf
-    fourth = mu ** 4 + 6.0 * mu * mu * var + 3.0 * var * var
+    fourth = mu**4 + 6.0 * mu * mu * var + 3.0 * var * var
     return mean, jnp.maximum(fourth - mean * mean, 0.0)
 
 
@@ -106,7 +106,7 @@ class EnergyView:
 
     def split(self, s):
         d = self.dim
-        return s[:d], s[d:2 * d]
+        return s[:d], s[d : 2 * d]
 
     def moments(self, s):
         """(E[E_g], E[sign(Ṗ_T)E_T], E[1ᵀE], Var[1ᵀE]) of belief ``s`` [J], [J²]."""
@@ -123,9 +123,9 @@ class EnergyView:
             e_s, v_s = mu[_E_S], var[_E_S]
         else:
             s2, s2v = _sq_moments(mu[_SPRINGS], var[_SPRINGS])
-            e_s, v_s = half_k * jnp.sum(s2), half_k ** 2 * jnp.sum(s2v)
+            e_s, v_s = half_k * jnp.sum(s2), half_k**2 * jnp.sum(s2v)
         mean = e_g + half_m * (r2 + t2) + e_s
-        variance = v_g + half_m ** 2 * (r2v + t2v) + v_s
+        variance = v_g + half_m**2 * (r2v + t2v) + v_s
         return e_g, half_m * t2, mean, variance
 
 
@@ -156,17 +156,17 @@ class SSLoss:
     def __call__(self, s, u, t):
         del u, t
         d = self.dim
-        mu, var = s[:d], s[d:2 * d]
+        mu, var = s[:d], s[d : 2 * d]
         psi_w_sup = mu[PSI_SUP] + mu[THETA_T]
         (phi_ref, psi_ref), (dphi, dpsi) = jax.jvp(
-            lambda x: _references(x, self.gait), (psi_w_sup,), (jnp.ones_like(psi_w_sup),))
+            lambda x: _references(x, self.gait), (psi_w_sup,), (jnp.ones_like(psi_w_sup),)
+        )
         y_phi = phi_ref - mu[PHI_SWG]
         y_psi = psi_ref - mu[PSI_SWG] - mu[THETA_T]
         v_sup, v_t = var[PSI_SUP], var[THETA_T]
-        v_phi = dphi ** 2 * (v_sup + v_t) + var[PHI_SWG]
-        v_psi = dpsi ** 2 * v_sup + (dpsi - 1.0) ** 2 * v_t + var[PSI_SWG]
-        return (-0.5 * expected_neg_abs_exp(y_phi, v_phi)
-                - 0.5 * expected_neg_abs_exp(y_psi, v_psi))
+        v_phi = dphi**2 * (v_sup + v_t) + var[PHI_SWG]
+        v_psi = dpsi**2 * v_sup + (dpsi - 1.0) ** 2 * v_t + var[PSI_SWG]
+        return -0.5 * expected_neg_abs_exp(y_phi, v_phi) - 0.5 * expected_neg_abs_exp(y_psi, v_psi)
 
 
 @dataclass(frozen=True)
@@ -196,5 +196,13 @@ class SSTheoretical:
         return jnp.stack([a * (phi_ref - s[PHI_SWG]), a * (psi_ref - s[PSI_SWG] - s[THETA_T])])
 
 
-__all__ = ["DSLoss", "DSTheoretical", "EnergyView", "SSLoss", "SSTheoretical", "STATE_DIMS",
-           "check_state", "expected_neg_abs_exp"]
+__all__ = [
+    "DSLoss",
+    "DSTheoretical",
+    "EnergyView",
+    "SSLoss",
+    "SSTheoretical",
+    "STATE_DIMS",
+    "check_state",
+    "expected_neg_abs_exp",
+]

@@ -55,8 +55,9 @@ def theoretical(info: dict, phase: int, p: gt.GaitParams) -> np.ndarray:
         phi_dot, _ = gt.ds_kick_velocity(info["energy"], info["phi_sup"], p)
         return np.array([float(phi_dot)])
     _, phi_ref, psi_w_ref = gt.swing_reference(info["psi_w_sup"], p)
-    return np.array(gt.ss_velocities(phi_ref, psi_w_ref, info["phi_swg"], info["psi_w_swg"], p),
-                    dtype=np.float64)
+    return np.array(
+        gt.ss_velocities(phi_ref, psi_w_ref, info["phi_swg"], info["psi_w_swg"], p), dtype=np.float64
+    )
 
 
 def stage_loss(info: dict, phase: int, p: gt.GaitParams) -> float:
@@ -64,12 +65,20 @@ def stage_loss(info: dict, phase: int, p: gt.GaitParams) -> float:
     if phase == DS:
         return -float(np.exp(-abs(gt.target_energy(p) - float(np.sum(info["energy"])))))
     _, phi_ref, psi_w_ref = gt.swing_reference(info["psi_w_sup"], p)
-    return (-0.5 * float(np.exp(-abs(phi_ref - info["phi_swg"])))
-            - 0.5 * float(np.exp(-abs(psi_w_ref - info["psi_w_swg"]))))
+    return -0.5 * float(np.exp(-abs(phi_ref - info["phi_swg"]))) - 0.5 * float(
+        np.exp(-abs(psi_w_ref - info["psi_w_swg"]))
+    )
 
 
-def act(u, info: dict, phase: int, cfg: ScriptedConfig, length_hold: str = "link",
-        pitch_ff: bool = False, kick_floor: float | None = None) -> np.ndarray:
+def act(
+    u,
+    info: dict,
+    phase: int,
+    cfg: ScriptedConfig,
+    length_hold: str = "link",
+    pitch_ff: bool = False,
+    kick_floor: float | None = None,
+) -> np.ndarray:
     """The env action (4,) for pMPC control ``u`` plus the PD holds (:mod:`.control`)."""
     return phase_action(u, info, phase, Holds(cfg, length_hold, pitch_ff, kick_floor))
 
@@ -141,8 +150,9 @@ class OracleConfig:
         if self.space not in ("energy", "box"):
             raise ConfigError(f"space must be 'energy' or 'box', got {self.space!r}")
         if not 0 < self.cem_elites <= self.cem_samples:
-            raise ConfigError(f"need 0 < cem_elites ≤ cem_samples, got "
-                              f"{self.cem_elites!r}, {self.cem_samples!r}")
+            raise ConfigError(
+                f"need 0 < cem_elites ≤ cem_samples, got {self.cem_elites!r}, {self.cem_samples!r}"
+            )
 
 
 class Oracle:
@@ -162,11 +172,11 @@ class Oracle:
         if c.space == "box":
             return np.full(n, -c.limit), np.full(n, c.limit)
         u_star = np.clip(theoretical(info, phase, c.holds.gait), -c.limit, c.limit)
-        return np.clip(u_star - c.delta, -c.limit, c.limit), np.clip(u_star + c.delta, -c.limit,
-                                                                      c.limit)
+        return np.clip(u_star - c.delta, -c.limit, c.limit), np.clip(u_star + c.delta, -c.limit, c.limit)
 
-    def rollout(self, env: SpringBipedEnv, info: dict, offsets: np.ndarray
-                ) -> tuple[float, np.ndarray, list[dict]]:
+    def rollout(
+        self, env: SpringBipedEnv, info: dict, offsets: np.ndarray
+    ) -> tuple[float, np.ndarray, list[dict]]:
         """Loss, controls (H, U) and predicted infos of one offset sequence in [-1, 1].
 
         The control of step k is lo_k + (offset_k + 1)/2 (hi_k - lo_k), with U'_k's bounds
@@ -179,8 +189,9 @@ class Oracle:
         for k in range(c.horizon):
             lo, hi = self._bounds(cur, phase.phase)
             u = lo + 0.5 * (offsets[k] + 1.0) * (hi - lo)
-            cur = self.model.advance(act(u, cur, phase.phase, c.holds, c.length_hold, c.pitch_ff,
-                                         c.kick_floor))
+            cur = self.model.advance(
+                act(u, cur, phase.phase, c.holds, c.length_hold, c.pitch_ff, c.kick_floor)
+            )
             loss += stage_loss(cur, phase.phase, g)
             us.append(u)
             preds.append(cur)
@@ -204,7 +215,7 @@ class Oracle:
             round_ = [(self.rollout(env, info, o)[0], o) for o in draws]
             round_.append((best_loss, best))
             round_.sort(key=lambda s: s[0])
-            elites = np.array([o for _, o in round_[:c.cem_elites]])
+            elites = np.array([o for _, o in round_[: c.cem_elites]])
             if round_[0][0] < best_loss:
                 best_loss, best = round_[0]
             mean, std = elites.mean(axis=0), elites.std(axis=0) + 0.05
@@ -241,9 +252,15 @@ def target_energy_start(env: SpringBipedEnv, info: dict) -> dict:
     return env.set_state(env.data.qpos.copy(), qvel, env.phase)[1]
 
 
-def run_episode(env: SpringBipedEnv, oracle: Oracle | None = None, *, seed: int | None = 0,
-                max_steps: int = 2400, policy=None, moving_start: bool = False
-                ) -> tuple[list[Transition], dict]:
+def run_episode(
+    env: SpringBipedEnv,
+    oracle: Oracle | None = None,
+    *,
+    seed: int | None = 0,
+    max_steps: int = 2400,
+    policy=None,
+    moving_start: bool = False,
+) -> tuple[list[Transition], dict]:
     """One trial with the oracle (or ``policy(env, info) -> u``, e.g. u* for No pMPC).
 
     ``moving_start`` starts at the target energy (:func:`target_energy_start`).
@@ -287,5 +304,15 @@ def theoretical_policy(env: SpringBipedEnv, info: dict) -> np.ndarray:
     return theoretical(info, env.phase.phase, gt.GaitParams())
 
 
-__all__ = ["CONTROL_DIM", "Oracle", "OracleConfig", "Transition", "TrueModel", "act",
-           "run_episode", "stage_loss", "theoretical", "theoretical_policy"]
+__all__ = [
+    "CONTROL_DIM",
+    "Oracle",
+    "OracleConfig",
+    "Transition",
+    "TrueModel",
+    "act",
+    "run_episode",
+    "stage_loss",
+    "theoretical",
+    "theoretical_policy",
+]

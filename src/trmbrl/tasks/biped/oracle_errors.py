@@ -57,13 +57,16 @@ class PhaseData:
 def phase_data(episodes, state: str, phase: int) -> PhaseData:
     """Stack the transitions of ``phase`` of the given episodes (lists of Transition)."""
     fn = STATES[state]
-    rows = [(fn(None, t.info), t.u, fn(None, t.next_info), e, k, t.support)
-            for e, log in enumerate(episodes) for k, t in enumerate(log) if t.phase == phase]
+    rows = [
+        (fn(None, t.info), t.u, fn(None, t.next_info), e, k, t.support)
+        for e, log in enumerate(episodes)
+        for k, t in enumerate(log)
+        if t.phase == phase
+    ]
     if not rows:
         raise InsufficientDataError(f"no {('DS', 'SS')[phase]} transitions in the episodes")
     z, u, zn, ep, st, sup = zip(*rows)
-    return PhaseData(np.array(z), np.array(u), np.array(zn), np.array(ep), np.array(st),
-                     np.array(sup))
+    return PhaseData(np.array(z), np.array(u), np.array(zn), np.array(ep), np.array(st), np.array(sup))
 
 
 def total_energy(z: np.ndarray, state: str, p: gt.GaitParams = gt.GaitParams()) -> np.ndarray:
@@ -96,8 +99,11 @@ def chains(d: PhaseData, length: int = 3) -> np.ndarray:
     ok = []
     for i in range(len(d.step) - length + 1):
         j = slice(i, i + length)
-        if (np.all(d.episode[j] == d.episode[i]) and np.all(d.support[j] == d.support[i])
-                and np.all(np.diff(d.step[j]) == 1)):
+        if (
+            np.all(d.episode[j] == d.episode[i])
+            and np.all(d.support[j] == d.support[i])
+            and np.all(np.diff(d.step[j]) == 1)
+        ):
             ok.append(i)
     return np.array(ok, dtype=int)
 
@@ -119,15 +125,18 @@ def predict_chains(model: LGMFF, d: PhaseData, starts: np.ndarray, length: int =
     return np.asarray(roll(model.predictive, jnp.asarray(d.z[starts]), jnp.asarray(us)))
 
 
-def metrics(pred: np.ndarray, true: np.ndarray, state: str, phase: int,
-            scale: np.ndarray) -> dict:
+def metrics(pred: np.ndarray, true: np.ndarray, state: str, phase: int, scale: np.ndarray) -> dict:
     """SMSE over entries and the loss-relevant errors (module docstring)."""
-    out = {"smse": float(np.mean((pred - true) ** 2 / scale)),
-           "loss_rmse": float(np.sqrt(np.mean((loss_of(pred, state, phase)
-                                               - loss_of(true, state, phase)) ** 2)))}
+    out = {
+        "smse": float(np.mean((pred - true) ** 2 / scale)),
+        "loss_rmse": float(
+            np.sqrt(np.mean((loss_of(pred, state, phase) - loss_of(true, state, phase)) ** 2))
+        ),
+    }
     if phase == DS:
-        out["energy_rmse_J"] = float(np.sqrt(np.mean((total_energy(pred, state)
-                                                      - total_energy(true, state)) ** 2)))
+        out["energy_rmse_J"] = float(
+            np.sqrt(np.mean((total_energy(pred, state) - total_energy(true, state)) ** 2))
+        )
     else:
         pp, pq, _, _ = swing_errors(pred)
         tp, tq, _, _ = swing_errors(true)
@@ -136,8 +145,9 @@ def metrics(pred: np.ndarray, true: np.ndarray, state: str, phase: int,
     return out
 
 
-def evaluate(train_eps, test_eps, state: str, phase: int, *, num_frequencies: int = 32,
-             seed: int = 0) -> dict:
+def evaluate(
+    train_eps, test_eps, state: str, phase: int, *, num_frequencies: int = 32, seed: int = 0
+) -> dict:
     """Fit on ``train_eps``, report 1- and 3-step errors on ``test_eps`` (M = 2n+1)."""
     tr, te = phase_data(train_eps, state, phase), phase_data(test_eps, state, phase)
     X = np.concatenate([tr.z, tr.u], axis=1)
@@ -151,9 +161,27 @@ def evaluate(train_eps, test_eps, state: str, phase: int, *, num_frequencies: in
         pred3 = predict_chains(model, te, starts, 3)
         true3 = te.z_next[starts + 2]
         three = metrics(pred3, true3, state, phase, np.maximum(true3.var(axis=0), 1e-12))
-    return {"state": state, "phase": ("DS", "SS")[phase], "n_train": len(tr.z),
-            "n_test": len(te.z), "n_chains": int(len(starts)), "one": one, "three": three}
+    return {
+        "state": state,
+        "phase": ("DS", "SS")[phase],
+        "n_train": len(tr.z),
+        "n_test": len(te.z),
+        "n_chains": int(len(starts)),
+        "one": one,
+        "three": three,
+    }
 
 
-__all__ = ["PhaseData", "STATES", "chains", "evaluate", "loss_of", "metrics", "phase_data",
-           "predict_chains", "total_energy", "DS", "SS"]
+__all__ = [
+    "PhaseData",
+    "STATES",
+    "chains",
+    "evaluate",
+    "loss_of",
+    "metrics",
+    "phase_data",
+    "predict_chains",
+    "total_energy",
+    "DS",
+    "SS",
+]

@@ -58,8 +58,7 @@ class PhaseState:
         return 1 - self.support
 
 
-def update_phase(state: PhaseState, forces, thresholds: PhaseThresholds = PhaseThresholds()
-                 ) -> PhaseState:
+def update_phase(state: PhaseState, forces, thresholds: PhaseThresholds = PhaseThresholds()) -> PhaseState:
     """One detector update from the feet's contact forces.
 
     Args:

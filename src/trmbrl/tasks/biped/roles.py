@@ -15,13 +15,16 @@ import numpy as np
 from trmbrl.tasks.biped import energies
 
 #: Per-leg entries of the env's info that the role view is made from.
-PER_LEG_KEYS = ("phi", "psi", "psi_w", "phi_dot", "psi_dot", "theta_spr", "foot_pos",
-                "com_pos", "com_vel")
+PER_LEG_KEYS = ("phi", "psi", "psi_w", "phi_dot", "psi_dot", "theta_spr", "foot_pos", "com_pos", "com_vel")
 
 
-def role_readings(info: dict, support: int, mass: float = energies.MASS,
-                  gravity: float = energies.GRAVITY,
-                  stiffness: float = energies.SPRING_K) -> dict:
+def role_readings(
+    info: dict,
+    support: int,
+    mass: float = energies.MASS,
+    gravity: float = energies.GRAVITY,
+    stiffness: float = energies.SPRING_K,
+) -> dict:
     """The role-ordered entries for support leg ``support`` (0 left, 1 right).
 
     Args:
@@ -44,12 +47,21 @@ def role_readings(info: dict, support: int, mass: float = energies.MASS,
     spr_roles = np.concatenate([spr[swg], spr[sup]])
     energy = energies.energy_vector(height, pr, pt, spr_roles, mass, gravity, stiffness)
     return {
-        "support": sup, "swing": swg,
-        "phi_swg": float(phi[swg]), "psi_swg": float(psi[swg]),
-        "phi_sup": float(phi[sup]), "psi_sup": float(psi[sup]),
-        "phi_dot_swg": float(phi_dot[swg]), "psi_dot_swg": float(psi_dot[swg]),
-        "phi_dot_sup": float(phi_dot[sup]), "psi_dot_sup": float(psi_dot[sup]),
-        "psi_w_swg": float(psi_w[swg]), "psi_w_sup": float(psi_w[sup]),
-        "spring_roles": spr_roles, "com_height": height, "pr_dot": float(pr),
-        "pt_dot": float(pt), "energy": energy,
+        "support": sup,
+        "swing": swg,
+        "phi_swg": float(phi[swg]),
+        "psi_swg": float(psi[swg]),
+        "phi_sup": float(phi[sup]),
+        "psi_sup": float(psi[sup]),
+        "phi_dot_swg": float(phi_dot[swg]),
+        "psi_dot_swg": float(psi_dot[swg]),
+        "phi_dot_sup": float(phi_dot[sup]),
+        "psi_dot_sup": float(psi_dot[sup]),
+        "psi_w_swg": float(psi_w[swg]),
+        "psi_w_sup": float(psi_w[sup]),
+        "spring_roles": spr_roles,
+        "com_height": height,
+        "pr_dot": float(pr),
+        "pt_dot": float(pt),
+        "energy": energy,
     }

@@ -64,10 +64,8 @@ def ds_action(u, info: dict, cfg: ScriptedConfig = ScriptedConfig()) -> tuple[np
     mean = 0.5 * (info["psi_swg"] + info["psi_sup"])
     # ψ moves the torso against the planted feet: θ_T = ψ^w - ψ, so ψ̇ = k (θ_T - θ_T*)
     mean_target = mean + _pitch_error(info, cfg) * cfg.pitch / hold.kp
-    psi_dot_sup = pd_velocity(mean_target - 0.5 * p.theta_stride, info["psi_sup"],
-                              info["psi_dot_sup"], hold)
-    psi_dot_swg = pd_velocity(mean_target + 0.5 * p.theta_stride, info["psi_swg"],
-                              info["psi_dot_swg"], hold)
+    psi_dot_sup = pd_velocity(mean_target - 0.5 * p.theta_stride, info["psi_sup"], info["psi_dot_sup"], hold)
+    psi_dot_swg = pd_velocity(mean_target + 0.5 * p.theta_stride, info["psi_swg"], info["psi_dot_swg"], hold)
     phi_dot_swg = pd_velocity(p.phi_stance, info["phi_swg"], info["phi_dot_swg"], hold)
     return _assemble(info, cfg, phi_dot_sup, psi_dot_sup, phi_dot_swg, psi_dot_swg)
 
@@ -86,8 +84,12 @@ def ss_action(u, info: dict, cfg: ScriptedConfig = ScriptedConfig()) -> tuple[np
 def _assemble(info, cfg, phi_dot_sup, psi_dot_sup, phi_dot_swg, psi_dot_swg):
     sup = leg_command(phi_dot_sup, psi_dot_sup, cfg.limit)
     swg = leg_command(phi_dot_swg, psi_dot_swg, cfg.limit)
-    rates = dict(phi_dot_sup=float(phi_dot_sup), psi_dot_sup=float(psi_dot_sup),
-                 phi_dot_swg=float(phi_dot_swg), psi_dot_swg=float(psi_dot_swg))
+    rates = dict(
+        phi_dot_sup=float(phi_dot_sup),
+        psi_dot_sup=float(psi_dot_sup),
+        phi_dot_swg=float(phi_dot_swg),
+        psi_dot_swg=float(psi_dot_swg),
+    )
     return action_from_roles(info["support"], sup, swg), rates
 
 
@@ -104,8 +106,9 @@ def scripted_control(info: dict, cfg: ScriptedConfig = ScriptedConfig()) -> tupl
         refs = {"phi_ref": p.phi_stance, "psi_w_ref": info["psi_w_sup"] + p.theta_stride}
         return np.array([phi_dot_sup]), refs
     _, phi_ref, psi_w_ref = gt.swing_reference(info["psi_w_sup"], p)
-    u = np.array(gt.ss_velocities(phi_ref, psi_w_ref, info["phi_swg"], info["psi_w_swg"], p),
-                 dtype=np.float64)
+    u = np.array(
+        gt.ss_velocities(phi_ref, psi_w_ref, info["phi_swg"], info["psi_w_swg"], p), dtype=np.float64
+    )
     return u, {"phi_ref": float(phi_ref), "psi_w_ref": float(psi_w_ref)}
 
 
@@ -123,8 +126,9 @@ def scripted_action(info: dict, cfg: ScriptedConfig = ScriptedConfig()) -> tuple
     return action, {**refs, **rates}
 
 
-def run_episode(env, cfg: ScriptedConfig = ScriptedConfig(), seed: int | None = 0,
-                max_steps: int = 2400, record=None):
+def run_episode(
+    env, cfg: ScriptedConfig = ScriptedConfig(), seed: int | None = 0, max_steps: int = 2400, record=None
+):
     """Run the controller for one episode; returns a list of per-step ``info`` dicts.
 
     ``record(env)``, if given, is called after reset and after every step (e.g. to grab a

@@ -65,14 +65,27 @@ _ENERGY_KEYS = ("energy",)
 class StandardState:
     """Standard MBRL state, Eq. (4.39): [Θ, θ_T, Θ̇, P_z, Ṗ_R, Ṗ_T, Θ_S], shape (16,)."""
 
-    names: ClassVar[tuple[str, ...]] = (*THETA_NAMES, "theta_T", *THETA_DOT_NAMES, "P_z", "Pdot_R",
-                              "Pdot_T", *SPRING_NAMES)
+    names: ClassVar[tuple[str, ...]] = (
+        *THETA_NAMES,
+        "theta_T",
+        *THETA_DOT_NAMES,
+        "P_z",
+        "Pdot_R",
+        "Pdot_T",
+        *SPRING_NAMES,
+    )
 
     def __call__(self, observation: Any, info: dict | None = None) -> np.ndarray:
         info = _need(info, (*_BASE_KEYS, *THETA_DOT_NAMES, *_COM_KEYS))
-        out = np.concatenate([_theta(info), [info["torso_pitch"]], _theta_dot(info),
-                              [info["com_height"], info["pr_dot"], info["pt_dot"]],
-                              np.asarray(info["spring_roles"], dtype=np.float64)])
+        out = np.concatenate(
+            [
+                _theta(info),
+                [info["torso_pitch"]],
+                _theta_dot(info),
+                [info["com_height"], info["pr_dot"], info["pt_dot"]],
+                np.asarray(info["spring_roles"], dtype=np.float64),
+            ]
+        )
         return check_finite("StandardState", out)
 
 
@@ -84,8 +97,14 @@ class TDE2State:
 
     def __call__(self, observation: Any, info: dict | None = None) -> np.ndarray:
         info = _need(info, (*_BASE_KEYS, *THETA_DOT_NAMES, *_ENERGY_KEYS))
-        out = np.concatenate([_theta(info), [info["torso_pitch"]], _theta_dot(info),
-                              np.asarray(info["energy"], dtype=np.float64)])
+        out = np.concatenate(
+            [
+                _theta(info),
+                [info["torso_pitch"]],
+                _theta_dot(info),
+                np.asarray(info["energy"], dtype=np.float64),
+            ]
+        )
         return check_finite("TDE2State", out)
 
 
@@ -98,14 +117,27 @@ class TDE2ElasticState:
     can still be formed from them (m|g|P_z + ½mṖ_R² + ½m sign(Ṗ_T)Ṗ_T² + E_S).
     """
 
-    names: ClassVar[tuple[str, ...]] = (*THETA_NAMES, "theta_T", *THETA_DOT_NAMES, "P_z",
-                                        "Pdot_R", "Pdot_T", "E_S")
+    names: ClassVar[tuple[str, ...]] = (
+        *THETA_NAMES,
+        "theta_T",
+        *THETA_DOT_NAMES,
+        "P_z",
+        "Pdot_R",
+        "Pdot_T",
+        "E_S",
+    )
 
     def __call__(self, observation: Any, info: dict | None = None) -> np.ndarray:
         info = _need(info, (*_BASE_KEYS, *THETA_DOT_NAMES, "com_height", "pr_dot", "pt_dot", *_ENERGY_KEYS))
-        out = np.concatenate([_theta(info), [info["torso_pitch"]], _theta_dot(info),
-                              [info["com_height"], info["pr_dot"], info["pt_dot"]],
-                              np.asarray(info["energy"], dtype=np.float64)[3:]])
+        out = np.concatenate(
+            [
+                _theta(info),
+                [info["torso_pitch"]],
+                _theta_dot(info),
+                [info["com_height"], info["pr_dot"], info["pt_dot"]],
+                np.asarray(info["energy"], dtype=np.float64)[3:],
+            ]
+        )
         return check_finite("TDE2ElasticState", out)
 
 
@@ -117,8 +149,9 @@ class EnergyState:
 
     def __call__(self, observation: Any, info: dict | None = None) -> np.ndarray:
         info = _need(info, (*_BASE_KEYS, *_ENERGY_KEYS))
-        out = np.concatenate([_theta(info), [info["torso_pitch"]],
-                              np.asarray(info["energy"], dtype=np.float64)])
+        out = np.concatenate(
+            [_theta(info), [info["torso_pitch"]], np.asarray(info["energy"], dtype=np.float64)]
+        )
         return check_finite("EnergyState", out)
 
 

@@ -40,14 +40,17 @@ from trmbrl.tasks.biped.phases import DS, SS
 from trmbrl.tasks.biped.states import EnergyState, StandardState, TDE2ElasticState, TDE2State
 
 #: Algorithm 1 settings: trials until the sample budget; 60 s per trial at most; M = 65.
-BIPED_LOOP = LoopConfig(trials=10_000, max_steps=2400, num_frequencies=32,
-                        explore_in="control_space")
+BIPED_LOOP = LoopConfig(trials=10_000, max_steps=2400, num_frequencies=32, explore_in="control_space")
 #: Iterations that fit in 25 ms at Table 4.3's per-iteration times.
 ITERATIONS = {"energy": 43, "tde2": 30, "tde2-elastic": 30, "standard": 25}
 #: Target sample duration (§4.3.5) [s].
 SAMPLE_BUDGET_S = 480.0
-STATES = {"energy": EnergyState, "tde2": TDE2State, "tde2-elastic": TDE2ElasticState,
-          "standard": StandardState}
+STATES = {
+    "energy": EnergyState,
+    "tde2": TDE2State,
+    "tde2-elastic": TDE2ElasticState,
+    "standard": StandardState,
+}
 LOG_KEYS = ("distance", "energy", "com_vel", "torso_pitch", "foot_force", "phase", "time")
 LABELS = {DS: "DS", SS: "SS"}
 
@@ -92,9 +95,14 @@ class Refitter:
         width, n = X.shape[1], len(X)
         model, n_full, n_seen = self._state.get(width, (None, 0, 0))
         if model is None or n >= (1.0 + self.growth) * n_full:
-            model = LGMFF.fit(X, Y, num_frequencies=self.config.num_frequencies, key=key,
-                              options=FitOptions(restarts=self.config.fit_restarts),
-                              init=model)
+            model = LGMFF.fit(
+                X,
+                Y,
+                num_frequencies=self.config.num_frequencies,
+                key=key,
+                options=FitOptions(restarts=self.config.fit_restarts),
+                init=model,
+            )
             n_full = n
             self.full_fits += 1
         elif n > n_seen:
@@ -110,8 +118,9 @@ def target_info(info_next: dict, info_t: dict) -> dict:
     return info_next
 
 
-def make_space(phase: int, state: str = "energy", space: str = "energy", delta: float = 1.2,
-               limit: float = 6.0):
+def make_space(
+    phase: int, state: str = "energy", space: str = "energy", delta: float = 1.2, limit: float = 6.0
+):
     """The control space of ``phase`` for ``state`` (module docstring)."""
     ob.check_state(state)
     dim = 1 if phase == DS else 2
@@ -129,10 +138,19 @@ def make_loss(phase: int, state: str = "energy"):
     return ob.DSLoss(ob.EnergyView(state)) if phase == DS else ob.SSLoss(dim=dim)
 
 
-def make_biped(*, state: str = "energy", space: str = "energy", iterations: int | None = None,
-               wall_clock_s: float | None = None, holds: Holds = Holds(),
-               reset_noise: float = 0.01, stall_s: float = 10.0, steps_ahead: int = 1,
-               learning_rate: float = 0.1, loop: LoopConfig = BIPED_LOOP) -> Task:
+def make_biped(
+    *,
+    state: str = "energy",
+    space: str = "energy",
+    iterations: int | None = None,
+    wall_clock_s: float | None = None,
+    holds: Holds = Holds(),
+    reset_noise: float = 0.01,
+    stall_s: float = 10.0,
+    steps_ahead: int = 1,
+    learning_rate: float = 0.1,
+    loop: LoopConfig = BIPED_LOOP,
+) -> Task:
     """Build the biped task.
 
     Args:
@@ -154,21 +172,32 @@ def make_biped(*, state: str = "energy", space: str = "energy", iterations: int 
     budget = Budget(iterations=n_iter, time_s=wall_clock_s)
     phases = {}
     for phase in (DS, SS):
+
         def act(u, observation, info, _phase=phase):
             return phase_action(u, info, _phase, holds)
 
         phases[LABELS[phase]] = Phase.create(
-            make_loss(phase, state), make_space(phase, state, space), horizon=3,
-            steps_ahead=steps_ahead, act=act,
-            optimizer=GradientOptimizer(budget, learning_rate=learning_rate))
+            make_loss(phase, state),
+            make_space(phase, state, space),
+            horizon=3,
+            steps_ahead=steps_ahead,
+            act=act,
+            optimizer=GradientOptimizer(budget, learning_rate=learning_rate),
+        )
 
     def env():
-        return SpringBipedEnv(reset_noise=reset_noise,
-                              max_episode_time=loop.max_steps * 0.025 + 1.0)
+        return SpringBipedEnv(reset_noise=reset_noise, max_episode_time=loop.max_steps * 0.025 + 1.0)
 
-    return Task(env, STATES[state](), phases, phase_of=lambda x, info: LABELS[info["phase"]],
-                loop=loop, log_keys=LOG_KEYS, terminate=StallRule(stall_s),
-                target_info=target_info)
+    return Task(
+        env,
+        STATES[state](),
+        phases,
+        phase_of=lambda x, info: LABELS[info["phase"]],
+        loop=loop,
+        log_keys=LOG_KEYS,
+        terminate=StallRule(stall_s),
+        target_info=target_info,
+    )
 
 
 def with_seed(loop: LoopConfig, seed: int) -> LoopConfig:
@@ -176,5 +205,16 @@ def with_seed(loop: LoopConfig, seed: int) -> LoopConfig:
     return dataclasses.replace(loop, seed=seed)
 
 
-__all__ = ["BIPED_LOOP", "ITERATIONS", "LOG_KEYS", "Refitter", "SAMPLE_BUDGET_S", "StallRule",
-           "make_biped", "make_loss", "make_space", "target_info", "with_seed"]
+__all__ = [
+    "BIPED_LOOP",
+    "ITERATIONS",
+    "LOG_KEYS",
+    "Refitter",
+    "SAMPLE_BUDGET_S",
+    "StallRule",
+    "make_biped",
+    "make_loss",
+    "make_space",
+    "target_info",
+    "with_seed",
+]

@@ -54,8 +54,13 @@ def model_error(run_dir: str | Path) -> list[dict]:
         if bool(a["exploration"]):
             continue
         err = a["predicted_mean"] - a["next_states"]
-        rows.append({"trial": int(k), "rms": np.sqrt(np.mean(err**2, axis=0)).tolist(),
-                     "std": np.mean(np.sqrt(a["predicted_var"]), axis=0).tolist()})
+        rows.append(
+            {
+                "trial": int(k),
+                "rms": np.sqrt(np.mean(err**2, axis=0)).tolist(),
+                "std": np.mean(np.sqrt(a["predicted_var"]), axis=0).tolist(),
+            }
+        )
     return rows
 
 
@@ -65,38 +70,57 @@ def summarise(groups, peer: float) -> dict[str, dict]:
     for setting, runs in sorted(groups.items()):
         per_seed = {seed: to_success(t) for seed, t in sorted(runs.items())}
         vals = np.array(list(per_seed.values()))
-        table[setting] = {"interactions_to_success": per_seed, "seeds": len(vals),
-                          "solved": int(np.isfinite(vals).sum()),
-                          "within_peer": int(np.sum(vals <= peer)),
-                          "median": float(np.nanmedian(vals)) if np.isfinite(vals).any()
-                          else float("nan")}
+        table[setting] = {
+            "interactions_to_success": per_seed,
+            "seeds": len(vals),
+            "solved": int(np.isfinite(vals).sum()),
+            "within_peer": int(np.sum(vals <= peer)),
+            "median": float(np.nanmedian(vals)) if np.isfinite(vals).any() else float("nan"),
+        }
     return table
 
 
-def draw(groups, peer: float, out: Path, *, title: str, cost: str = "cost",
-         cost_label: str = "mean cost per step (Gymnasium's -reward)") -> Path:
+def draw(
+    groups,
+    peer: float,
+    out: Path,
+    *,
+    title: str,
+    cost: str = "cost",
+    cost_label: str = "mean cost per step (Gymnasium's -reward)",
+) -> Path:
     """Write ``interactions.png`` (see the module docstring)."""
     fig, (ax_c, ax_s) = new_figure(2, width=5.5, height=3.8)
     colors = {}
-    budget = max(float(np.max(t["interactions"])) for runs in groups.values()
-                 for t in runs.values())
+    budget = max(float(np.max(t["interactions"])) for runs in groups.values() for t in runs.values())
     for i, (setting, runs) in enumerate(sorted(groups.items())):
         color = colors.setdefault(setting, f"C{i}")
         for j, (_seed, t) in enumerate(sorted(runs.items())):
-            ax_c.plot(t["interactions"], t[cost], "o-", color=color, alpha=0.5, lw=1,
-                      label=setting if j == 0 else None)
+            ax_c.plot(
+                t["interactions"],
+                t[cost],
+                "o-",
+                color=color,
+                alpha=0.5,
+                lw=1,
+                label=setting if j == 0 else None,
+            )
         vals = np.sort([to_success(t) for t in runs.values()])
         n = len(vals)
         solved = vals[np.isfinite(vals)]
         frac = np.arange(1, len(solved) + 1) / n
-        ax_s.step(np.r_[0.0, solved, budget], np.r_[0.0, frac, frac[-1] if n and len(frac) else 0],
-                  where="post", color=color, label=f"{setting} ({len(solved)}/{n} seeds)")
+        ax_s.step(
+            np.r_[0.0, solved, budget],
+            np.r_[0.0, frac, frac[-1] if n and len(frac) else 0],
+            where="post",
+            color=color,
+            label=f"{setting} ({len(solved)}/{n} seeds)",
+        )
     for ax in (ax_c, ax_s):
         ax.axvline(peer, color="k", ls="--", lw=1, label=f"peer: {peer:g} interactions")
         ax.set_xlabel("environment interactions (from scratch, exploration included)")
     ax_c.set(ylabel=cost_label, title=f"{title}: cost per episode")
-    ax_s.set(ylabel="fraction of seeds solved", ylim=(-0.03, 1.03),
-             title=f"{title}: interactions to success")
+    ax_s.set(ylabel="fraction of seeds solved", ylim=(-0.03, 1.03), title=f"{title}: interactions to success")
     ax_c.legend(fontsize=8)
     ax_s.legend(fontsize=8, loc="lower right")
     return save_figure(fig, out / "interactions.png")
@@ -104,14 +128,20 @@ def draw(groups, peer: float, out: Path, *, title: str, cost: str = "cost",
 
 def write_table(table: dict, peer: float, out: Path, title: str) -> Path:
     """``interactions.md`` and ``interactions.json``."""
-    lines = [f"# {title}: interactions to success per seed", "",
-             f"Peer's number: {peer:g} interactions. NaN: not solved within the run's budget.",
-             "", "| setting | seeds solved | within peer | median | per seed |",
-             "|---|---|---|---|---|"]
+    lines = [
+        f"# {title}: interactions to success per seed",
+        "",
+        f"Peer's number: {peer:g} interactions. NaN: not solved within the run's budget.",
+        "",
+        "| setting | seeds solved | within peer | median | per seed |",
+        "|---|---|---|---|---|",
+    ]
     for setting, row in table.items():
         per = ", ".join(f"{s}: {v:g}" for s, v in row["interactions_to_success"].items())
-        lines.append(f"| {setting} | {row['solved']}/{row['seeds']} | {row['within_peer']}/"
-                     f"{row['seeds']} | {row['median']:g} | {per} |")
+        lines.append(
+            f"| {setting} | {row['solved']}/{row['seeds']} | {row['within_peer']}/"
+            f"{row['seeds']} | {row['median']:g} | {per} |"
+        )
     R.atomic_write_json(out / "interactions.json", {"peer": peer, "settings": table})
     path = out / "interactions.md"
     R.atomic_write_bytes(path, ("\n".join(lines) + "\n").encode())
@@ -120,15 +150,22 @@ def write_table(table: dict, peer: float, out: Path, title: str) -> Path:
 
 def write_model_error(directory: str | Path, out: Path) -> Path:
     """``model_error.md``: the one-step model error of every model-based episode."""
-    lines = ["# One-step model error per model-based episode", "",
-             "RMS of (predicted mean - outcome) and mean predicted std, per state entry.", "",
-             "| run | trial | RMS | predicted std |", "|---|---|---|---|"]
+    lines = [
+        "# One-step model error per model-based episode",
+        "",
+        "RMS of (predicted mean - outcome) and mean predicted std, per state entry.",
+        "",
+        "| run | trial | RMS | predicted std |",
+        "|---|---|---|---|",
+    ]
     for run in R.find_runs(directory):
         for row in model_error(run):
             fmt = ", ".join
-            lines.append(f"| {run.relative_to(directory)} | {row['trial']} | "
-                         f"{fmt(f'{v:.3g}' for v in row['rms'])} | "
-                         f"{fmt(f'{v:.3g}' for v in row['std'])} |")
+            lines.append(
+                f"| {run.relative_to(directory)} | {row['trial']} | "
+                f"{fmt(f'{v:.3g}' for v in row['rms'])} | "
+                f"{fmt(f'{v:.3g}' for v in row['std'])} |"
+            )
     path = out / "model_error.md"
     R.atomic_write_bytes(path, ("\n".join(lines) + "\n").encode())
     return path

@@ -53,12 +53,12 @@ class Run:
 
 def method_label(config: dict) -> str:
     """``fixed``, ``linear(s,t)`` or ``ours(s,t)`` for a mixing run's config dict."""
+
     def ln(v):
         return "-" if v is None else f"{float(v):g}"
 
     s, t = config.get("ln_alpha_s"), config.get("ln_alpha_t")
-    if config.get("space") == "fixed" or (config.get("space") == "uncertainty"
-                                           and s is None and t is None):
+    if config.get("space") == "fixed" or (config.get("space") == "uncertainty" and s is None and t is None):
         return "fixed"
     name = "ours" if config.get("space") == "uncertainty" else config.get("space", "?")
     return f"{name}({ln(s)},{ln(t)})"
@@ -80,11 +80,21 @@ def collect(run_dirs) -> dict[str, list[Run]]:
 def learning(runs: list[Run]) -> dict:
     """Share of seeds below 2 cm in some trial <= 8 (Wilson 95 %), and the trial-8 error."""
     hits = [bool(np.any(r.trials["tracking_error"][:LEARN_BY_TRIAL] < SUCCESS_M)) for r in runs]
-    at8 = np.array([r.trials["tracking_error"][LEARN_BY_TRIAL - 1] for r in runs
-                    if len(r.trials["tracking_error"]) >= LEARN_BY_TRIAL])
+    at8 = np.array(
+        [
+            r.trials["tracking_error"][LEARN_BY_TRIAL - 1]
+            for r in runs
+            if len(r.trials["tracking_error"]) >= LEARN_BY_TRIAL
+        ]
+    )
     lo, hi = wilson_interval(sum(hits), len(hits))
-    return {"seeds": len(runs), "learned_by_8": int(sum(hits)), "rate": sum(hits) / len(hits),
-            "rate_ci": [lo, hi], "error_trial8_mean_m": float(at8.mean()) if len(at8) else None}
+    return {
+        "seeds": len(runs),
+        "learned_by_8": int(sum(hits)),
+        "rate": sum(hits) / len(hits),
+        "rate_ci": [lo, hi],
+        "error_trial8_mean_m": float(at8.mean()) if len(at8) else None,
+    }
 
 
 def _pairs(a: list[Run], b: list[Run]) -> list[tuple[Run, Run]]:
@@ -94,6 +104,7 @@ def _pairs(a: list[Run], b: list[Run]) -> list[tuple[Run, Run]]:
 
 def _paired(a: list[Run], b: list[Run], metric: str, trials=None):
     """Per-seed means of ``metric`` (over ``trials``, 1-based; all if None), shape (pairs, 2)."""
+
     def score(run):
         v = np.asarray(run.trials[metric], dtype=np.float64)
         return float(np.mean(v if trials is None else v[[t - 1 for t in trials if t <= len(v)]]))
@@ -113,22 +124,29 @@ def force_comparison(ours: list[Run], fixed: list[Run], metric: str = "force_top
     sd = d.std(ddof=1)
     wil = st.wilcoxon(d, alternative="less", method="exact" if len(d) <= 25 else "approx")
     half = st.t.ppf(0.975, len(d) - 1) * sd / math.sqrt(len(d))
-    per_trial = [np.asarray(x.trials[metric], float) - np.asarray(y.trials[metric], float)
-                 for x, y in _pairs(ours, fixed)]
+    per_trial = [
+        np.asarray(x.trials[metric], float) - np.asarray(y.trials[metric], float)
+        for x, y in _pairs(ours, fixed)
+    ]
     n_t = min(len(x) for x in per_trial)
-    return {"pairs": len(d), "seeds": seeds,
-            "diff_by_trial": np.mean([x[:n_t] for x in per_trial], axis=0).tolist(),
-            "ours_mean": float(v[:, 0].mean()), "fixed_mean": float(v[:, 1].mean()),
-            "diff_mean": float(d.mean()),
-            "diff_ci95": [float(d.mean() - half), float(d.mean() + half)],
-            "relative": float(d.mean() / v[:, 1].mean()),
-            "cohen_dz": float(d.mean() / sd) if sd > 0 else float("nan"),
-            "wilcoxon_p_one_sided": float(wil.pvalue),
-            "paired_t_p_one_sided": float(st.ttest_rel(v[:, 0], v[:, 1], alternative="less").pvalue)}
+    return {
+        "pairs": len(d),
+        "seeds": seeds,
+        "diff_by_trial": np.mean([x[:n_t] for x in per_trial], axis=0).tolist(),
+        "ours_mean": float(v[:, 0].mean()),
+        "fixed_mean": float(v[:, 1].mean()),
+        "diff_mean": float(d.mean()),
+        "diff_ci95": [float(d.mean() - half), float(d.mean() + half)],
+        "relative": float(d.mean() / v[:, 1].mean()),
+        "cohen_dz": float(d.mean() / sd) if sd > 0 else float("nan"),
+        "wilcoxon_p_one_sided": float(wil.pvalue),
+        "paired_t_p_one_sided": float(st.ttest_rel(v[:, 0], v[:, 1], alternative="less").pvalue),
+    }
 
 
 def spread_comparison(ours: list[Run], linear: list[Run], metric: str = "force_top5") -> dict:
     """Across-seed SD of ``metric`` per late trial, and Brown-Forsythe on late-trial means."""
+
     def sd_per_trial(runs):
         out = {}
         for t in LATE_TRIALS:
@@ -142,10 +160,14 @@ def spread_comparison(ours: list[Run], linear: list[Run], metric: str = "force_t
 
     bf = st.levene(v[:, 0], v[:, 1], center="median").pvalue if len(v) > 2 else float("nan")
     ratio = [so[t] / sl[t] for t in LATE_TRIALS if sl[t] > 0]
-    return {"sd_ours": so, "sd_linear": sl, "sd_ratio_mean": float(np.mean(ratio)) if ratio else None,
-            "late_mean_sd_ours": float(v[:, 0].std(ddof=1)) if len(v) > 1 else None,
-            "late_mean_sd_linear": float(v[:, 1].std(ddof=1)) if len(v) > 1 else None,
-            "brown_forsythe_p": float(bf)}
+    return {
+        "sd_ours": so,
+        "sd_linear": sl,
+        "sd_ratio_mean": float(np.mean(ratio)) if ratio else None,
+        "late_mean_sd_ours": float(v[:, 0].std(ddof=1)) if len(v) > 1 else None,
+        "late_mean_sd_linear": float(v[:, 1].std(ddof=1)) if len(v) > 1 else None,
+        "brown_forsythe_p": float(bf),
+    }
 
 
 def novel_entry_speeds(tip_xy: np.ndarray, speed: np.ndarray, cell: float = NOVEL_CELL_M) -> np.ndarray:
@@ -166,10 +188,15 @@ def roles(runs: list[Run]) -> dict:
         return {}
     entry = novel_entry_speeds(np.column_stack([steps["tip_0"], steps["tip_1"]]), steps["tip_speed"])
     force = np.asarray(steps["stick_force"], dtype=np.float64)
-    top1 = np.sort(force)[-max(1, len(force) // 100):]
-    return {"seed": runs[0].seed, "novel_cells": int(len(entry)),
-            "entry_speed_mean": float(entry.mean()), "entry_speed_p90": float(np.percentile(entry, 90)),
-            "force_max": float(force.max()), "force_top1": float(top1.mean())}
+    top1 = np.sort(force)[-max(1, len(force) // 100) :]
+    return {
+        "seed": runs[0].seed,
+        "novel_cells": int(len(entry)),
+        "entry_speed_mean": float(entry.mean()),
+        "entry_speed_p90": float(np.percentile(entry, 90)),
+        "force_max": float(force.max()),
+        "force_top1": float(top1.mean()),
+    }
 
 
 def analyse(groups: dict[str, list[Run]]) -> dict:
@@ -185,42 +212,64 @@ def analyse(groups: dict[str, list[Run]]) -> dict:
 
 def markdown(result: dict) -> list[str]:
     """The report section for :func:`analyse`'s result."""
-    lines = ["## Thesis claims (§3.3.3)", "",
-             f"Learning: share of seeds below {100 * SUCCESS_M:g} cm in some trial <= {LEARN_BY_TRIAL}.", "",
-             "| method | seeds | learned by trial 8 | rate (95 % CI) | error in trial 8 [cm] |",
-             "|---|---|---|---|---|"]
+    lines = [
+        "## Thesis claims (§3.3.3)",
+        "",
+        f"Learning: share of seeds below {100 * SUCCESS_M:g} cm in some trial <= {LEARN_BY_TRIAL}.",
+        "",
+        "| method | seeds | learned by trial 8 | rate (95 % CI) | error in trial 8 [cm] |",
+        "|---|---|---|---|---|",
+    ]
     for k, v in result["learning"].items():
         e = v["error_trial8_mean_m"]
-        lines.append(f"| {k} | {v['seeds']} | {v['learned_by_8']} | {100 * v['rate']:.0f} % "
-                     f"({100 * v['rate_ci'][0]:.0f}-{100 * v['rate_ci'][1]:.0f} %) | "
-                     f"{'-' if e is None else f'{100 * e:.2f}'} |")
+        lines.append(
+            f"| {k} | {v['seeds']} | {v['learned_by_8']} | {100 * v['rate']:.0f} % "
+            f"({100 * v['rate_ci'][0]:.0f}-{100 * v['rate_ci'][1]:.0f} %) | "
+            f"{'-' if e is None else f'{100 * e:.2f}'} |"
+        )
     f = result.get("force_ours66_vs_fixed")
     if f and f.get("pairs", 0) >= 2:
-        lines += ["", "Top-5 % stick force, mean over trials 1-12, ours(6,6) vs fixed, paired by seed:",
-                  f"{f['ours_mean']:.2f} N vs {f['fixed_mean']:.2f} N; difference {f['diff_mean']:+.2f} N "
-                  f"(95 % CI {f['diff_ci95'][0]:+.2f} to {f['diff_ci95'][1]:+.2f}; "
-                  f"{100 * f['relative']:+.1f} %), "
-                  f"d_z = {f['cohen_dz']:.2f}, one-sided Wilcoxon p = {f['wilcoxon_p_one_sided']:.3g} "
-                  f"(paired t p = {f['paired_t_p_one_sided']:.3g}), n = {f['pairs']}.",
-                  "", "Mean paired difference per trial (1 = exploration) [N]: "
-                  + ", ".join(f"{t + 1}: {v:+.1f}" for t, v in enumerate(f["diff_by_trial"])) + "."]
+        lines += [
+            "",
+            "Top-5 % stick force, mean over trials 1-12, ours(6,6) vs fixed, paired by seed:",
+            f"{f['ours_mean']:.2f} N vs {f['fixed_mean']:.2f} N; difference {f['diff_mean']:+.2f} N "
+            f"(95 % CI {f['diff_ci95'][0]:+.2f} to {f['diff_ci95'][1]:+.2f}; "
+            f"{100 * f['relative']:+.1f} %), "
+            f"d_z = {f['cohen_dz']:.2f}, one-sided Wilcoxon p = {f['wilcoxon_p_one_sided']:.3g} "
+            f"(paired t p = {f['paired_t_p_one_sided']:.3g}), n = {f['pairs']}.",
+            "",
+            "Mean paired difference per trial (1 = exploration) [N]: "
+            + ", ".join(f"{t + 1}: {v:+.1f}" for t, v in enumerate(f["diff_by_trial"]))
+            + ".",
+        ]
     s = result.get("spread_ours66_vs_linear66")
     if s:
-        lines += ["", "Across-seed SD of the top-5 % force in late trials [N]:", "",
-                  "| trial | " + " | ".join(str(t) for t in LATE_TRIALS) + " |",
-                  "|---" * (len(LATE_TRIALS) + 1) + "|",
-                  "| ours(6,6) | " + " | ".join(f"{s['sd_ours'][t]:.2f}" for t in LATE_TRIALS) + " |",
-                  "| linear(6,6) | " + " | ".join(f"{s['sd_linear'][t]:.2f}" for t in LATE_TRIALS) + " |",
-                  "", f"Mean SD ratio ours/linear {s['sd_ratio_mean']:.2f}; Brown-Forsythe p = "
-                  f"{s['brown_forsythe_p']:.3g} on the seeds' late-trial means."]
+        lines += [
+            "",
+            "Across-seed SD of the top-5 % force in late trials [N]:",
+            "",
+            "| trial | " + " | ".join(str(t) for t in LATE_TRIALS) + " |",
+            "|---" * (len(LATE_TRIALS) + 1) + "|",
+            "| ours(6,6) | " + " | ".join(f"{s['sd_ours'][t]:.2f}" for t in LATE_TRIALS) + " |",
+            "| linear(6,6) | " + " | ".join(f"{s['sd_linear'][t]:.2f}" for t in LATE_TRIALS) + " |",
+            "",
+            f"Mean SD ratio ours/linear {s['sd_ratio_mean']:.2f}; Brown-Forsythe p = "
+            f"{s['brown_forsythe_p']:.3g} on the seeds' late-trial means.",
+        ]
     if result["roles"]:
-        lines += ["", "Fig. 3.8 roles (one seed per method, all trials):", "",
-                  "| method | novel cells | entry speed mean [m/s] | entry speed p90 | max force [N] "
-                  "| top-1 % force [N] |",
-                  "|---|---|---|---|---|---|"]
+        lines += [
+            "",
+            "Fig. 3.8 roles (one seed per method, all trials):",
+            "",
+            "| method | novel cells | entry speed mean [m/s] | entry speed p90 | max force [N] "
+            "| top-1 % force [N] |",
+            "|---|---|---|---|---|---|",
+        ]
         for k, r in result["roles"].items():
-            lines.append(f"| {k} | {r['novel_cells']} | {r['entry_speed_mean']:.3f} | "
-                         f"{r['entry_speed_p90']:.3f} | {r['force_max']:.1f} | {r['force_top1']:.1f} |")
+            lines.append(
+                f"| {k} | {r['novel_cells']} | {r['entry_speed_mean']:.3f} | "
+                f"{r['entry_speed_p90']:.3f} | {r['force_max']:.1f} | {r['force_top1']:.1f} |"
+            )
     return lines + [""]
 
 

@@ -79,10 +79,21 @@ class MixingEnv(gym.Env):
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
 
-    def __init__(self, q0=None, marker=None, config: MixingConfig | None = None,
-                 max_steps: int = 100, dt: float = 0.1, u_max: float = 0.2, v_max: float = 3.0,
-                 init_noise: float = 0.0, render_mode: str | None = None,
-                 info_qpos: bool = False, command_base: str = "measured", **options):
+    def __init__(
+        self,
+        q0=None,
+        marker=None,
+        config: MixingConfig | None = None,
+        max_steps: int = 100,
+        dt: float = 0.1,
+        u_max: float = 0.2,
+        v_max: float = 3.0,
+        init_noise: float = 0.0,
+        render_mode: str | None = None,
+        info_qpos: bool = False,
+        command_base: str = "measured",
+        **options,
+    ):
         config = MixingConfig() if config is None else config
         try:
             config = dataclasses.replace(config, **options)
@@ -128,12 +139,11 @@ class MixingEnv(gym.Env):
         return np.concatenate([self.data.qpos[:2], self.data.qvel[:2]]).astype(np.float64)
 
     def _stick_force(self) -> float:
-        return float(np.linalg.norm(self.data.sensordata[self._force: self._force + 3]))
+        return float(np.linalg.norm(self.data.sensordata[self._force : self._force + 3]))
 
     def _tip_speed(self) -> float:
         vel = np.zeros(6)
-        mujoco.mj_objectVelocity(self.model, self.data, mujoco.mjtObj.mjOBJ_SITE, self._tip,
-                                 vel, 0)
+        mujoco.mj_objectVelocity(self.model, self.data, mujoco.mjtObj.mjOBJ_SITE, self._tip, vel, 0)
         return float(np.hypot(vel[3], vel[4]))
 
     def particle_positions(self) -> np.ndarray:
@@ -148,18 +158,25 @@ class MixingEnv(gym.Env):
         rad = 0.5 * self.config.particle_diameter
         wall = r + rad - 0.5 * self.config.bowl_diameter
         bottom = BOTTOM_Z - (p[:, 2] - rad)
-        return bool(np.all(np.isfinite(p)) and wall.max() <= ESCAPE_TOLERANCE_M
-                    and bottom.max() <= ESCAPE_TOLERANCE_M)
+        return bool(
+            np.all(np.isfinite(p)) and wall.max() <= ESCAPE_TOLERANCE_M and bottom.max() <= ESCAPE_TOLERANCE_M
+        )
 
     def _info(self) -> dict:
         ee = self.data.site_xpos[self._ee][:2].copy()
         if self.marker is not None:  # rendering only: the marker has no collision geometry
             self.data.mocap_pos[self._ref][:2] = self.marker(self._t)
-        info = {"ee": ee, "t": self._t, "v_cmd": self._v_cmd.copy(),
-                "stick_force": self._stick_force(), "stick_force_max": self._force_max,
-                "stick_tip": self.data.site_xpos[self._tip].copy(),
-                "stick_tip_speed": self._tip_speed(), "stick_tip_speed_max": self._speed_max,
-                "particles_in_bowl": self._particles_in_bowl()}
+        info = {
+            "ee": ee,
+            "t": self._t,
+            "v_cmd": self._v_cmd.copy(),
+            "stick_force": self._stick_force(),
+            "stick_force_max": self._force_max,
+            "stick_tip": self.data.site_xpos[self._tip].copy(),
+            "stick_tip_speed": self._tip_speed(),
+            "stick_tip_speed_max": self._speed_max,
+            "particles_in_bowl": self._particles_in_bowl(),
+        }
         if self.info_qpos:
             info["qpos"] = self.data.qpos.copy()
         return info

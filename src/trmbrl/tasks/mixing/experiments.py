@@ -90,16 +90,26 @@ def _trial_record(log, task, objective, trial: int, config: MixingRunConfig):
     tip = np.asarray(ex["stick_tip"], dtype=np.float64)
     k_s = np.asarray(log.k_s, dtype=np.float64)
     metrics = trial_metrics(err, force, k_s, config.success_error)
-    metrics.update({
-        "exploration": bool(log.exploration),
-        "particles_in_bowl": bool(np.all(ex["particles_in_bowl"])),
-        "speed_max": float(speed.max()),
-        "plan_time_p50": float(np.median(log.plan_time)),
-    })
+    metrics.update(
+        {
+            "exploration": bool(log.exploration),
+            "particles_in_bowl": bool(np.all(ex["particles_in_bowl"])),
+            "speed_max": float(speed.max()),
+            "plan_time_p50": float(np.median(log.plan_time)),
+        }
+    )
     env = task.environment
-    steps = {"t": np.arange(len(err)) * env.dt, "tracking_error": err,
-             "stick_force": force, "tip_speed": speed, "tip": tip[:, :2], "k_s": k_s,
-             "u": np.asarray(log.controls), "lo": np.asarray(log.lo), "hi": np.asarray(log.hi)}
+    steps = {
+        "t": np.arange(len(err)) * env.dt,
+        "tracking_error": err,
+        "stick_force": force,
+        "tip_speed": speed,
+        "tip": tip[:, :2],
+        "k_s": k_s,
+        "u": np.asarray(log.controls),
+        "lo": np.asarray(log.lo),
+        "hi": np.asarray(log.hi),
+    }
     if config.record_qpos:
         qpos = np.asarray(ex["qpos"])
     else:
@@ -108,8 +118,13 @@ def _trial_record(log, task, objective, trial: int, config: MixingRunConfig):
     ref = model.body("reference")
     mocap = np.tile(model.body_pos[ref.id], (len(err), model.nmocap, 1))
     mocap[:, ref.mocapid[0], :2] = objective.reference_np(np.arange(len(err)))
-    arrays = {**{k: v for k, v in log.as_dict().items() if k != "info.qpos"}, "qpos": qpos,
-              "mocap_pos": mocap, "dt": np.asarray(env.dt), "trial": np.asarray(trial)}
+    arrays = {
+        **{k: v for k, v in log.as_dict().items() if k != "info.qpos"},
+        "qpos": qpos,
+        "mocap_pos": mocap,
+        "dt": np.asarray(env.dt),
+        "trial": np.asarray(trial),
+    }
     return metrics, steps, arrays
 
 
@@ -119,11 +134,16 @@ def run_mixing(config: MixingRunConfig, seed: int, rec: Recorder) -> dict:
     from trmbrl.tasks.mixing.task import make_mixing
 
     loop = dataclasses.replace(config.loop, seed=seed)
-    task = make_mixing(space=config.space, ln_alpha_s=config.ln_alpha_s,
-                       ln_alpha_t=config.ln_alpha_t, iterations=config.iterations,
-                       num_particles=config.num_particles,
-                       particle_diameter=config.particle_diameter,
-                       record_qpos=config.record_qpos, loop=loop)
+    task = make_mixing(
+        space=config.space,
+        ln_alpha_s=config.ln_alpha_s,
+        ln_alpha_t=config.ln_alpha_t,
+        iterations=config.iterations,
+        num_particles=config.num_particles,
+        particle_diameter=config.particle_diameter,
+        record_qpos=config.record_qpos,
+        loop=loop,
+    )
     objective = task.phases["main"].loss  # the CircleTracking objective
     rec.expect_trials(loop.trials)
 
@@ -135,11 +155,14 @@ def run_mixing(config: MixingRunConfig, seed: int, rec: Recorder) -> dict:
     trials = rec.trials
     first = next((t["trial"] for t in trials if t["success"]), -1)
     # force_top5: the mean over all trials, Fig. 3.6's headline (the sweep table shows it)
-    return {"tracking_error": trials[-1]["tracking_error"], "first_success_trial": first,
-            "force_top5": float(np.mean([t["force_top5"] for t in trials])),
-            "force_max": float(np.max([t["force_max"] for t in trials])),  # Fig. 3.8's
-            "k_s_mean_all": finite_mean([t["k_s_mean"] for t in trials]),
-            "success_by_trial_8": any(t["success"] for t in trials[:8])}
+    return {
+        "tracking_error": trials[-1]["tracking_error"],
+        "first_success_trial": first,
+        "force_top5": float(np.mean([t["force_top5"] for t in trials])),
+        "force_max": float(np.max([t["force_max"] for t in trials])),  # Fig. 3.8's
+        "k_s_mean_all": finite_mean([t["k_s_mean"] for t in trials]),
+        "success_by_trial_8": any(t["success"] for t in trials[:8]),
+    }
 
 
 _COMMON = dict(env_id=ENV_ID, mujoco_model=mujoco_model)
@@ -149,17 +172,32 @@ _CURVES = ("tracking_error", "force_top3", "force_top5", "force_top10", "k_s_mea
 ALPHA_GRID = ("ln_alpha_s=None,6,9", "ln_alpha_t=None,6,9")
 SPACE_GRID = ("space=fixed,linear,uncertainty",)
 
-register("fig3_6", MixingRunConfig,
-         plot=PlotSpec(metrics=_CURVES, success_column="success", headline="force_top5",
-                       analysis=report_section),
-         default_grid=ALPHA_GRID, **_COMMON)(run_mixing)
-register("fig3_7", MixingRunConfig,
-         plot=PlotSpec(metrics=("force_top5", "k_s_mean", "tracking_error"),
-                       headline="force_top5", analysis=report_section),
-         default_grid=SPACE_GRID, **_COMMON)(run_mixing)
-register("fig3_8", MixingRunConfig,
-         plot=PlotSpec(metrics=("force_max", "speed_max", "tracking_error"),
-                       heatmaps=(("tip_0", "tip_1", "stick_force"),
-                                 ("tip_0", "tip_1", "tip_speed")),
-                       headline="force_max", analysis=report_section),
-         default_grid=ALPHA_GRID, default_seeds=1, **_COMMON)(run_mixing)
+register(
+    "fig3_6",
+    MixingRunConfig,
+    plot=PlotSpec(metrics=_CURVES, success_column="success", headline="force_top5", analysis=report_section),
+    default_grid=ALPHA_GRID,
+    **_COMMON,
+)(run_mixing)
+register(
+    "fig3_7",
+    MixingRunConfig,
+    plot=PlotSpec(
+        metrics=("force_top5", "k_s_mean", "tracking_error"), headline="force_top5", analysis=report_section
+    ),
+    default_grid=SPACE_GRID,
+    **_COMMON,
+)(run_mixing)
+register(
+    "fig3_8",
+    MixingRunConfig,
+    plot=PlotSpec(
+        metrics=("force_max", "speed_max", "tracking_error"),
+        heatmaps=(("tip_0", "tip_1", "stick_force"), ("tip_0", "tip_1", "tip_speed")),
+        headline="force_max",
+        analysis=report_section,
+    ),
+    default_grid=ALPHA_GRID,
+    default_seeds=1,
+    **_COMMON,
+)(run_mixing)

@@ -42,7 +42,7 @@ def top_fraction_mean(values, fraction: float) -> float:
     if not np.all(np.isfinite(v)):
         raise ConfigError("values must be finite")
     k = max(1, math.ceil(fraction * v.size - 1e-9))
-    return float(np.mean(np.partition(v, v.size - k)[v.size - k:]))
+    return float(np.mean(np.partition(v, v.size - k)[v.size - k :]))
 
 
 def force_metrics(stick_force) -> dict[str, float]:
@@ -71,8 +71,12 @@ def trial_metrics(tracking_error, stick_force, k_s, success_error: float = 0.02)
     """
     e = _vector("tracking_error", tracking_error)
     err = float(e.mean())
-    return {"tracking_error": err, "success": bool(err < success_error),
-            **force_metrics(stick_force), "k_s_mean": mean_k_s(k_s)}
+    return {
+        "tracking_error": err,
+        "success": bool(err < success_error),
+        **force_metrics(stick_force),
+        "k_s_mean": mean_k_s(k_s),
+    }
 
 
 def location_max_map(xy, values, center, radius: float, bins: int = 24):

@@ -99,13 +99,13 @@ class MixingConfig:
     def __post_init__(self):
         if not (isinstance(self.num_particles, int) and self.num_particles >= 0):
             raise ConfigError(f"num_particles must be an int >= 0, got {self.num_particles!r}")
-        for name in ("particle_diameter", "total_mass", "bowl_diameter", "timestep",
-                     "settle_time"):
+        for name in ("particle_diameter", "total_mass", "bowl_diameter", "timestep", "settle_time"):
             if not getattr(self, name) > 0:
                 raise ConfigError(f"{name} must be > 0, got {getattr(self, name)!r}")
         if self.particle_diameter >= 0.5 * self.bowl_diameter:
-            raise ConfigError(f"particle_diameter={self.particle_diameter} m does not fit a "
-                              f"bowl of {self.bowl_diameter} m")
+            raise ConfigError(
+                f"particle_diameter={self.particle_diameter} m does not fit a bowl of {self.bowl_diameter} m"
+            )
         if self.particle_condim not in (1, 3):
             raise ConfigError(f"particle_condim must be 1 or 3, got {self.particle_condim!r}")
         if self.particle_dofs not in (3, 6):
@@ -173,31 +173,47 @@ def build_model(config: MixingConfig, keep_out_xy=(0.45, 0.20)) -> tuple[mujoco.
     world = spec.worldbody
     cx, cy = config.bowl_center
     r_in = 0.5 * config.bowl_diameter
-    wall_geom = dict(contype=1, conaffinity=1, condim=3, friction=[config.friction, 0.005, 1e-4],
-                     rgba=[0.75, 0.75, 0.8, 0.35])
-    world.add_geom(name="bowl_bottom", type=mujoco.mjtGeom.mjGEOM_BOX,
-                   pos=[cx, cy, BOTTOM_Z - 0.1], size=[r_in + WALL_THICKNESS, r_in + WALL_THICKNESS, 0.1],
-                   **wall_geom)
+    wall_geom = dict(
+        contype=1,
+        conaffinity=1,
+        condim=3,
+        friction=[config.friction, 0.005, 1e-4],
+        rgba=[0.75, 0.75, 0.8, 0.35],
+    )
+    world.add_geom(
+        name="bowl_bottom",
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        pos=[cx, cy, BOTTOM_Z - 0.1],
+        size=[r_in + WALL_THICKNESS, r_in + WALL_THICKNESS, 0.1],
+        **wall_geom,
+    )
     half_h = 0.5 * (WALL_TOP_Z - BOTTOM_Z + 0.04)
     # walls overlap at the corners so the inscribed polygon leaves no gap to slip through
     half_w = (r_in + WALL_THICKNESS) * math.tan(math.pi / N_WALLS) + 0.002
     for k in range(N_WALLS):
         a = 2 * math.pi * k / N_WALLS
         rc = r_in + 0.5 * WALL_THICKNESS
-        world.add_geom(name=f"bowl_wall{k}", type=mujoco.mjtGeom.mjGEOM_BOX,
-                       pos=[cx + rc * math.cos(a), cy + rc * math.sin(a), WALL_TOP_Z - half_h],
-                       size=[0.5 * WALL_THICKNESS, half_w, half_h],
-                       quat=[math.cos(a / 2), 0, 0, math.sin(a / 2)], **wall_geom)
+        world.add_geom(
+            name=f"bowl_wall{k}",
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            pos=[cx + rc * math.cos(a), cy + rc * math.sin(a), WALL_TOP_Z - half_h],
+            size=[0.5 * WALL_THICKNESS, half_w, half_h],
+            quat=[math.cos(a / 2), 0, 0, math.sin(a / 2)],
+            **wall_geom,
+        )
     # settling-only extension of the walls: the loose initial stack is taller than the bowl
     top_h = 0.5 * (SETTLE_TOP_Z - WALL_TOP_Z)
     for k in range(N_WALLS):
         a = 2 * math.pi * k / N_WALLS
         rc = r_in + 0.5 * WALL_THICKNESS
-        world.add_geom(name=f"settle_wall{k}", type=mujoco.mjtGeom.mjGEOM_BOX,
-                       pos=[cx + rc * math.cos(a), cy + rc * math.sin(a), WALL_TOP_Z + top_h],
-                       size=[0.5 * WALL_THICKNESS, half_w, top_h],
-                       quat=[math.cos(a / 2), 0, 0, math.sin(a / 2)],
-                       **{**wall_geom, "rgba": [0.75, 0.75, 0.8, 0.0]})
+        world.add_geom(
+            name=f"settle_wall{k}",
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            pos=[cx + rc * math.cos(a), cy + rc * math.sin(a), WALL_TOP_Z + top_h],
+            size=[0.5 * WALL_THICKNESS, half_w, top_h],
+            quat=[math.cos(a / 2), 0, 0, math.sin(a / 2)],
+            **{**wall_geom, "rgba": [0.75, 0.75, 0.8, 0.0]},
+        )
     pos = initial_particle_positions(config, keep_out_xy)
     r = 0.5 * config.particle_diameter
     for i, p in enumerate(pos):
@@ -209,10 +225,18 @@ def build_model(config: MixingConfig, keep_out_xy=(0.45, 0.20)) -> tuple[mujoco.
             body = spec.worldbody.add_body(name=f"particle{i}", pos=[0, 0, 0])
             for axis in np.eye(3):
                 body.add_joint(type=mujoco.mjtJoint.mjJNT_SLIDE, axis=axis.tolist())
-        body.add_geom(name=f"particle{i}", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[r, 0, 0],
-                      mass=config.particle_mass, contype=1, conaffinity=1,
-                      condim=config.particle_condim, friction=[config.friction, 0.005, 1e-4],
-                      priority=0, rgba=[0.85, 0.65, 0.3, 1])
+        body.add_geom(
+            name=f"particle{i}",
+            type=mujoco.mjtGeom.mjGEOM_SPHERE,
+            size=[r, 0, 0],
+            mass=config.particle_mass,
+            contype=1,
+            conaffinity=1,
+            condim=config.particle_condim,
+            friction=[config.friction, 0.005, 1e-4],
+            priority=0,
+            rgba=[0.85, 0.65, 0.3, 1],
+        )
     model = spec.compile()
     return model, pos
 

@@ -29,23 +29,34 @@ BETA_S = 0.3
 GAMMA_T = 0.2
 #: Algorithm 1 settings of the mixing task (thesis §3.3.3: 12 trials x 100 steps, M = 65).
 MIXING_LOOP = LoopConfig(trials=12, max_steps=100, num_frequencies=32)
-LOG_KEYS = ("tracking_error", "stick_force_max", "stick_tip_speed_max", "stick_tip",
-            "particles_in_bowl")
+LOG_KEYS = ("tracking_error", "stick_force_max", "stick_tip_speed_max", "stick_tip", "particles_in_bowl")
 
 
-def make_space(space: str, ln_alpha_s: float | None, ln_alpha_t: float | None,
-               state: ArmState = ArmState(2)):
+def make_space(space: str, ln_alpha_s: float | None, ln_alpha_t: float | None, state: ArmState = ArmState(2)):
     """The control space of §3.3.3 (see the module docstring)."""
-    return space_from_name(space, U_MAX, ln_alpha_s=ln_alpha_s, ln_alpha_t=ln_alpha_t,
-                           beta_s=BETA_S, gamma_t=GAMMA_T,
-                           position_indices=state.position_indices,
-                           velocity_indices=state.velocity_indices)
+    return space_from_name(
+        space,
+        U_MAX,
+        ln_alpha_s=ln_alpha_s,
+        ln_alpha_t=ln_alpha_t,
+        beta_s=BETA_S,
+        gamma_t=GAMMA_T,
+        position_indices=state.position_indices,
+        velocity_indices=state.velocity_indices,
+    )
 
 
-def make_mixing(*, space: str = "uncertainty", ln_alpha_s: float | None = 6.0,
-                ln_alpha_t: float | None = 6.0, iterations: int = 20, num_particles: int = 900,
-                particle_diameter: float = 0.03, record_qpos: bool = False,
-                loop: LoopConfig = MIXING_LOOP) -> Task:
+def make_mixing(
+    *,
+    space: str = "uncertainty",
+    ln_alpha_s: float | None = 6.0,
+    ln_alpha_t: float | None = 6.0,
+    iterations: int = 20,
+    num_particles: int = 900,
+    particle_diameter: float = 0.03,
+    record_qpos: bool = False,
+    loop: LoopConfig = MIXING_LOOP,
+) -> Task:
     """Build the mixing task (defaults: thesis §3.3.2-3.3.3).
 
     Args:
@@ -62,14 +73,24 @@ def make_mixing(*, space: str = "uncertainty", ln_alpha_s: float | None = 6.0,
     center = MixingConfig().bowl_center
     objective = CircleTracking(circle=Circle(center=center), dt=0.1)
     state = ArmState(2)
-    phase = Phase.create(objective, make_space(space, ln_alpha_s, ln_alpha_t, state),
-                         horizon=3, steps_ahead=1, optimizer=make_optimizer("gradient", iterations))
+    phase = Phase.create(
+        objective,
+        make_space(space, ln_alpha_s, ln_alpha_t, state),
+        horizon=3,
+        steps_ahead=1,
+        optimizer=make_optimizer("gradient", iterations),
+    )
 
     def env():
-        return MixingEnv(q0=objective.initial_joint_angles(), marker=objective.reference_np,
-                         max_steps=loop.max_steps, u_max=U_MAX, num_particles=num_particles,
-                         particle_diameter=particle_diameter, info_qpos=record_qpos)
+        return MixingEnv(
+            q0=objective.initial_joint_angles(),
+            marker=objective.reference_np,
+            max_steps=loop.max_steps,
+            u_max=U_MAX,
+            num_particles=num_particles,
+            particle_diameter=particle_diameter,
+            info_qpos=record_qpos,
+        )
 
     keys = LOG_KEYS + (("qpos",) if record_qpos else ())
-    return Task.single(env, state, phase, loop=loop, log_keys=keys,
-                       step_metrics=objective.step_metrics)
+    return Task.single(env, state, phase, loop=loop, log_keys=keys, step_metrics=objective.step_metrics)

@@ -46,8 +46,9 @@ def method_label(config: dict) -> str:
     space = config.get("space")
     if space == "fixed":
         return "fixed"
-    fmt = [("-" if v is None else f"{float(v):g}") for v in (config.get("ln_alpha_s"),
-                                                             config.get("ln_alpha_t"))]
+    fmt = [
+        ("-" if v is None else f"{float(v):g}") for v in (config.get("ln_alpha_s"), config.get("ln_alpha_t"))
+    ]
     return f"{'ours' if space == 'uncertainty' else space}({fmt[0]},{fmt[1]})"
 
 
@@ -59,7 +60,8 @@ def collect(run_dirs) -> dict[str, list[Run]]:
         trials = R.load_trials(path)
         if trials:
             groups.setdefault(method_label(cfg["config"]), {})[int(cfg["seed"])] = Run(
-                int(cfg["seed"]), trials, Path(path))
+                int(cfg["seed"]), trials, Path(path)
+            )
     return {k: [v[s] for s in sorted(v)] for k, v in sorted(groups.items())}
 
 
@@ -81,9 +83,13 @@ def paired_less(a: dict[int, float], b: dict[int, float]) -> dict:
 
     seeds = sorted(s for s in a if s in b and np.isfinite(a[s]) and np.isfinite(b[s]))
     x, y = np.array([a[s] for s in seeds]), np.array([b[s] for s in seeds])
-    out = {"pairs": len(seeds), "seeds": seeds,
-           "mean_a": float(x.mean()) if len(x) else None,
-           "mean_b": float(y.mean()) if len(y) else None, "p_one_sided": None}
+    out = {
+        "pairs": len(seeds),
+        "seeds": seeds,
+        "mean_a": float(x.mean()) if len(x) else None,
+        "mean_b": float(y.mean()) if len(y) else None,
+        "p_one_sided": None,
+    }
     if len(seeds) >= 2 and np.any(x != y):
         method = "exact" if len(seeds) <= 25 else "approx"
         out["p_one_sided"] = float(st.wilcoxon(x, y, alternative="less", method=method).pvalue)
@@ -96,43 +102,67 @@ def analyse(groups: dict[str, list[Run]]) -> dict:
     for label, runs in groups.items():
         hits = sum(int(np.sum(r.trials["success"]) >= SUCCESSES) for r in runs)
         lo, hi = wilson_interval(hits, len(runs))
-        success[label] = {"seeds": len(runs), "reached_6": hits, "rate": hits / len(runs),
-                          "rate_ci": [lo, hi],
-                          "trials": int(min(len(r.trials["trial"]) for r in runs))}
-    per_seed = {label: {"spread_p95": {r.seed: spread_p95(r) for r in runs},
-                        "scattered_at_6": {r.seed: scattered_at_success(r) for r in runs},
-                        "scattered_final": {r.seed: float(r.trials["scattered"][-1])
-                                            for r in runs}}
-                for label, runs in groups.items()}
+        success[label] = {
+            "seeds": len(runs),
+            "reached_6": hits,
+            "rate": hits / len(runs),
+            "rate_ci": [lo, hi],
+            "trials": int(min(len(r.trials["trial"]) for r in runs)),
+        }
+    per_seed = {
+        label: {
+            "spread_p95": {r.seed: spread_p95(r) for r in runs},
+            "scattered_at_6": {r.seed: scattered_at_success(r) for r in runs},
+            "scattered_final": {r.seed: float(r.trials["scattered"][-1]) for r in runs},
+        }
+        for label, runs in groups.items()
+    }
     tests = {}
     ours = [m for m in groups if m.startswith("ours")]
     others = [m for m in groups if m == "fixed" or m.startswith("linear")]
     for o in ours:
         for b in others:
-            tests[f"{o} < {b}"] = {k: paired_less(per_seed[o][k], per_seed[b][k])
-                                   for k in ("spread_p95", "scattered_at_6", "scattered_final")}
+            tests[f"{o} < {b}"] = {
+                k: paired_less(per_seed[o][k], per_seed[b][k])
+                for k in ("spread_p95", "scattered_at_6", "scattered_final")
+            }
     return {"success": success, "per_seed": per_seed, "tests": tests}
 
 
 def markdown(result: dict) -> list[str]:
     """The claims as a report section."""
-    lines = ["## Thesis claims (§3.3.4)", "",
-             f"Success: share of seeds with ≥ {SUCCESSES} successful scoops.", "",
-             "| method | seeds | trials | reached 6 | rate (95 % CI) |", "|---|---|---|---|---|"]
+    lines = [
+        "## Thesis claims (§3.3.4)",
+        "",
+        f"Success: share of seeds with ≥ {SUCCESSES} successful scoops.",
+        "",
+        "| method | seeds | trials | reached 6 | rate (95 % CI) |",
+        "|---|---|---|---|---|",
+    ]
     for m, s in result["success"].items():
         lo, hi = s["rate_ci"]
-        lines.append(f"| {m} | {s['seeds']} | {s['trials']} | {s['reached_6']} | "
-                     f"{100 * s['rate']:.0f} % ({100 * lo:.0f}-{100 * hi:.0f} %) |")
-    lines += ["", "Paired by seed, one-sided Wilcoxon (a < b): spread = p95 top-view distance "
-              "over all trials [m]; scattered particles after the 6th success and at the end.",
-              "", "| a < b | metric | pairs | mean a | mean b | p |", "|---|---|---|---|---|---|"]
+        lines.append(
+            f"| {m} | {s['seeds']} | {s['trials']} | {s['reached_6']} | "
+            f"{100 * s['rate']:.0f} % ({100 * lo:.0f}-{100 * hi:.0f} %) |"
+        )
+    lines += [
+        "",
+        "Paired by seed, one-sided Wilcoxon (a < b): spread = p95 top-view distance "
+        "over all trials [m]; scattered particles after the 6th success and at the end.",
+        "",
+        "| a < b | metric | pairs | mean a | mean b | p |",
+        "|---|---|---|---|---|---|",
+    ]
+
     def f(v):
         return "-" if v is None else f"{v:.4g}"
 
     for name, t in result["tests"].items():
         for metric, r in t.items():
-            lines.append(f"| {name} | {metric} | {r['pairs']} | {f(r['mean_a'])} | "
-                         f"{f(r['mean_b'])} | {f(r['p_one_sided'])} |")
+            lines.append(
+                f"| {name} | {metric} | {r['pairs']} | {f(r['mean_a'])} | "
+                f"{f(r['mean_b'])} | {f(r['p_one_sided'])} |"
+            )
     return lines
 
 

@@ -89,18 +89,27 @@ class ScoopingEnv(gym.Env):
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 5}
 
-    def __init__(self, config: ScoopingConfig | None = None, max_steps: int = NUM_STEPS,
-                 dt: float = DT, u_max: float = 0.2, v_max: float = 3.0,
-                 init_noise: float = 0.0, particle_reset: str = "never",
-                 render_mode: str | None = None, camera: str = "front",
-                 info_particles: bool = False, info_qpos: bool = False, **options):
+    def __init__(
+        self,
+        config: ScoopingConfig | None = None,
+        max_steps: int = NUM_STEPS,
+        dt: float = DT,
+        u_max: float = 0.2,
+        v_max: float = 3.0,
+        init_noise: float = 0.0,
+        particle_reset: str = "never",
+        render_mode: str | None = None,
+        camera: str = "front",
+        info_particles: bool = False,
+        info_qpos: bool = False,
+        **options,
+    ):
         config = ScoopingConfig() if config is None else config
         try:
             config = dataclasses.replace(config, **options)
         except TypeError as e:
             names = [f.name for f in dataclasses.fields(ScoopingConfig)]
-            raise ConfigError(f"unknown Scooping option in {sorted(options)}; "
-                              f"valid: {names}") from e
+            raise ConfigError(f"unknown Scooping option in {sorted(options)}; valid: {names}") from e
         substeps = dt / config.timestep
         if abs(substeps - round(substeps)) > 1e-9 or round(substeps) < 1:
             raise ConfigError(f"dt={dt} is not a multiple of timestep={config.timestep}")
@@ -122,8 +131,9 @@ class ScoopingEnv(gym.Env):
         if camera not in [self.model.camera(i).name for i in range(self.model.ncam)]:
             raise ConfigError(f"camera {camera!r} not in the scene")
         self.action_space = gym.spaces.Box(-u_max, u_max, shape=(NUM_ARM_JOINTS,), dtype=np.float64)
-        self.observation_space = gym.spaces.Box(-np.inf, np.inf, shape=(2 * NUM_ARM_JOINTS,),
-                                                dtype=np.float64)
+        self.observation_space = gym.spaces.Box(
+            -np.inf, np.inf, shape=(2 * NUM_ARM_JOINTS,), dtype=np.float64
+        )
         self._tool = self.model.site("tool").id
         self._ft_site = self.model.site("wrist_ft").id
         self._spoon = self.model.body("spoon").id
@@ -147,8 +157,8 @@ class ScoopingEnv(gym.Env):
         rot = self.data.site_xmat[self._ft_site].reshape(3, 3)
         weight = rot.T @ (self._spoon_mass * self.model.opt.gravity)  # in the sensor frame
         com = rot.T @ (self.data.subtree_com[self._spoon] - self.data.site_xpos[self._ft_site])
-        f = self.data.sensordata[self._force: self._force + 3] + weight
-        tau = self.data.sensordata[self._torque: self._torque + 3] + np.cross(com, weight)
+        f = self.data.sensordata[self._force : self._force + 3] + weight
+        tau = self.data.sensordata[self._torque : self._torque + 3] + np.cross(com, weight)
         return f, tau
 
     def _force_norm(self) -> float:
@@ -166,21 +176,29 @@ class ScoopingEnv(gym.Env):
         rot = self.data.xmat[self._spoon].reshape(3, 3)
         local = (p - self.data.xpos[self._spoon]) @ rot
         spoon = np.all((local >= _SPOON_BOX_LO) & (local <= _SPOON_BOX_HI), axis=1) & ~src & ~tgt
-        return {"particles_source": int(src.sum()), "particles_target": int(tgt.sum()),
-                "particles_spoon": int(spoon.sum()),
-                "particles_outside": int(len(p) - src.sum() - tgt.sum() - spoon.sum())}
+        return {
+            "particles_source": int(src.sum()),
+            "particles_target": int(tgt.sum()),
+            "particles_spoon": int(spoon.sum()),
+            "particles_outside": int(len(p) - src.sum() - tgt.sum() - spoon.sum()),
+        }
 
     def _info(self) -> dict:
         f, tau = self._wrist_ft()
         ref_k = min(self._t, self.reference.num_steps)
         self.data.mocap_pos[self._ref_mocap] = self.reference.positions[ref_k]
-        info = {"t": self._t, "v_cmd": self._v_cmd.copy(),
-                "spoon_pos": self.data.site_xpos[self._tool].copy(),
-                "spoon_rot": self.data.xmat[self._spoon].reshape(3, 3).copy(),
-                "spoon_pitch": float(np.sum(self.data.qpos[1:NUM_ARM_JOINTS])),
-                "wrist_force": f.copy(), "wrist_torque": tau.copy(),
-                "wrist_force_norm": float(np.linalg.norm(f)),
-                "wrist_force_max": self._force_max, **self.particle_counts()}
+        info = {
+            "t": self._t,
+            "v_cmd": self._v_cmd.copy(),
+            "spoon_pos": self.data.site_xpos[self._tool].copy(),
+            "spoon_rot": self.data.xmat[self._spoon].reshape(3, 3).copy(),
+            "spoon_pitch": float(np.sum(self.data.qpos[1:NUM_ARM_JOINTS])),
+            "wrist_force": f.copy(),
+            "wrist_torque": tau.copy(),
+            "wrist_force_norm": float(np.linalg.norm(f)),
+            "wrist_force_max": self._force_max,
+            **self.particle_counts(),
+        }
         if self.info_particles:
             info["particles"] = self.particle_positions()
         if self.info_qpos:
@@ -194,8 +212,7 @@ class ScoopingEnv(gym.Env):
         options = {} if options is None else dict(options)
         unknown = set(options) - {"reset_particles"}
         if unknown:
-            raise ConfigError(f"unknown reset option(s) {sorted(unknown)}; "
-                              f"valid: ['reset_particles']")
+            raise ConfigError(f"unknown reset option(s) {sorted(unknown)}; valid: ['reset_particles']")
         n = NUM_ARM_JOINTS
         if self._fresh or self.particle_reset == "trial" or options.get("reset_particles", False):
             qpos, qvel, warm = settled_state(self.config, self._q0)

@@ -86,23 +86,39 @@ def mujoco_model(config: ScoopingRunConfig, seed: int = 0):
 def _trial_record(log, env, state, trial: int, ref_transfer: float, config: ScoopingRunConfig):
     ex = log.extras
     n = len(log.rewards)
-    ref = env.reference.positions[1: n + 1]  # info_t after step t is compared with p*_t
+    ref = env.reference.positions[1 : n + 1]  # info_t after step t is compared with p*_t
     spoon = np.asarray(ex["spoon_pos"], dtype=np.float64)
     force = np.asarray(ex["wrist_force_max"], dtype=np.float64)
     outside = np.asarray(ex["particles_outside"])
     target = np.asarray(ex["particles_target"])
     metrics = trial_metrics_from_arrays(
-        spoon, ref, force, target_start=int(target[0] - log.rewards[0]),
-        target_end=int(target[-1]), outside_end=int(outside[-1]),
-        spoon_end=int(ex["particles_spoon"][-1]), reference_transfer=ref_transfer)
+        spoon,
+        ref,
+        force,
+        target_start=int(target[0] - log.rewards[0]),
+        target_end=int(target[-1]),
+        outside_end=int(outside[-1]),
+        spoon_end=int(ex["particles_spoon"][-1]),
+        reference_transfer=ref_transfer,
+    )
     k_s = np.asarray(log.k_s, dtype=np.float64)
-    metrics.update({"exploration": bool(log.exploration), "k_s_mean": finite_mean(k_s),
-                    "source_left": int(ex["particles_source"][-1]),
-                    "plan_time_p50": float(np.median(log.plan_time))})
-    steps = {"t": np.arange(1, n + 1) * env.dt, "spoon": spoon[:, :2],
-             "top_view_distance": np.asarray(ex["top_view_distance"], dtype=np.float64),
-             "wrist_force": force, "particles_outside": outside, "k_s": k_s,
-             "u": np.asarray(log.controls)}
+    metrics.update(
+        {
+            "exploration": bool(log.exploration),
+            "k_s_mean": finite_mean(k_s),
+            "source_left": int(ex["particles_source"][-1]),
+            "plan_time_p50": float(np.median(log.plan_time)),
+        }
+    )
+    steps = {
+        "t": np.arange(1, n + 1) * env.dt,
+        "spoon": spoon[:, :2],
+        "top_view_distance": np.asarray(ex["top_view_distance"], dtype=np.float64),
+        "wrist_force": force,
+        "particles_outside": outside,
+        "k_s": k_s,
+        "u": np.asarray(log.controls),
+    }
     if config.record_qpos:
         qpos = np.asarray(ex["qpos"])
     else:
@@ -110,9 +126,15 @@ def _trial_record(log, env, state, trial: int, ref_transfer: float, config: Scoo
     model = env.model
     mocap = np.tile(model.body_pos[model.body("reference").id], (n, model.nmocap, 1))
     mocap[:, model.body("reference").mocapid[0]] = ref
-    arrays = {**{k: v for k, v in log.as_dict().items() if k != "info.qpos"}, "qpos": qpos,
-              "mocap_pos": mocap, "dt": np.asarray(env.dt), "trial": np.asarray(trial),
-              "particles_end": env.particle_positions(), "reference": ref}
+    arrays = {
+        **{k: v for k, v in log.as_dict().items() if k != "info.qpos"},
+        "qpos": qpos,
+        "mocap_pos": mocap,
+        "dt": np.asarray(env.dt),
+        "trial": np.asarray(trial),
+        "particles_end": env.particle_positions(),
+        "reference": ref,
+    }
     return metrics, steps, arrays
 
 
@@ -124,18 +146,23 @@ def run_scooping(config: ScoopingRunConfig, seed: int, rec: Recorder) -> dict:
     from trmbrl.tasks.scooping.task import make_scooping
 
     ref_transfer = config.reference_transfer or reference_transfer(
-        ScoopingConfig(num_particles=config.num_particles))
+        ScoopingConfig(num_particles=config.num_particles)
+    )
     loop = dataclasses.replace(config.loop, seed=seed)
-    task = make_scooping(space=config.space, ln_alpha_s=config.ln_alpha_s,
-                         ln_alpha_t=config.ln_alpha_t, iterations=config.iterations,
-                         num_particles=config.num_particles, record_qpos=config.record_qpos,
-                         loop=loop)
+    task = make_scooping(
+        space=config.space,
+        ln_alpha_s=config.ln_alpha_s,
+        ln_alpha_t=config.ln_alpha_t,
+        iterations=config.iterations,
+        num_particles=config.num_particles,
+        record_qpos=config.record_qpos,
+        loop=loop,
+    )
     rec.expect_trials(loop.trials)
     distances, successes = [], [0]
 
     def on_trial_end(trial, log, models):
-        metrics, steps, arrays = _trial_record(log, task.environment, task.state, trial,
-                                               ref_transfer, config)
+        metrics, steps, arrays = _trial_record(log, task.environment, task.state, trial, ref_transfer, config)
         successes.append(successes[-1] + int(metrics["success"]))
         metrics["successes"] = successes[-1]
         metrics["reference_transfer"] = ref_transfer
@@ -146,22 +173,42 @@ def run_scooping(config: ScoopingRunConfig, seed: int, rec: Recorder) -> dict:
     trials = rec.trials
     sixth = next((t["trial"] for t in trials if t["successes"] >= SUCCESSES_FOR_FIG3_15), -1)
     # distance_p95 / scattered: the claims' measures (p95 over all trials; at the end)
-    return {"successes": successes[-1], "trial_of_6th_success": sixth,
-            "distance_p95": float(np.percentile(np.concatenate(distances), 95)),
-            "scattered": trials[-1]["scattered"],
-            "scattered_at_6th": trials[sixth]["scattered"] if sixth >= 0 else float("nan"),
-            "force_top5": float(np.mean([t["force_top5"] for t in trials])),
-            "reference_transfer": ref_transfer}
+    return {
+        "successes": successes[-1],
+        "trial_of_6th_success": sixth,
+        "distance_p95": float(np.percentile(np.concatenate(distances), 95)),
+        "scattered": trials[-1]["scattered"],
+        "scattered_at_6th": trials[sixth]["scattered"] if sixth >= 0 else float("nan"),
+        "force_top5": float(np.mean([t["force_top5"] for t in trials])),
+        "reference_transfer": ref_transfer,
+    }
 
 
-_COMMON = dict(env_id=ENV_ID, mujoco_model=mujoco_model, wall_clock_keys=("plan_time*",),
-               default_grid=("space=fixed,linear,uncertainty",))
+_COMMON = dict(
+    env_id=ENV_ID,
+    mujoco_model=mujoco_model,
+    wall_clock_keys=("plan_time*",),
+    default_grid=("space=fixed,linear,uncertainty",),
+)
 
-register("fig3_14", ScoopingRunConfig,
-         plot=PlotSpec(metrics=("distance_p95", "distance_mean", "cells_visited",
-                                "transferred", "force_top5"),
-                       success_column="success", headline="distance_p95",
-                       analysis=report_section), **_COMMON)(run_scooping)
-register("fig3_15", ScoopingRunConfig,
-         plot=PlotSpec(metrics=("scattered", "distance_p95", "transferred", "successes"),
-                       headline="scattered", analysis=report_section), **_COMMON)(run_scooping)
+register(
+    "fig3_14",
+    ScoopingRunConfig,
+    plot=PlotSpec(
+        metrics=("distance_p95", "distance_mean", "cells_visited", "transferred", "force_top5"),
+        success_column="success",
+        headline="distance_p95",
+        analysis=report_section,
+    ),
+    **_COMMON,
+)(run_scooping)
+register(
+    "fig3_15",
+    ScoopingRunConfig,
+    plot=PlotSpec(
+        metrics=("scattered", "distance_p95", "transferred", "successes"),
+        headline="scattered",
+        analysis=report_section,
+    ),
+    **_COMMON,
+)(run_scooping)

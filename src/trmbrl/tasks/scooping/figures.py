@@ -82,13 +82,17 @@ def scattered_particles(groups: dict, out: Path, k: int = 6) -> Path:
         ax.scatter(p[inside, 0], p[inside, 1], s=4, color="0.6")
         ax.scatter(p[~inside, 0], p[~inside, 1], s=8, color="tab:orange")
         _containers(ax, cfg)
-        when = f"after success {k} (trial {trial + 1})" if len(hits) else \
-            f"never {k} successes; after trial {trial + 1}"
+        when = (
+            f"after success {k} (trial {trial + 1})"
+            if len(hits)
+            else f"never {k} successes; after trial {trial + 1}"
+        )
         x0, x1, y0, y1 = _EXTENT
-        beyond = int((~inside & ((p[:, 0] < x0) | (p[:, 0] > x1) | (p[:, 1] < y0)
-                                 | (p[:, 1] > y1))).sum())
-        ax.set_title(f"{method}, seed {run.seed}: {int((~inside).sum())} outside "
-                     f"({beyond} beyond this view)\n{when}", fontsize=9)
+        beyond = int((~inside & ((p[:, 0] < x0) | (p[:, 0] > x1) | (p[:, 1] < y0) | (p[:, 1] > y1))).sum())
+        ax.set_title(
+            f"{method}, seed {run.seed}: {int((~inside).sum())} outside ({beyond} beyond this view)\n{when}",
+            fontsize=9,
+        )
     fig.suptitle("Fig. 3.15: particles outside both containers (orange)")
     return save_figure(fig, out / "fig3_15_scattered.png")
 

@@ -80,9 +80,11 @@ def inverse(p, phi: float, elbow_up: bool = True) -> np.ndarray:
     wz = z - SHOULDER_HEIGHT - (dx * np.sin(phi) + dz * np.cos(phi))
     c2 = (wr * wr + wz * wz - l1 * l1 - l2 * l2) / (2 * l1 * l2)
     if not -1.0 <= c2 <= 1.0:
-        raise ConfigError(f"tool point {tuple(float(v) for v in p)} m at pitch {phi:.3f} rad is "
-                          f"out of reach: the wrist would be {np.hypot(wr, wz):.3f} m from the "
-                          f"shoulder, links {LINK_LENGTHS}")
+        raise ConfigError(
+            f"tool point {tuple(float(v) for v in p)} m at pitch {phi:.3f} rad is "
+            f"out of reach: the wrist would be {np.hypot(wr, wz):.3f} m from the "
+            f"shoulder, links {LINK_LENGTHS}"
+        )
     q2 = -np.arccos(c2) if elbow_up else np.arccos(c2)
     q1 = np.arctan2(wz, wr) - np.arctan2(l2 * np.sin(q2), l1 + l2 * np.cos(q2))
     return np.array([psi, q1, q2, phi - q1 - q2])

@@ -48,17 +48,24 @@ def cells_visited(spoon, cell: float = CELL_M) -> int:
     return int(len(np.unique(idx, axis=0)))
 
 
-def is_success(transferred: float, reference_transfer: float,
-               share: float = SUCCESS_SHARE) -> bool:
+def is_success(transferred: float, reference_transfer: float, share: float = SUCCESS_SHARE) -> bool:
     """A successful scoop moves at least ``share`` of the reference replay's transfer."""
     if not reference_transfer > 0:
         raise ConfigError(f"reference_transfer must be > 0, got {reference_transfer!r}")
     return bool(transferred >= share * reference_transfer)
 
 
-def trial_metrics_from_arrays(spoon, reference, force, *, target_start: int, target_end: int,
-                              outside_end: int, spoon_end: int,
-                              reference_transfer: float) -> dict:
+def trial_metrics_from_arrays(
+    spoon,
+    reference,
+    force,
+    *,
+    target_start: int,
+    target_end: int,
+    outside_end: int,
+    spoon_end: int,
+    reference_transfer: float,
+) -> dict:
     """All per-trial metrics from one trial's arrays.
 
     Args:
@@ -77,11 +84,17 @@ def trial_metrics_from_arrays(spoon, reference, force, *, target_start: int, tar
     d = top_view_distance(spoon, reference)
     f = np.asarray(force, dtype=np.float64)
     transferred = int(target_end - target_start)
-    return {"distance_mean": float(d.mean()), "distance_p95": float(np.percentile(d, 95)),
-            "cells_visited": cells_visited(spoon), "transferred": transferred,
-            "scattered": int(outside_end), "in_spoon": int(spoon_end),
-            "success": is_success(transferred, reference_transfer),
-            "force_top5": top_fraction_mean(f, 0.05), "force_max": float(f.max())}
+    return {
+        "distance_mean": float(d.mean()),
+        "distance_p95": float(np.percentile(d, 95)),
+        "cells_visited": cells_visited(spoon),
+        "transferred": transferred,
+        "scattered": int(outside_end),
+        "in_spoon": int(spoon_end),
+        "success": is_success(transferred, reference_transfer),
+        "force_top5": top_fraction_mean(f, 0.05),
+        "force_max": float(f.max()),
+    }
 
 
 def trial_metrics(infos, reference_positions, reference_transfer: float) -> dict:
@@ -96,7 +109,12 @@ def trial_metrics(infos, reference_positions, reference_transfer: float) -> dict
     if len(ref) < len(spoon):
         raise ShapeError(f"reference has {len(ref)} poses, the trial {len(spoon)}")
     return trial_metrics_from_arrays(
-        spoon, ref[: len(spoon)], [i["wrist_force_max"] for i in infos[1:]],
-        target_start=infos[0]["particles_target"], target_end=infos[-1]["particles_target"],
-        outside_end=infos[-1]["particles_outside"], spoon_end=infos[-1]["particles_spoon"],
-        reference_transfer=reference_transfer)
+        spoon,
+        ref[: len(spoon)],
+        [i["wrist_force_max"] for i in infos[1:]],
+        target_start=infos[0]["particles_target"],
+        target_end=infos[-1]["particles_target"],
+        outside_end=infos[-1]["particles_outside"],
+        spoon_end=infos[-1]["particles_spoon"],
+        reference_transfer=reference_transfer,
+    )

@@ -107,8 +107,7 @@ class ScoopingConfig:
     def __post_init__(self):
         if not (isinstance(self.num_particles, int) and self.num_particles >= 0):
             raise ConfigError(f"num_particles must be an int >= 0, got {self.num_particles!r}")
-        for name in ("particle_diameter", "particle_mass", "container_diameter", "timestep",
-                     "settle_time"):
+        for name in ("particle_diameter", "particle_mass", "container_diameter", "timestep", "settle_time"):
             if not getattr(self, name) > 0:
                 raise ConfigError(f"{name} must be > 0, got {getattr(self, name)!r}")
         if not (isinstance(self.iterations, int) and self.iterations >= 1):
@@ -118,27 +117,35 @@ class ScoopingConfig:
         if self.particle_condim not in (1, 3):
             raise ConfigError(f"particle_condim must be 1 or 3, got {self.particle_condim!r}")
         if self.particle_diameter >= 0.25 * self.container_diameter:
-            raise ConfigError(f"particle_diameter={self.particle_diameter} m is too large for "
-                              f"a {self.container_diameter} m container")
+            raise ConfigError(
+                f"particle_diameter={self.particle_diameter} m is too large for "
+                f"a {self.container_diameter} m container"
+            )
 
 
 def _add_container(world, name: str, center, config: ScoopingConfig, rgba) -> None:
     r_in = 0.5 * config.container_diameter
-    geom = dict(contype=1, conaffinity=1, condim=3, friction=[config.friction, 0.005, 1e-4],
-                rgba=rgba)
-    world.add_geom(name=f"{name}_floor", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
-                   pos=[center[0], center[1], 0.5 * FLOOR_Z],
-                   size=[r_in + WALL_THICKNESS, 0.5 * FLOOR_Z, 0], **geom)
+    geom = dict(contype=1, conaffinity=1, condim=3, friction=[config.friction, 0.005, 1e-4], rgba=rgba)
+    world.add_geom(
+        name=f"{name}_floor",
+        type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+        pos=[center[0], center[1], 0.5 * FLOOR_Z],
+        size=[r_in + WALL_THICKNESS, 0.5 * FLOOR_Z, 0],
+        **geom,
+    )
     # walls overlap at the corners so the inscribed polygon leaves no gap
     half_w = (r_in + WALL_THICKNESS) * math.tan(math.pi / N_WALLS) + 0.001
     rc = r_in + 0.5 * WALL_THICKNESS
     for k in range(N_WALLS):
         a = 2 * math.pi * k / N_WALLS
-        world.add_geom(name=f"{name}_wall{k}", type=mujoco.mjtGeom.mjGEOM_BOX,
-                       pos=[center[0] + rc * math.cos(a), center[1] + rc * math.sin(a),
-                            FLOOR_Z + 0.5 * WALL_HEIGHT],
-                       size=[0.5 * WALL_THICKNESS, half_w, 0.5 * WALL_HEIGHT],
-                       quat=[math.cos(a / 2), 0, 0, math.sin(a / 2)], **geom)
+        world.add_geom(
+            name=f"{name}_wall{k}",
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            pos=[center[0] + rc * math.cos(a), center[1] + rc * math.sin(a), FLOOR_Z + 0.5 * WALL_HEIGHT],
+            size=[0.5 * WALL_THICKNESS, half_w, 0.5 * WALL_HEIGHT],
+            quat=[math.cos(a / 2), 0, 0, math.sin(a / 2)],
+            **geom,
+        )
 
 
 def initial_positions(config: ScoopingConfig) -> np.ndarray:
@@ -147,15 +154,20 @@ def initial_positions(config: ScoopingConfig) -> np.ndarray:
     The mixing model's stacking (a disc of hexagonal layers with a 1 mm jitter) is reused,
     lifted from the mixing bowl's floor to the container's.
     """
-    disc = MixingConfig(num_particles=config.num_particles,
-                        particle_diameter=config.particle_diameter,
-                        bowl_diameter=config.container_diameter, bowl_center=SOURCE_CENTER,
-                        settle_seed=config.settle_seed)
+    disc = MixingConfig(
+        num_particles=config.num_particles,
+        particle_diameter=config.particle_diameter,
+        bowl_diameter=config.container_diameter,
+        bowl_center=SOURCE_CENTER,
+        settle_seed=config.settle_seed,
+    )
     pos = initial_particle_positions(disc, keep_out_xy=(10.0, 10.0))
     pos[:, 2] += FLOOR_Z - _MIXING_BOTTOM_Z
     if len(pos) and pos[:, 2].max() + 0.5 * config.particle_diameter > FLOOR_Z + WALL_HEIGHT:
-        raise ConfigError(f"{config.num_particles} particles of {config.particle_diameter} m "
-                          f"stack above the {WALL_HEIGHT} m container walls")
+        raise ConfigError(
+            f"{config.num_particles} particles of {config.particle_diameter} m "
+            f"stack above the {WALL_HEIGHT} m container walls"
+        )
     return pos
 
 
@@ -185,10 +197,17 @@ def build_model(config: ScoopingConfig) -> mujoco.MjModel:
         else:
             for axis in np.eye(3):
                 body.add_joint(type=mujoco.mjtJoint.mjJNT_SLIDE, axis=axis.tolist())
-        body.add_geom(name=f"particle{i}", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[r, 0, 0],
-                      mass=config.particle_mass, contype=1, conaffinity=1,
-                      condim=config.particle_condim,
-                      friction=[config.friction, 0.005, 1e-4], rgba=[0.95, 0.75, 0.25, 1])
+        body.add_geom(
+            name=f"particle{i}",
+            type=mujoco.mjtGeom.mjGEOM_SPHERE,
+            size=[r, 0, 0],
+            mass=config.particle_mass,
+            contype=1,
+            conaffinity=1,
+            condim=config.particle_condim,
+            friction=[config.friction, 0.005, 1e-4],
+            rgba=[0.95, 0.75, 0.25, 1],
+        )
     return spec.compile()
 
 
@@ -208,8 +227,7 @@ def set_particle_centres(config: ScoopingConfig, qpos: np.ndarray, centres: np.n
     qpos[NUM_ARM_JOINTS:] = block.ravel()
 
 
-def in_container(points: np.ndarray, center, config: ScoopingConfig,
-                 tolerance: float = 0.005) -> np.ndarray:
+def in_container(points: np.ndarray, center, config: ScoopingConfig, tolerance: float = 0.005) -> np.ndarray:
     """Which particle centres (P, 3) lie inside the container at ``center`` (bool (P,)).
 
     Inside: within the inner radius (+ ``tolerance``) and below the wall top plus one

@@ -40,19 +40,36 @@ _DEG = math.pi / 180.0
 # as the lift ends, and the pour tilt starts during the turn (it passes the particles'
 # 27° sliding angle, friction 0.5, after the turn has ended).
 KEYFRAMES = {
-    "yaw": ((0.0, CONTAINER_YAW[0]), (5.2, CONTAINER_YAW[0]), (8.6, CONTAINER_YAW[1]),
-            (10.6, CONTAINER_YAW[1]), (13.0, 0.5 * CONTAINER_YAW[1])),
-    "radius": ((0.0, 0.27), (1.2, 0.27), (3.0, 0.33), (3.4, 0.33), (5.2, 0.30),
-               (10.6, 0.29), (13.0, 0.26)),
-    "height": ((0.0, 0.10), (1.4, 0.025), (3.0, 0.018), (5.6, 0.12), (10.6, 0.12),
-               (13.0, 0.16)),
-    "pitch": ((0.0, -25 * _DEG), (1.2, -25 * _DEG), (3.0, -10 * _DEG), (5.0, 15 * _DEG),
-              (7.0, 15 * _DEG), (10.6, -50 * _DEG), (13.0, 0.0)),
+    "yaw": (
+        (0.0, CONTAINER_YAW[0]),
+        (5.2, CONTAINER_YAW[0]),
+        (8.6, CONTAINER_YAW[1]),
+        (10.6, CONTAINER_YAW[1]),
+        (13.0, 0.5 * CONTAINER_YAW[1]),
+    ),
+    "radius": ((0.0, 0.27), (1.2, 0.27), (3.0, 0.33), (3.4, 0.33), (5.2, 0.30), (10.6, 0.29), (13.0, 0.26)),
+    "height": ((0.0, 0.10), (1.4, 0.025), (3.0, 0.018), (5.6, 0.12), (10.6, 0.12), (13.0, 0.16)),
+    "pitch": (
+        (0.0, -25 * _DEG),
+        (1.2, -25 * _DEG),
+        (3.0, -10 * _DEG),
+        (5.0, 15 * _DEG),
+        (7.0, 15 * _DEG),
+        (10.6, -50 * _DEG),
+        (13.0, 0.0),
+    ),
 }
 
 # Labels only (for plots and reports); the motion is defined by KEYFRAMES.
-PHASES = (("dip", 0.0, 1.4), ("drag", 1.4, 3.0), ("level", 3.0, 4.0), ("lift", 4.0, 5.2),
-          ("transport", 5.2, 8.6), ("pour", 8.6, 10.6), ("return", 10.6, 13.0))
+PHASES = (
+    ("dip", 0.0, 1.4),
+    ("drag", 1.4, 3.0),
+    ("level", 3.0, 4.0),
+    ("lift", 4.0, 5.2),
+    ("transport", 5.2, 8.6),
+    ("pour", 8.6, 10.6),
+    ("return", 10.6, 13.0),
+)
 
 
 def _min_jerk(time, keyframes) -> np.ndarray:
@@ -109,12 +126,14 @@ def scoop_reference(dt: float = DT, num_steps: int = NUM_STEPS) -> ScoopReferenc
     """
     end = KEYFRAMES["pitch"][-1][0]
     if num_steps * dt > end + 1e-9:
-        raise ConfigError(f"num_steps * dt = {num_steps * dt} s is longer than the "
-                          f"{end} s reference")
+        raise ConfigError(f"num_steps * dt = {num_steps * dt} s is longer than the {end} s reference")
     c = cylindrical(np.arange(num_steps + 1) * dt)
-    joints = np.stack([kinematics.inverse(
-        (r * math.cos(psi), r * math.sin(psi), z), phi)
-        for psi, r, z, phi in zip(c["yaw"], c["radius"], c["height"], c["pitch"])])
+    joints = np.stack(
+        [
+            kinematics.inverse((r * math.cos(psi), r * math.sin(psi), z), phi)
+            for psi, r, z, phi in zip(c["yaw"], c["radius"], c["height"], c["pitch"])
+        ]
+    )
     positions, rotations = kinematics.forward(joints)
     for a in (positions, rotations, joints):
         a.flags.writeable = False

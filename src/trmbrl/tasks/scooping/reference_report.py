@@ -73,14 +73,33 @@ def chain(trials: int, seed: int, init_noise: float, **options) -> tuple[list[di
 
 def _table(title: str, rows: list[dict], key: str) -> Table:
     t = Table(title=title)
-    cols = (key, "transferred", "scattered", "in_spoon", "max_in_spoon", "source_left",
-            "distance_mean", "distance_p95", "cells_visited", "force_top5", "force_max",
-            "rtf_wall")
+    cols = (
+        key,
+        "transferred",
+        "scattered",
+        "in_spoon",
+        "max_in_spoon",
+        "source_left",
+        "distance_mean",
+        "distance_p95",
+        "cells_visited",
+        "force_top5",
+        "force_max",
+        "rtf_wall",
+    )
     for c in cols:
         t.add_column(c)
     for r in rows:
-        t.add_row(*[f"{r[c]:.4f}" if c.startswith("distance") else
-                    f"{r[c]:.2f}" if isinstance(r[c], float) else str(r[c]) for c in cols])
+        t.add_row(
+            *[
+                f"{r[c]:.4f}"
+                if c.startswith("distance")
+                else f"{r[c]:.2f}"
+                if isinstance(r[c], float)
+                else str(r[c])
+                for c in cols
+            ]
+        )
     return t
 
 
@@ -102,14 +121,20 @@ def _video(env: ScoopingEnv, seed: int, out_dir: pathlib.Path) -> list[str]:
     mocap = ref[:, None, :]
     paths = []
     for cam in ("front", "top"):
-        p = render_states_to_mp4(env.model, qpos, path=out_dir / f"reference_replay_{cam}.mp4",
-                                 fps=5, camera=Camera(name=cam), mocap_pos=mocap)
+        p = render_states_to_mp4(
+            env.model,
+            qpos,
+            path=out_dir / f"reference_replay_{cam}.mp4",
+            fps=5,
+            camera=Camera(name=cam),
+            mocap_pos=mocap,
+        )
         paths.append(str(p))
     picks = [0, 8, 14, 22, 34, 46, 52, 65]
-    frames = render_frames(env.model, qpos[picks], camera=Camera(name="front"),
-                           mocap_pos=mocap[picks])
-    sheet = np.concatenate([np.concatenate(list(frames[:4]), axis=1),
-                            np.concatenate(list(frames[4:]), axis=1)], axis=0)[::2, ::2]
+    frames = render_frames(env.model, qpos[picks], camera=Camera(name="front"), mocap_pos=mocap[picks])
+    sheet = np.concatenate(
+        [np.concatenate(list(frames[:4]), axis=1), np.concatenate(list(frames[4:]), axis=1)], axis=0
+    )[::2, ::2]
     paths.append(str(save_png(sheet, out_dir / "reference_replay_frames.png")))
     return paths
 
@@ -128,17 +153,23 @@ def main(argv=None) -> dict:
     chain_rows, last = chain(args.chain, args.seeds[0], args.init_noise, **options)
     console = Console(width=170)
     console.print(_table(f"Reference replay, fresh pile ({len(rows)} seeds)", rows, "seed"))
-    console.print(_table(f"Reference replay, persistent pile (seed {args.seeds[0]})",
-                         chain_rows, "trial"))
+    console.print(_table(f"Reference replay, persistent pile (seed {args.seeds[0]})", chain_rows, "trial"))
     tr = np.array([r["transferred"] for r in rows])
     sc = np.array([r["scattered"] for r in rows])
-    summary = {"transferred_mean": float(tr.mean()), "transferred_min": int(tr.min()),
-               "transferred_max": int(tr.max()), "scattered_mean": float(sc.mean()),
-               "scattered_max": int(sc.max())}
+    summary = {
+        "transferred_mean": float(tr.mean()),
+        "transferred_min": int(tr.min()),
+        "transferred_max": int(tr.max()),
+        "scattered_mean": float(sc.mean()),
+        "scattered_max": int(sc.max()),
+    }
     console.print(summary)
-    payload = {"config": {**dataclasses.asdict(last["env"].config),
-                          "init_noise": args.init_noise},
-               "fresh": rows, "chain": chain_rows, "summary": summary}
+    payload = {
+        "config": {**dataclasses.asdict(last["env"].config), "init_noise": args.init_noise},
+        "fresh": rows,
+        "chain": chain_rows,
+        "summary": summary,
+    }
     if args.out is not None:
         _write_json(args.out / "reference_replay.json", payload)
         from trmbrl.tasks.scooping.figures import reference_views

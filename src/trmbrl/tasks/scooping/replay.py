@@ -66,8 +66,14 @@ class ReplayController:
         return np.clip(v - dq, -self.u_max, self.u_max)
 
 
-def run_replay(env, controller: ReplayController | None = None, *, seed: int | None = None,
-               reset_options: dict | None = None, frames: bool = False) -> dict:
+def run_replay(
+    env,
+    controller: ReplayController | None = None,
+    *,
+    seed: int | None = None,
+    reset_options: dict | None = None,
+    frames: bool = False,
+) -> dict:
     """Run one trial of the replay controller in a ScoopingEnv.
 
     Returns:
@@ -95,8 +101,9 @@ def run_replay(env, controller: ReplayController | None = None, *, seed: int | N
 
 
 @functools.lru_cache(maxsize=8)
-def reference_transfer(config: ScoopingConfig = ScoopingConfig(),
-                       seeds: tuple[int, ...] = (0, 1, 2)) -> float:
+def reference_transfer(
+    config: ScoopingConfig = ScoopingConfig(), seeds: tuple[int, ...] = (0, 1, 2)
+) -> float:
     """Mean particles the replay transfers from a fresh pile (each seed sets the pile's
     settling jitter and the replay's reset seed); half of it is a successful scoop."""
     from trmbrl.tasks.scooping.env import ScoopingEnv

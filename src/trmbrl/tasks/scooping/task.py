@@ -34,12 +34,20 @@ BETA_S = 0.3
 GAMMA_T = 0.2
 #: Algorithm 1 settings of the scooping task (thesis §3.3.4: 40 trials x 65 steps, M = 65).
 SCOOPING_LOOP = LoopConfig(trials=40, max_steps=65, num_frequencies=32)
-LOG_KEYS = ("spoon_pos", "wrist_force_max", "particles_source", "particles_target",
-            "particles_spoon", "particles_outside", "top_view_distance")
+LOG_KEYS = (
+    "spoon_pos",
+    "wrist_force_max",
+    "particles_source",
+    "particles_target",
+    "particles_spoon",
+    "particles_outside",
+    "top_view_distance",
+)
 
 
-def pose_tracking(reference: ScoopReference | None = None, state: ArmState = ArmState(4),
-                  k_p: float = 1.0, k_o: float = 1.0) -> PoseTracking:
+def pose_tracking(
+    reference: ScoopReference | None = None, state: ArmState = ArmState(4), k_p: float = 1.0, k_o: float = 1.0
+) -> PoseTracking:
     """Eq. 3.9 on the spoon pose: bowl centre (3,) and flattened spoon rotation (9,)."""
     ref = scoop_reference() if reference is None else reference
 
@@ -47,22 +55,29 @@ def pose_tracking(reference: ScoopReference | None = None, state: ArmState = Arm
         p, rot = kinematics.forward(state.joint_angles(mean), jnp)
         return p, rot.reshape(rot.shape[:-2] + (9,))
 
-    sampled = SampledReference.create(ref.positions, ref.rotations.reshape(-1, 9),
-                                      dt=ref.dt, control_dt=ref.dt)
+    sampled = SampledReference.create(
+        ref.positions, ref.rotations.reshape(-1, 9), dt=ref.dt, control_dt=ref.dt
+    )
     return PoseTracking(pose=pose, reference=sampled, state_dim=state.dim, k_p=k_p, k_o=k_o)
 
 
-def make_space(space: str, ln_alpha_s: float | None, ln_alpha_t: float | None,
-               state: ArmState = ArmState(4)):
+def make_space(space: str, ln_alpha_s: float | None, ln_alpha_t: float | None, state: ArmState = ArmState(4)):
     """The control space of §3.3.3 on the 4 joint accelerations."""
-    return space_from_name(space, U_MAX, ln_alpha_s=ln_alpha_s, ln_alpha_t=ln_alpha_t,
-                           beta_s=BETA_S, gamma_t=GAMMA_T,
-                           position_indices=state.position_indices,
-                           velocity_indices=state.velocity_indices)
+    return space_from_name(
+        space,
+        U_MAX,
+        ln_alpha_s=ln_alpha_s,
+        ln_alpha_t=ln_alpha_t,
+        beta_s=BETA_S,
+        gamma_t=GAMMA_T,
+        position_indices=state.position_indices,
+        velocity_indices=state.velocity_indices,
+    )
 
 
 def make_step_metrics(reference: ScoopReference):
     """``info -> {"top_view_distance": ‖p_xy - p*_xy(t)‖₂}`` (NumPy, for the real-time tick)."""
+
     def step_metrics(info: dict) -> dict:
         k = min(int(info["t"]), reference.num_steps)
         d = np.asarray(info["spoon_pos"])[:2] - reference.positions[k, :2]
@@ -71,10 +86,16 @@ def make_step_metrics(reference: ScoopReference):
     return step_metrics
 
 
-def make_scooping(*, space: str = "uncertainty", ln_alpha_s: float | None = 5.0,
-                  ln_alpha_t: float | None = 5.0, iterations: int = 20,
-                  num_particles: int = 250, record_qpos: bool = False,
-                  loop: LoopConfig = SCOOPING_LOOP) -> Task:
+def make_scooping(
+    *,
+    space: str = "uncertainty",
+    ln_alpha_s: float | None = 5.0,
+    ln_alpha_t: float | None = 5.0,
+    iterations: int = 20,
+    num_particles: int = 250,
+    record_qpos: bool = False,
+    loop: LoopConfig = SCOOPING_LOOP,
+) -> Task:
     """Build the scooping task (defaults: thesis §3.3.4).
 
     Args:
@@ -90,13 +111,18 @@ def make_scooping(*, space: str = "uncertainty", ln_alpha_s: float | None = 5.0,
     reference = scoop_reference()
     state = ArmState(4)
     objective = pose_tracking(reference, state)
-    phase = Phase.create(objective, make_space(space, ln_alpha_s, ln_alpha_t, state),
-                         horizon=3, steps_ahead=1, optimizer=make_optimizer("gradient", iterations))
+    phase = Phase.create(
+        objective,
+        make_space(space, ln_alpha_s, ln_alpha_t, state),
+        horizon=3,
+        steps_ahead=1,
+        optimizer=make_optimizer("gradient", iterations),
+    )
 
     def env():
-        return ScoopingEnv(max_steps=loop.max_steps, u_max=U_MAX, num_particles=num_particles,
-                           info_qpos=record_qpos)
+        return ScoopingEnv(
+            max_steps=loop.max_steps, u_max=U_MAX, num_particles=num_particles, info_qpos=record_qpos
+        )
 
     keys = LOG_KEYS + (("qpos",) if record_qpos else ())
-    return Task.single(env, state, phase, loop=loop, log_keys=keys,
-                       step_metrics=make_step_metrics(reference))
+    return Task.single(env, state, phase, loop=loop, log_keys=keys, step_metrics=make_step_metrics(reference))

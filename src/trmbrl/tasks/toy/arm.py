@@ -48,8 +48,11 @@ class PlanarArm:
         phi, x, y = 0.0, 0.0, 0.0
         for i, (angle, length) in enumerate(zip(q, self.link_lengths)):
             phi = float(angle) if i == 0 else phi + float(angle)
-            x, y = (length * math.cos(phi), length * math.sin(phi)) if i == 0 else \
-                (x + length * math.cos(phi), y + length * math.sin(phi))
+            x, y = (
+                (length * math.cos(phi), length * math.sin(phi))
+                if i == 0
+                else (x + length * math.cos(phi), y + length * math.sin(phi))
+            )
         return (self.base[0] + x, self.base[1] + y)
 
     def inverse(self, p, elbow: float = 1.0) -> np.ndarray:
@@ -64,5 +67,3 @@ class PlanarArm:
         q2 = elbow * np.arccos(c2)
         q1 = np.arctan2(y, x) - np.arctan2(l2 * np.sin(q2), l1 + l2 * np.cos(q2))
         return np.array([q1, q2])
-
-

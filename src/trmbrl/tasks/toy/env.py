@@ -49,9 +49,17 @@ class ToyArmEnv(gym.Env):
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
 
-    def __init__(self, q0=None, marker=None, max_steps: int = 100,
-                 dt: float = 0.1, u_max: float = 0.2, v_max: float = 3.0,
-                 init_noise: float = 0.0, render_mode: str | None = None):
+    def __init__(
+        self,
+        q0=None,
+        marker=None,
+        max_steps: int = 100,
+        dt: float = 0.1,
+        u_max: float = 0.2,
+        v_max: float = 3.0,
+        init_noise: float = 0.0,
+        render_mode: str | None = None,
+    ):
         self.q0 = PlanarArm().inverse(START_XY) if q0 is None else np.asarray(q0, float)
         if self.q0.shape != (2,):
             raise ShapeError(f"q0 must have shape (2,), got {self.q0.shape}")

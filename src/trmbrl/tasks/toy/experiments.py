@@ -101,12 +101,23 @@ def _trial_record(log, state, objective, env, trial: int, n_samples: int, config
         "sample_time": float(n_samples * config.dt),
     }
     steps = {
-        "t": np.arange(len(err)) * config.dt, "tracking_error": err, "k_s": k_s,
-        "u": np.asarray(log.controls), "lo": np.asarray(log.lo), "hi": np.asarray(log.hi),
-        "plan_time": np.asarray(log.plan_time), "ee": ee,
+        "t": np.arange(len(err)) * config.dt,
+        "tracking_error": err,
+        "k_s": k_s,
+        "u": np.asarray(log.controls),
+        "lo": np.asarray(log.lo),
+        "hi": np.asarray(log.hi),
+        "plan_time": np.asarray(log.plan_time),
+        "ee": ee,
     }
-    arrays = {**log.as_dict(), "qpos": qpos, "qvel": np.asarray(state.joint_velocities(states)),
-              "mocap_pos": mocap, "dt": np.asarray(config.dt), "trial": np.asarray(trial)}
+    arrays = {
+        **log.as_dict(),
+        "qpos": qpos,
+        "qvel": np.asarray(state.joint_velocities(states)),
+        "mocap_pos": mocap,
+        "dt": np.asarray(config.dt),
+        "trial": np.asarray(trial),
+    }
     return metrics, steps, arrays
 
 
@@ -130,9 +141,16 @@ def run(config: ToyTrackingConfig, seed: int, rec: Recorder) -> dict:
     from trmbrl.tasks.toy.task import make_toy
 
     loop = dataclasses.replace(config.loop, seed=seed)
-    toy = make_toy(optimizer=config.optimizer, iterations=config.iterations or None,
-                   space=config.space, ln_alpha_s=config.ln_alpha_s, ln_alpha_t=config.ln_alpha_t,
-                   steps_ahead=config.steps_ahead, dt=config.dt, loop=loop)
+    toy = make_toy(
+        optimizer=config.optimizer,
+        iterations=config.iterations or None,
+        space=config.space,
+        ln_alpha_s=config.ln_alpha_s,
+        ln_alpha_t=config.ln_alpha_t,
+        steps_ahead=config.steps_ahead,
+        dt=config.dt,
+        loop=loop,
+    )
     objective = toy.phases["main"].loss  # the CircleTracking objective
     rec.expect_trials(loop.trials)
     n_samples = 0
@@ -140,8 +158,9 @@ def run(config: ToyTrackingConfig, seed: int, rec: Recorder) -> dict:
     def on_trial_end(trial, log, models):
         nonlocal n_samples
         n_samples += log.steps
-        metrics, steps, arrays = _trial_record(log, toy.state, objective, toy.environment,
-                                               trial, n_samples, config)
+        metrics, steps, arrays = _trial_record(
+            log, toy.state, objective, toy.environment, trial, n_samples, config
+        )
         rec.callback(trial, metrics, steps=steps, arrays=arrays, model=models.get("main"))
 
     def stop(trial, log):
@@ -151,5 +170,9 @@ def run(config: ToyTrackingConfig, seed: int, rec: Recorder) -> dict:
     trials = rec.trials
     best = min(t["tracking_error"] for t in trials)
     first_success = next((t["trial"] for t in trials if t["success"]), -1)
-    return {"tracking_error": trials[-1]["tracking_error"], "best_tracking_error": best,
-            "first_success_trial": first_success, "success": trials[-1]["success"]}
+    return {
+        "tracking_error": trials[-1]["tracking_error"],
+        "best_tracking_error": best,
+        "first_success_trial": first_success,
+        "success": trials[-1]["success"],
+    }

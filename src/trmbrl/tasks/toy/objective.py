@@ -81,13 +81,17 @@ class CircleTracking:
 
     def __post_init__(self):
         if self.state.num_joints != len(self.arm.link_lengths):
-            raise ConfigError(f"state has {self.state.num_joints} joints but the arm has "
-                              f"{len(self.arm.link_lengths)} links")
+            raise ConfigError(
+                f"state has {self.state.num_joints} joints but the arm has {len(self.arm.link_lengths)} links"
+            )
         if not (self.dt > 0 and self.k_p >= 0):
             raise ConfigError(f"need dt > 0 and k_p >= 0, got dt={self.dt}, k_p={self.k_p}")
-        loss = PoseTracking(pose=lambda mean: (self.end_effector(mean), None),
-                            reference=lambda t: (self.reference(t), None),
-                            state_dim=self.state.dim, k_p=self.k_p)
+        loss = PoseTracking(
+            pose=lambda mean: (self.end_effector(mean), None),
+            reference=lambda t: (self.reference(t), None),
+            state_dim=self.state.dim,
+            k_p=self.k_p,
+        )
         object.__setattr__(self, "loss", loss)
 
     def end_effector(self, mean):
@@ -118,5 +122,4 @@ class CircleTracking:
         """Per-step task metric from the env's readings: ``tracking_error`` ‖p*_t - p^ee_t‖₂ [m]
         (NumPy: it runs on the real-time tick)."""
         ref = self.reference_np(info["t"])
-        return {"tracking_error": float(np.linalg.norm(ref - np.asarray(info["ee"]))),
-                "reference": ref}
+        return {"tracking_error": float(np.linalg.norm(ref - np.asarray(info["ee"]))), "reference": ref}

@@ -32,10 +32,17 @@ def make_optimizer(optimizer: str = "gradient", iterations: int | None = None):
     raise ConfigError(f"unknown optimizer {optimizer!r}; valid: 'gradient', 'cem'")
 
 
-def make_toy(*, optimizer: str = "gradient", iterations: int | None = None,
-             space: str = "uncertainty", ln_alpha_s: float | None = 6.0,
-             ln_alpha_t: float | None = 6.0, steps_ahead: int = 1, dt: float = 0.1,
-             loop: LoopConfig = TOY_LOOP) -> Task:
+def make_toy(
+    *,
+    optimizer: str = "gradient",
+    iterations: int | None = None,
+    space: str = "uncertainty",
+    ln_alpha_s: float | None = 6.0,
+    ln_alpha_t: float | None = 6.0,
+    steps_ahead: int = 1,
+    dt: float = 0.1,
+    loop: LoopConfig = TOY_LOOP,
+) -> Task:
     """Build the toy task.
 
     Args:
@@ -52,18 +59,28 @@ def make_toy(*, optimizer: str = "gradient", iterations: int | None = None,
     u_max = 0.2 * dt / 0.1  # keep the thesis' 2 rad/s² acceleration limit at any dt
     objective = CircleTracking(dt=dt)
     state = ArmState(2)
-    sp = space_from_name(space, u_max, ln_alpha_s=ln_alpha_s, ln_alpha_t=ln_alpha_t,
-                         position_indices=state.position_indices,
-                         velocity_indices=state.velocity_indices)
-    phase = Phase.create(objective, sp, horizon=3, steps_ahead=steps_ahead,
-                         optimizer=make_optimizer(optimizer, iterations))
+    sp = space_from_name(
+        space,
+        u_max,
+        ln_alpha_s=ln_alpha_s,
+        ln_alpha_t=ln_alpha_t,
+        position_indices=state.position_indices,
+        velocity_indices=state.velocity_indices,
+    )
+    phase = Phase.create(
+        objective, sp, horizon=3, steps_ahead=steps_ahead, optimizer=make_optimizer(optimizer, iterations)
+    )
 
     def env():
-        return ToyArmEnv(q0=objective.initial_joint_angles(), marker=objective.reference_np,
-                         dt=dt, u_max=u_max, max_steps=loop.max_steps)
+        return ToyArmEnv(
+            q0=objective.initial_joint_angles(),
+            marker=objective.reference_np,
+            dt=dt,
+            u_max=u_max,
+            max_steps=loop.max_steps,
+        )
 
-    return Task.single(env, state, phase, loop=loop, log_keys=LOG_KEYS,
-                       step_metrics=objective.step_metrics)
+    return Task.single(env, state, phase, loop=loop, log_keys=LOG_KEYS, step_metrics=objective.step_metrics)
 
 
 def with_seed(loop: LoopConfig, seed: int) -> LoopConfig:

@@ -24,9 +24,16 @@ from trmbrl.tasks.gymnasium.repeat import ActionRepeat
 ENV_ID = "MountainCarContinuous-v0"
 GOAL_POSITION = 0.45  # the env's goal
 REPEAT = 5  # the peer's action repeat
-MOUNTAIN_CAR_LOOP = LoopConfig(trials=3, max_steps=200, exploration_trials=1,
-                               exploration_steps=10, num_frequencies=32, delta_targets=True,
-                               fit_restarts=1, online_every=5)
+MOUNTAIN_CAR_LOOP = LoopConfig(
+    trials=3,
+    max_steps=200,
+    exploration_trials=1,
+    exploration_steps=10,
+    num_frequencies=32,
+    delta_targets=True,
+    fit_restarts=1,
+    online_every=5,
+)
 
 
 def car_state(observation, info=None) -> np.ndarray:
@@ -39,16 +46,22 @@ def car_state(observation, info=None) -> np.ndarray:
 
 def goal_loss(velocity_weight: float = 0.0) -> QuadraticLoss:
     """E[(p - 0.45)²] (+ w E[v²]); no control term: the env's -0.1 u² is small."""
-    return QuadraticLoss.create(np.diag([1.0, velocity_weight]), np.zeros((1, 1)),
-                                [GOAL_POSITION, 0.0])
+    return QuadraticLoss.create(np.diag([1.0, velocity_weight]), np.zeros((1, 1)), [GOAL_POSITION, 0.0])
 
 
-def make_mountain_car(*, space: str = "box", horizon: int = 25, iterations: int = 5,
-                      population: int = 64, repeat: int = REPEAT,
-                      loop: LoopConfig = MOUNTAIN_CAR_LOOP) -> Task:
+def make_mountain_car(
+    *,
+    space: str = "box",
+    horizon: int = 25,
+    iterations: int = 5,
+    population: int = 64,
+    repeat: int = REPEAT,
+    loop: LoopConfig = MOUNTAIN_CAR_LOOP,
+) -> Task:
     """Build the MountainCar task (CEM optimiser: the swing-left plan is not a local step)."""
-    sp = space_from_name(space, 1.0, ln_alpha_s=6.0, ln_alpha_t=6.0, position_indices=(0,),
-                         velocity_indices=(1,))
+    sp = space_from_name(
+        space, 1.0, ln_alpha_s=6.0, ln_alpha_t=6.0, position_indices=(0,), velocity_indices=(1,)
+    )
     opt = CEMOptimizer(Budget(iterations=iterations), population=population, elites=8)
     phase = Phase.create(goal_loss(), sp, horizon=horizon, steps_ahead=1, optimizer=opt)
 

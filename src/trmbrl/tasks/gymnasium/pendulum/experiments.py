@@ -61,8 +61,7 @@ class PendulumConfig:
 
     def __post_init__(self):
         if self.horizon < 1 or self.iterations < 1:
-            raise ConfigError(f"horizon and iterations must be >= 1, got {self.horizon}, "
-                              f"{self.iterations}")
+            raise ConfigError(f"horizon and iterations must be >= 1, got {self.horizon}, {self.iterations}")
 
 
 def mujoco_model(config: PendulumConfig, seed: int = 0):
@@ -93,12 +92,24 @@ def trial_record(log, trial: int, before: int, model_dt: float = DT):
         "plan_time_p50": float(np.median(log.plan_time)),
         "plan_time_p95": float(np.percentile(log.plan_time, 95)),
     }
-    steps = {"t": np.arange(log.steps) * model_dt, "theta": theta_next, "cost": cost,
-             "u": np.asarray(log.controls), "lo": np.asarray(log.lo), "hi": np.asarray(log.hi),
-             "k_s": k_s, "plan_time": np.asarray(log.plan_time)}
+    steps = {
+        "t": np.arange(log.steps) * model_dt,
+        "theta": theta_next,
+        "cost": cost,
+        "u": np.asarray(log.controls),
+        "lo": np.asarray(log.lo),
+        "hi": np.asarray(log.hi),
+        "k_s": k_s,
+        "plan_time": np.asarray(log.plan_time),
+    }
     theta = PendulumState.angle(log.states)
-    arrays = {**log.as_dict(), "qpos": theta[:, None], "qvel": np.asarray(log.states)[:, 2:3],
-              "dt": np.asarray(model_dt), "trial": np.asarray(trial)}
+    arrays = {
+        **log.as_dict(),
+        "qpos": theta[:, None],
+        "qvel": np.asarray(log.states)[:, 2:3],
+        "dt": np.asarray(model_dt),
+        "trial": np.asarray(trial),
+    }
     return m, steps, arrays
 
 
@@ -107,8 +118,12 @@ def trial_record(log, trial: int, before: int, model_dt: float = DT):
     PendulumConfig,
     env_id="Pendulum-v1",
     mujoco_model=mujoco_model,
-    plot=PlotSpec(metrics=("cost", "return", "final_abs_theta", "k_s_mean"),
-                  time_column="sample_time", success_column="success", headline="settle_at"),
+    plot=PlotSpec(
+        metrics=("cost", "return", "final_abs_theta", "k_s_mean"),
+        time_column="sample_time",
+        success_column="success",
+        headline="settle_at",
+    ),
     wall_clock_keys=("plan_time*",),
     default_grid=("space=box,uncertainty",),
     default_seeds=10,
@@ -119,10 +134,15 @@ def run(config: PendulumConfig, seed: int, rec: Recorder) -> dict:
     from trmbrl.tasks.gymnasium.pendulum.task import make_pendulum
 
     loop = dataclasses.replace(config.loop, seed=seed)
-    task = make_pendulum(space=config.space, horizon=config.horizon,
-                         iterations=config.iterations, ln_alpha_s=config.ln_alpha_s,
-                         ln_alpha_t=config.ln_alpha_t,
-                         velocity_weight=config.velocity_weight, loop=loop)
+    task = make_pendulum(
+        space=config.space,
+        horizon=config.horizon,
+        iterations=config.iterations,
+        ln_alpha_s=config.ln_alpha_s,
+        ln_alpha_t=config.ln_alpha_t,
+        velocity_weight=config.velocity_weight,
+        loop=loop,
+    )
     rec.expect_trials(loop.trials)
     done = {"interactions": 0}
 
@@ -136,9 +156,15 @@ def run(config: PendulumConfig, seed: int, rec: Recorder) -> dict:
 
     learn(task, loop, on_trial_end=on_trial_end, stop=stop)
     trials = rec.trials
-    k, at = first_success([t["success"] for t in trials],
-                          [t["interactions_before"] for t in trials],
-                          [t["settle_at"] - t["interactions_before"] for t in trials])
-    return {"solved": k is not None, "success_trial": -1 if k is None else k,
-            "settle_at": at, "interactions": trials[-1]["interactions"],
-            "within_peer": bool(k is not None and at <= PEER_INTERACTIONS)}
+    k, at = first_success(
+        [t["success"] for t in trials],
+        [t["interactions_before"] for t in trials],
+        [t["settle_at"] - t["interactions_before"] for t in trials],
+    )
+    return {
+        "solved": k is not None,
+        "success_trial": -1 if k is None else k,
+        "settle_at": at,
+        "interactions": trials[-1]["interactions"],
+        "within_peer": bool(k is not None and at <= PEER_INTERACTIONS),
+    }

@@ -20,5 +20,4 @@ UPRIGHT = (0.0, 1.0, 0.0)
 
 def upright_loss(velocity_weight: float = 0.1, torque_weight: float = 0.001) -> QuadraticLoss:
     """ℓ(s) of the module docstring (velocity weight w_θ̇, torque weight w_u)."""
-    return QuadraticLoss.create(np.diag([1.0, 1.0, velocity_weight]),
-                                np.array([[torque_weight]]), UPRIGHT)
+    return QuadraticLoss.create(np.diag([1.0, 1.0, velocity_weight]), np.array([[torque_weight]]), UPRIGHT)

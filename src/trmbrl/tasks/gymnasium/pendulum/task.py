@@ -29,15 +29,29 @@ EPISODE_STEPS = 200
 #: Algorithm 1 settings: a 30-step random first trial (1.5 s), then full 200-step episodes
 #: with the model updated online every 10 steps (beyond the thesis; ``online_every=0``
 #: gives the thesis' between-trial refits only).
-PENDULUM_LOOP = LoopConfig(trials=3, max_steps=EPISODE_STEPS, exploration_trials=1,
-                           exploration_steps=30, num_frequencies=32, delta_targets=True,
-                           fit_restarts=1, online_every=10)
+PENDULUM_LOOP = LoopConfig(
+    trials=3,
+    max_steps=EPISODE_STEPS,
+    exploration_trials=1,
+    exploration_steps=30,
+    num_frequencies=32,
+    delta_targets=True,
+    fit_restarts=1,
+    online_every=10,
+)
 
 
-def make_pendulum(*, space: str = "box", horizon: int = 15, iterations: int = 10,
-                  ln_alpha_s: float | None = 6.0, ln_alpha_t: float | None = 6.0,
-                  velocity_weight: float = 0.01, loop: LoopConfig = PENDULUM_LOOP,
-                  render_mode: str | None = None) -> Task:
+def make_pendulum(
+    *,
+    space: str = "box",
+    horizon: int = 15,
+    iterations: int = 10,
+    ln_alpha_s: float | None = 6.0,
+    ln_alpha_t: float | None = 6.0,
+    velocity_weight: float = 0.01,
+    loop: LoopConfig = PENDULUM_LOOP,
+    render_mode: str | None = None,
+) -> Task:
     """Build the Pendulum task.
 
     Args:
@@ -51,10 +65,14 @@ def make_pendulum(*, space: str = "box", horizon: int = 15, iterations: int = 10
     """
     state = PendulumState()
     loss = upright_loss(velocity_weight=velocity_weight)
-    sp = space_from_name(space, MAX_TORQUE, ln_alpha_s=ln_alpha_s, ln_alpha_t=ln_alpha_t,
-                         position_indices=state.position_indices,
-                         velocity_indices=state.velocity_indices)
+    sp = space_from_name(
+        space,
+        MAX_TORQUE,
+        ln_alpha_s=ln_alpha_s,
+        ln_alpha_t=ln_alpha_t,
+        position_indices=state.position_indices,
+        velocity_indices=state.velocity_indices,
+    )
     optimizer = GradientOptimizer(Budget(iterations=iterations), learning_rate=0.1)
     phase = Phase.create(loss, sp, horizon=horizon, steps_ahead=1, optimizer=optimizer)
-    return Task.single(lambda: gym.make(ENV_ID, render_mode=render_mode), state, phase,
-                       loop=loop)
+    return Task.single(lambda: gym.make(ENV_ID, render_mode=render_mode), state, phase, loop=loop)
