@@ -22,16 +22,15 @@ import jax.numpy as jnp
 import numpy as np
 
 from trmbrl.learning import LoopConfig, Phase, Task
-from trmbrl.planning import space_from_name
 from trmbrl.planning.losses import PoseTracking, SampledReference
 from trmbrl.states.arm import ArmState
+
+# the same Eq. 3.5-3.7 spaces and settings as mixing (thesis §3.3.4 reuses §3.3.3's)
+from trmbrl.tasks.mixing.task import U_MAX, make_space
 from trmbrl.tasks.scooping import kinematics
 from trmbrl.tasks.scooping.reference import ScoopReference, scoop_reference
 from trmbrl.tasks.toy.task import make_optimizer
 
-U_MAX = 0.2
-BETA_S = 0.3
-GAMMA_T = 0.2
 #: Algorithm 1 settings of the scooping task (thesis §3.3.4: 40 trials x 65 steps, M = 65).
 SCOOPING_LOOP = LoopConfig(trials=40, max_steps=65, num_frequencies=32)
 LOG_KEYS = (
@@ -59,20 +58,6 @@ def pose_tracking(
         ref.positions, ref.rotations.reshape(-1, 9), dt=ref.dt, control_dt=ref.dt
     )
     return PoseTracking(pose=pose, reference=sampled, state_dim=state.dim, k_p=k_p, k_o=k_o)
-
-
-def make_space(space: str, ln_alpha_s: float | None, ln_alpha_t: float | None, state: ArmState = ArmState(4)):
-    """The control space of §3.3.3 on the 4 joint accelerations."""
-    return space_from_name(
-        space,
-        U_MAX,
-        ln_alpha_s=ln_alpha_s,
-        ln_alpha_t=ln_alpha_t,
-        beta_s=BETA_S,
-        gamma_t=GAMMA_T,
-        position_indices=state.position_indices,
-        velocity_indices=state.velocity_indices,
-    )
 
 
 def make_step_metrics(reference: ScoopReference):
