@@ -1,6 +1,7 @@
 """LGM-FF (Eq. 2.5-2.9): fit quality, exact-GP limit, updates, persistence, bad input."""
 
 import importlib.util
+import json
 import pathlib
 
 import jax
@@ -271,6 +272,9 @@ def test_load_rebuilds_weight_root_of_older_files(tmp_path):
     model.save(tmp_path / "new.npz")
     with np.load(tmp_path / "new.npz") as data:
         old = {k: data[k] for k in data.files if k not in ("predictive.weight_root",)}
+    header = json.loads(str(old["header"]))
+    del header["digest"]  # older files had neither weight_root nor a digest
+    old["header"] = np.array(json.dumps(header))
     np.savez(tmp_path / "old.npz", **old)
     loaded = LGMFF.load(tmp_path / "old.npz")
     for name in ("weight_root",):

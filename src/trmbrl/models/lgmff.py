@@ -28,7 +28,14 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from trmbrl.errors import InsufficientDataError, ShapeError, check_finite, check_ndim
+from trmbrl.errors import (
+    ConfigError,
+    InsufficientDataError,
+    NonFiniteError,
+    ShapeError,
+    check_finite,
+    check_ndim,
+)
 from trmbrl.models import moments, persistence
 from trmbrl.models.evidence import features_normalised
 from trmbrl.models.features import affine_frequencies, draw_base_frequencies, feature_map
@@ -94,7 +101,8 @@ class LGMFF:
             Y: next states, shape (N, D) (also with ``delta_targets``: the model
                 subtracts the state itself and predicts x' - x).
             num_frequencies: n, so M = 2n + 1 features.
-            key: PRNG key for the base draws and restarts (default ``key(0)``).
+            key: PRNG key for the base draws and restarts (default ``key(0)``); an int n
+                means ``jax.random.key(n)``.
             shared_features: one feature set for all outputs (cheaper moment matching)
                 instead of the thesis' per-output Φ_i.
             delta_targets: learn x' - x instead of x'; propagated exactly.
@@ -103,6 +111,7 @@ class LGMFF:
                 (warm start between MBRL trials); None searches from scratch.
         """
         X, Y = _validate_data(X, Y, num_frequencies)
+        key = _as_key(key)
         warm = None
         if init is not None:
             g = 1 if shared_features else Y.shape[1]
@@ -113,7 +122,6 @@ class LGMFF:
                     f"(shared={shared_features})"
                 )
             warm = {k: np.asarray(getattr(init, k)) for k in ("lengthscales", "noise", "signal")}
-        key = jax.random.key(0) if key is None else key
         k_omega, k_fit = jax.random.split(key)
         prep = _prepare(X, Y, num_frequencies, k_omega, shared_features, delta_targets)
         with jax.enable_x64(True):
@@ -151,8 +159,7 @@ class LGMFF:
         scalar. The same ``key`` as :meth:`fit` gives the same base draws Ω.
         """
         X, Y = _validate_data(X, Y, num_frequencies)
-        key = jax.random.key(0) if key is None else key
-        k_omega, _ = jax.random.split(key)
+        k_omega, _ = jax.random.split(_as_key(key))
         prep = _prepare(X, Y, num_frequencies, k_omega, shared_features, delta_targets)
         g, d = prep["omega"].shape[0], Y.shape[1]
         ls = np.broadcast_to(np.asarray(lengthscales, np.float64), (g, X.shape[1])).copy()
@@ -208,6 +215,7 @@ class LGMFF:
 
     def _with_posterior(self) -> LGMFF:
         """Recompute the posterior (A_i⁻¹, w_i) from the sufficient statistics, float64."""
+        _check_parameters(self)
         d, m = self.phi_y.shape
         noise_var = np.asarray(self.noise, np.float64) ** 2
         jitter = noise_var / np.asarray(self.signal, np.float64) ** 2  # σ²λ
@@ -249,6 +257,9 @@ class LGMFF:
             shared=self.shared,
             delta=self.delta,
         )
+        for name in ("weights", "weight_cov", "weight_root", "s_blocks", "W", "b"):
+            if not np.all(np.isfinite(getattr(pred, name))):
+                raise NonFiniteError(f"the posterior's {name} is non-finite: the statistics are degenerate")
         return dataclasses.replace(self, predictive=pred)
 
     # ------------------------------------------------------------------ data updates
@@ -262,6 +273,7 @@ class LGMFF:
             A new model equal to a posterior refit on all samples seen so far.
         """
         X, Y = _validate_data(X, Y, None, expect=(self.input_dim, self.state_dim))
+        _check_parameters(self)
         xn, yn = self._normalise(X, Y)
         gram, phi_y = _statistics(xn, yn, np.asarray(self.omega), np.asarray(self.lengthscales), self.shared)
         gram = np.asarray(self.gram, np.float64) + gram
@@ -278,6 +290,7 @@ class LGMFF:
     def refit_posterior(self, X, Y) -> LGMFF:
         """Posterior on exactly (X, Y), keeping hyperparameters and normalisation."""
         X, Y = _validate_data(X, Y, None, expect=(self.input_dim, self.state_dim))
+        _check_parameters(self)
         xn, yn = self._normalise(X, Y)
         fields = ("omega", "lengthscales", "noise", "signal", "x_mean", "x_std", "y_mean", "y_std")
         return LGMFF._from_hyperparameters(
@@ -310,6 +323,8 @@ class LGMFF:
         x = jnp.asarray(x)
         if x.ndim not in (1, 2) or x.shape[-1] != self.input_dim:
             raise ShapeError(f"x must have shape ({self.input_dim},) or (B, {self.input_dim}), got {x.shape}")
+        if not isinstance(x, jax.core.Tracer):  # inside jit the caller's own checks apply
+            check_finite("x", x)
         mean, var = _predict(self.predictive, x[None] if x.ndim == 1 else x, include_noise)
         return (mean[0], var[0]) if x.ndim == 1 else (mean, var)
 
@@ -391,6 +406,19 @@ def _statistics_padded(xn, yn, mask, omega, lengthscales, shared):
     return gram, b[g, :, g]  # output i's own features and targets
 
 
+def _check_parameters(model: LGMFF) -> None:
+    """Hyperparameters and scales must be finite and > 0, the statistics finite."""
+    for name in ("lengthscales", "noise", "signal", "x_std", "y_std"):
+        a = np.asarray(getattr(model, name), np.float64)
+        if not np.all(np.isfinite(a) & (a > 0)):
+            i = tuple(int(k) for k in np.argwhere(~(np.isfinite(a) & (a > 0)))[0])
+            raise ConfigError(f"{name}{list(i)} = {float(a[i])}: must be finite and > 0")
+    for name in ("omega", "x_mean", "y_mean", "gram", "phi_y", "yty"):
+        check_finite(name, np.asarray(getattr(model, name)))
+    if not float(model.count) >= 1:
+        raise ConfigError(f"count = {float(model.count)}: a posterior needs at least one sample")
+
+
 def _prepare(X, Y, num_frequencies, key, shared, delta) -> dict:
     """Base draws and normalisation shared by :meth:`LGMFF.fit` and friends."""
     d = Y.shape[1]
@@ -416,9 +444,41 @@ def _moments_of(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return mean, np.where(std > _STD_FLOOR * np.maximum(1.0, np.abs(mean)), std, 1.0)
 
 
+def _as_key(key) -> jax.Array:
+    """A PRNG key from None (key(0)), an int seed or a JAX key; anything else is a ConfigError."""
+    if key is None:
+        return jax.random.key(0)
+    if isinstance(key, (int, np.integer)) and not isinstance(key, bool):
+        if not 0 <= int(key) < 2**63:
+            raise ConfigError(f"key must be a jax.random.key or an int seed in [0, 2**63), got {key}")
+        return jax.random.key(int(key))
+    if isinstance(key, jax.Array) and (
+        jnp.issubdtype(key.dtype, jax.dtypes.prng_key) or (key.dtype == jnp.uint32 and key.shape == (2,))
+    ):
+        return key
+    raise ConfigError(f"key must be a jax.random.key(...) or an int seed, got {key!r}")
+
+
+def _real_matrix(name: str, A) -> np.ndarray:
+    """A finite real (N, K) float64 matrix, or an error naming ``name`` and the offence."""
+    A = check_ndim(name, A, 2)
+    if A.dtype.kind not in "fiu":
+        raise ConfigError(f"{name} must hold real numbers, got dtype {A.dtype}")
+    A = check_finite(name, A).astype(np.float64)
+    with np.errstate(over="ignore", invalid="ignore"):
+        spread = A.std(axis=0) if len(A) else np.zeros(A.shape[1])
+    if not np.all(np.isfinite(spread)):
+        j = int(np.argmax(~np.isfinite(spread)))
+        raise NonFiniteError(
+            f"{name}[:, {j}] overflows float64 when normalised (values up to "
+            f"{float(np.max(np.abs(A[:, j]))):.3g}); rescale it"
+        )
+    return A
+
+
 def _validate_data(X, Y, num_frequencies, expect=None):
-    X = check_finite("X", check_ndim("X", X, 2)).astype(np.float64)
-    Y = check_finite("Y", check_ndim("Y", Y, 2)).astype(np.float64)
+    X = _real_matrix("X", X)
+    Y = _real_matrix("Y", Y)
     if X.shape[0] != Y.shape[0]:
         raise ShapeError(f"X and Y must have the same number of rows, got X {X.shape} and Y {Y.shape}")
     if X.shape[1] < Y.shape[1]:
@@ -430,6 +490,8 @@ def _validate_data(X, Y, num_frequencies, expect=None):
             f"expected X (N, {expect[0]}) and Y (N, {expect[1]}), got X {X.shape} and Y {Y.shape}"
         )
     if num_frequencies is not None:
+        if isinstance(num_frequencies, bool) or not isinstance(num_frequencies, (int, np.integer)):
+            raise ConfigError(f"num_frequencies must be an int, got {num_frequencies!r}")
         if int(num_frequencies) < 1:
             raise ShapeError(f"num_frequencies must be ≥ 1, got {num_frequencies}")
         if X.shape[0] < 2:
