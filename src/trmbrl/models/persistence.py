@@ -109,12 +109,14 @@ def load_model(cls, path):
         delta=static["delta"],
     )
     model = cls(**{k: contents[k] for k in _ARRAYS}, predictive=pred, **static)
-    _check_shapes(model, path)
+    if not rebuild:
+        _check_shapes(model, path)
     try:
         fresh = model._with_posterior()
     except (ValueError, IndexError, np.linalg.LinAlgError) as exc:
         raise ModelFileError(f"{str(path)!r}: cannot rebuild its posterior: {exc}") from exc
     if rebuild:
+        _check_shapes(fresh, path)
         return fresh
     _check_agreement(model.predictive, fresh.predictive, path)
     return model
