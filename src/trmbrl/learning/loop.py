@@ -51,6 +51,8 @@ class TrialLog:
             without them, NaN in exploration trials).
         plan_time: wall-clock seconds of the planning call made at step t, (T,).
         plan_cost: its finite-horizon loss, (T,). plan_iterations: its iterations, (T,).
+        plan_fallback: whether u_t is the phase's safe control because its plan was
+            non-finite (``PlanInfo.finite``) or, in real time, late, (T,).
         rewards: env rewards, (T,).
         actions: the env actions the controls became (``Phase.act``), (T, A).
         phases: index of each step's phase in ``Task.labels``, (T,).
@@ -75,6 +77,7 @@ class TrialLog:
     phases: np.ndarray
     extras: dict
     exploration: bool
+    plan_fallback: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0, bool))
 
     @property
     def steps(self) -> int:

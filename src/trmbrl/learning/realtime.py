@@ -150,7 +150,9 @@ class _Worker(threading.Thread):
 
 def _fallback_plan(u: np.ndarray, d: int) -> Plan:
     nan_u, nan_d = np.full(u.shape, np.nan), np.full(d, np.nan)
-    return Plan(u, nan_u, nan_u.copy(), np.nan, nan_u.copy(), np.nan, 0, np.nan, nan_d, nan_d.copy(), False)
+    return Plan(
+        u, nan_u, nan_u.copy(), np.nan, nan_u.copy(), np.nan, 0, np.nan, nan_d, nan_d.copy(), False, True
+    )
 
 
 @dataclasses.dataclass
@@ -163,7 +165,9 @@ class RealTimeRunner:
         rate_hz: tick rate (40 Hz in the thesis' biped).
         safe_control: fallback pMPC control for a late plan: one array (U,) or
             ``observation -> u`` for every phase, or a mapping phase -> either
-            (default: zeros of each phase's U).
+            (default: each phase's ``Phase.safe_control``, zeros unless set). A
+            non-finite plan (``PlanInfo.finite``) is replaced by ``Phase.safe_control``
+            on the worker; both show as ``TrialLog.plan_fallback``.
         priority: if set, run the tick thread under SCHED_FIFO at this priority (1-99,
             Linux, needs CAP_SYS_NICE) so that other processes cannot delay ticks; the
             thread's previous policy is restored afterwards. None keeps the OS default.
@@ -190,9 +194,9 @@ class RealTimeRunner:
 
     def _resolve(self, label, sc) -> Callable[[Observation], np.ndarray]:
         u_dim = self.task.phases[label].control_dim
-        if sc is None:
-            zero = np.zeros(u_dim)
-            return lambda ob: zero
+        if sc is None:  # the phase's own safe control (zeros unless the phase sets one)
+            phase = self.task.phases[label]
+            return lambda ob: phase.safe(ob.observation, ob.info)
         if callable(sc):
             return lambda ob: np.asarray(sc(ob), dtype=np.float64)
         arr = np.asarray(sc, dtype=np.float64)

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import collections
 import dataclasses
+import logging
 import time
 from collections.abc import Hashable, Mapping
 from typing import Any
@@ -27,6 +28,8 @@ import numpy as np
 
 from trmbrl.errors import ConfigError
 from trmbrl.learning.task import Task
+
+_log = logging.getLogger(__name__)
 
 
 @dataclasses.dataclass
@@ -54,6 +57,8 @@ class Plan:
     predicted_mean: np.ndarray
     predicted_var: np.ndarray
     exploration: bool
+    fallback: bool = False
+    """u is the phase's safe control: the plan was non-finite, or late (real time)."""
 
 
 @jax.jit
@@ -97,6 +102,7 @@ class ControlStep:
         self._active: Hashable | None = None
         self._ahead = None
         self._infos: collections.deque = collections.deque()
+        self.fallbacks = 0  # steps that applied the safe control for a non-finite plan
 
     def observe(self, observation: Any, info: dict) -> Observation:
         """x_t and its phase from one reading (NumPy only)."""
@@ -161,6 +167,7 @@ class ControlStep:
         state = AheadState(self._ahead.planner, jnp.asarray(pending))
         _, self._ahead, info, _ = phase.planner.step(state, ob.x, model, space, t)
         u = np.asarray(jax.block_until_ready(self._ahead.pending[-1]))
+        u, fallback = self._checked(ob, u, info, info, t + phase.planner.steps_ahead)
         nan_d = np.full(ob.x.shape[0], np.nan)
         return u, Plan(
             u,
@@ -174,6 +181,7 @@ class ControlStep:
             nan_d,
             nan_d.copy(),
             False,
+            fallback,
         )
 
     def predict(self, phase: Hashable, x: np.ndarray, u: np.ndarray):
@@ -195,6 +203,7 @@ class ControlStep:
         u = np.asarray(jax.block_until_ready(u))
         self._infos.append(plan_info)
         applied = self._infos.popleft()  # the plan that produced u_t (n steps ago)
+        u, fallback = self._checked(ob, u, applied, plan_info, t)
         pred_m, pred_v = self.predict(ob.phase, ob.x, u)
         return Plan(
             u,
@@ -208,7 +217,27 @@ class ControlStep:
             pred_m,
             pred_v,
             False,
+            fallback,
         )
+
+    def _checked(self, ob: Observation, u: np.ndarray, applied, latest, t: int):
+        """(u, False) for a usable plan, else (the phase's safe control, True), logged.
+
+        A non-finite latest plan also poisons the pending controls, so the phase's
+        planner restarts from the next observation (Alg. 1's initial loop).
+        """
+        if not bool(latest.finite):
+            self._active = None
+        if bool(applied.finite) and np.all(np.isfinite(u)):
+            return u, False
+        self.fallbacks += 1
+        _log.warning(
+            "step %d (phase %r): the plan is non-finite (u = %s); applying the safe control",
+            t,
+            ob.phase,
+            np.array2string(u, precision=3),
+        )
+        return self.task.phases[ob.phase].safe(ob.observation, ob.info), True
 
     def act(self, ob: Observation, u: np.ndarray) -> np.ndarray:
         """The env action for pMPC control u in the current phase (NumPy only)."""
@@ -248,6 +277,7 @@ class StepLog:
             ("plan_time", plan.plan_time),
             ("plan_cost", plan.cost),
             ("plan_iterations", plan.iterations),
+            ("plan_fallback", plan.fallback),
             ("rewards", reward),
             ("actions", action),
         ):
@@ -269,5 +299,6 @@ class StepLog:
         extras = {k[5:]: arrays.pop(k) for k in list(arrays) if k.startswith("info.")}
         arrays["plan_iterations"] = arrays["plan_iterations"].astype(np.int64)
         arrays["phases"] = arrays["phases"].astype(np.int64)
+        arrays["plan_fallback"] = arrays["plan_fallback"].astype(bool)
         exploration = bool(arrays.pop("exploration").all())
         return TrialLog(**arrays, extras=extras, exploration=exploration)

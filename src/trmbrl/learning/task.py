@@ -48,12 +48,17 @@ class Phase:
         space: the phase's control space; its ``control_dim`` is this phase's U.
         planner: the ahead pMPC planning in ``space`` with ``loss``.
         act: ``act(u, obs, info) -> action``; None applies u itself.
+        safe_control: the pMPC control applied when a plan is unusable (non-finite,
+            ``PlanInfo.finite``) or late (real time): an array (U,) or
+            ``(obs, info) -> u``; None is the zero vector, which for this package's
+            acceleration-command arms (u = Δq̇ per step) keeps the commanded velocity.
     """
 
     loss: StageLoss
     space: ControlSpace
     planner: AheadPMPC
     act: ActFn | None = None
+    safe_control: Any = None
 
     def __post_init__(self):
         if not isinstance(self.space, ControlSpace):
@@ -68,6 +73,14 @@ class Phase:
                 f"planner control_dim {self.planner.pmpc.control_dim} differs from "
                 f"the space's {self.space.control_dim}"
             )
+        sc = self.safe_control
+        if sc is not None and not callable(sc):
+            arr = np.asarray(sc, dtype=np.float64)
+            if arr.shape != (self.control_dim,) or not np.all(np.isfinite(arr)):
+                raise ConfigError(
+                    f"safe_control must be {self.control_dim} finite numbers or a function, got {sc!r}"
+                )
+            object.__setattr__(self, "safe_control", arr)
 
     @classmethod
     def create(
@@ -79,16 +92,29 @@ class Phase:
         optimizer: Any = None,
         steps_ahead: int = 1,
         act: ActFn | None = None,
+        safe_control: Any = None,
     ) -> Phase:
         """A phase with an ahead pMPC (default: gradient optimiser, 20 iterations, lr 0.1)."""
         opt = GradientOptimizer(Budget(iterations=20), learning_rate=0.1) if optimizer is None else optimizer
         pmpc = PMPC(loss, horizon=horizon, control_dim=space.control_dim, optimizer=opt)
-        return cls(loss, space, AheadPMPC(pmpc, steps_ahead), act)
+        return cls(loss, space, AheadPMPC(pmpc, steps_ahead), act, safe_control)
 
     @property
     def control_dim(self) -> int:
         """U of this phase."""
         return self.space.control_dim
+
+    def safe(self, observation: Any, info: dict) -> np.ndarray:
+        """The safe pMPC control (U,) for this reading (NumPy only: it runs on the tick)."""
+        sc = self.safe_control
+        if sc is None:
+            return np.zeros(self.control_dim)
+        if not callable(sc):
+            return sc
+        u = np.asarray(sc(observation, info), dtype=np.float64)
+        if u.shape != (self.control_dim,) or not np.all(np.isfinite(u)):
+            raise ConfigError(f"safe_control returned {u!r}; need {self.control_dim} finite numbers")
+        return u
 
     def action(self, u: np.ndarray, observation: Any, info: dict) -> np.ndarray:
         """The env action for pMPC control u."""

@@ -44,8 +44,8 @@ class GradientOptimizer:
     def __post_init__(self):
         if self.rule not in _RULES:
             raise ConfigError(f"unknown rule {self.rule!r}; valid rules: {sorted(_RULES)}")
-        if not self.learning_rate > 0:
-            raise ConfigError(f"learning_rate must be > 0, got {self.learning_rate!r}")
+        if not (isinstance(self.learning_rate, (int, float)) and 0 < self.learning_rate < float("inf")):
+            raise ConfigError(f"learning_rate must be finite and > 0, got {self.learning_rate!r}")
 
     def solve(self, objective: Callable[[jax.Array], jax.Array], z0: jax.Array, key: jax.Array) -> Solution:
         """Minimise ``objective`` (z (H, U) -> ()) from ``z0``; ``key`` is unused."""

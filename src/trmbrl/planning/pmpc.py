@@ -69,6 +69,10 @@ class PlanInfo(NamedTuple):
         cost: the finite-horizon loss L of ``controls``, shape ().
         iterations: optimiser iterations done, int32 shape ().
         k_s, k_t: K_s (H,) and K_t (H, U) of the bounds at each horizon step.
+        finite: bool (); False when the start belief, a predicted state, a bound, the
+            controls or the cost is non-finite, or a predicted variance is negative. The
+            plan is then meaningless: callers apply their safe control instead
+            (:class:`~trmbrl.learning.step.ControlStep` does, and logs it).
     """
 
     states: jax.Array
@@ -79,6 +83,16 @@ class PlanInfo(NamedTuple):
     iterations: jax.Array
     k_s: jax.Array
     k_t: jax.Array
+    finite: jax.Array
+
+
+def plan_is_finite(belief: Belief, states, lo, hi, controls, cost) -> jax.Array:
+    """Whether a plan is usable: everything finite and every variance ≥ 0 (bool ())."""
+    ok = jnp.all(belief.var >= 0) & jnp.isfinite(cost)
+    for a in (belief.mean, belief.var, states, lo, hi, controls):
+        ok = ok & jnp.all(jnp.isfinite(a))
+    d = belief.mean.shape[0]
+    return ok & jnp.all(states[:, d:] >= 0)
 
 
 class Solution(NamedTuple):
@@ -133,7 +147,10 @@ def horizon_cost(loss: StageLoss, states: jax.Array, controls: jax.Array, t) -> 
     """L = Σ_{k=1}^{H} ℓ(ŝ_{k+1}, û_k, t + k) for states (H+1, 2D), controls (H, U)."""
     h = controls.shape[0]
     times = jnp.asarray(t) + jnp.arange(1, h + 1, dtype=jnp.result_type(float))
-    return jnp.sum(jax.vmap(loss)(states[1:], controls, times))
+    stage = jax.vmap(loss)(states[1:], controls, times)
+    if stage.shape != (h,):  # shapes are static: this runs once, at trace time
+        raise ShapeError(f"the stage loss must return a scalar, got shape {stage.shape[1:]}")
+    return jnp.sum(stage)
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -209,5 +226,6 @@ class PMPC:
         cost = horizon_cost(self.loss, states, controls, t)
         # Warm start: shift by one step, repeating the last normalised control.
         z_next = jnp.concatenate([sol.z[1:], sol.z[-1:]], axis=0)
-        info = PlanInfo(states, b.lo, b.hi, controls, cost, sol.iterations, b.k_s, b.k_t)
+        finite = plan_is_finite(belief, states, b.lo, b.hi, controls, cost)
+        info = PlanInfo(states, b.lo, b.hi, controls, cost, sol.iterations, b.k_s, b.k_t, finite)
         return controls[0], PlannerState(z_next, key), info

@@ -52,9 +52,9 @@ class CEMOptimizer:
             raise ConfigError(
                 f"elites must be an int in [1, population={self.population}], got {self.elites!r}"
             )
-        if not (self.init_std > 0 and 0 <= self.min_std <= self.init_std):
+        if not (0 < self.init_std < float("inf") and 0 <= self.min_std <= self.init_std):
             raise ConfigError(
-                f"need 0 <= min_std <= init_std and init_std > 0, got "
+                f"need 0 <= min_std <= init_std and 0 < init_std < inf, got "
                 f"init_std={self.init_std!r}, min_std={self.min_std!r}"
             )
         if not 0 <= self.smoothing < 1:
