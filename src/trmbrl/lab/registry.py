@@ -52,7 +52,7 @@ EXPERIMENTS: dict[str, tuple[str, str]] = {
     ),
     "mountain_car": (
         f"{_GYM}.mountain_car.experiments",
-        "Gymnasium MountainCarContinuous-v0 (action repeat 5) learnt from scratch; interactions to the goal (issue 17).",
+        "Gymnasium MountainCarContinuous-v0, action repeat 5, from scratch; interactions to goal (issue 17).",
     ),
     "fig4_7": (
         _BIPED,

@@ -48,3 +48,27 @@ def test_mountain_car_smoke_run():
     assert [t.steps for t in res.trials] == [3, 4]
     assert np.all(res.trials[1].extras["interactions"] == 5)
     assert np.all(np.abs(res.trials[1].controls) <= 1.0)
+
+
+def test_experiment_counts_interactions_with_the_repeat(tmp_path):
+    from trmbrl.lab.recorder import Recorder
+    from trmbrl.tasks.gymnasium.mountain_car.experiments import MountainCarConfig, run
+
+    loop = LoopConfig(
+        trials=2, max_steps=4, exploration_steps=3, online_every=2, num_frequencies=4, fit_restarts=1
+    )
+    cfg = MountainCarConfig(loop=loop, horizon=3, iterations=2, population=8)
+    rec = Recorder(tmp_path)
+    out = run(cfg, 0, rec)
+    trials = rec.trials
+    assert [t["interactions_before"] for t in trials] == [0, 15]  # 3 random steps × 5
+    assert [t["interactions"] for t in trials] == [15, 35]
+    assert not out["solved"] and not out["within_target"] and out["interactions"] == 35
+    assert trials[1]["max_position"] < 0.45 and np.isnan(trials[1]["goal_at"])
+
+
+def test_experiment_rejects_a_bad_config():
+    from trmbrl.tasks.gymnasium.mountain_car.experiments import MountainCarConfig
+
+    with pytest.raises(ConfigError, match="population"):
+        MountainCarConfig(population=1)
