@@ -39,10 +39,12 @@ def gather(directory: str | Path) -> dict[str, dict[int, dict[str, np.ndarray]]]
     return dict(out)
 
 
-def to_success(trials: dict[str, np.ndarray]) -> float:
-    """Interactions to the first success of one run (NaN if it never succeeded)."""
+def to_success(trials: dict[str, np.ndarray], event: str = "settle_at") -> float:
+    """Interactions to the first success of one run (NaN if it never succeeded); ``event``
+    is the per-trial column holding the interaction of the success (Pendulum:
+    ``settle_at``, MountainCar: ``goal_at``)."""
     ok = np.asarray(trials["success"], dtype=bool)
-    return float(np.asarray(trials["settle_at"])[np.argmax(ok)]) if ok.any() else float("nan")
+    return float(np.asarray(trials[event])[np.argmax(ok)]) if ok.any() else float("nan")
 
 
 def model_error(run_dir: str | Path) -> list[dict]:
@@ -64,11 +66,11 @@ def model_error(run_dir: str | Path) -> list[dict]:
     return rows
 
 
-def summarise(groups, peer: float) -> dict[str, dict]:
+def summarise(groups, peer: float, event: str = "settle_at") -> dict[str, dict]:
     """Per setting: interactions to success per seed, solved count, within-peer count."""
     table = {}
     for setting, runs in sorted(groups.items()):
-        per_seed = {seed: to_success(t) for seed, t in sorted(runs.items())}
+        per_seed = {seed: to_success(t, event) for seed, t in sorted(runs.items())}
         vals = np.array(list(per_seed.values()))
         table[setting] = {
             "interactions_to_success": per_seed,
@@ -88,6 +90,8 @@ def draw(
     title: str,
     cost: str = "cost",
     cost_label: str = "mean cost per step (Gymnasium's -reward)",
+    event: str = "settle_at",
+    reference: str = "peer",
 ) -> Path:
     """Write ``interactions.png`` (see the module docstring)."""
     fig, (ax_c, ax_s) = new_figure(2, width=5.5, height=3.8)
@@ -105,7 +109,7 @@ def draw(
                 lw=1,
                 label=setting if j == 0 else None,
             )
-        vals = np.sort([to_success(t) for t in runs.values()])
+        vals = np.sort([to_success(t, event) for t in runs.values()])
         n = len(vals)
         solved = vals[np.isfinite(vals)]
         frac = np.arange(1, len(solved) + 1) / n
@@ -117,9 +121,9 @@ def draw(
             label=f"{setting} ({len(solved)}/{n} seeds)",
         )
     for ax in (ax_c, ax_s):
-        ax.axvline(peer, color="k", ls="--", lw=1, label=f"peer: {peer:g} interactions")
+        ax.axvline(peer, color="k", ls="--", lw=1, label=f"{reference}: {peer:g} interactions")
         ax.set_xlabel("environment interactions (from scratch, exploration included)")
-    ax_c.set(ylabel=cost_label, title=f"{title}: cost per episode")
+    ax_c.set(ylabel=cost_label, title=f"{title}: {cost} per episode")
     ax_s.set(ylabel="fraction of seeds solved", ylim=(-0.03, 1.03), title=f"{title}: interactions to success")
     ax_c.legend(fontsize=8)
     ax_s.legend(fontsize=8, loc="lower right")
@@ -177,11 +181,26 @@ def main(argv=None) -> None:
     p.add_argument("--peer", type=float, required=True, help="the peer's interactions")
     p.add_argument("--out", type=Path, required=True)
     p.add_argument("--title", default="Pendulum-v1")
+    p.add_argument("--event", default="settle_at", help="per-trial column: interaction of the success")
+    p.add_argument("--cost", default="cost", help="per-trial column drawn against interactions")
+    p.add_argument("--cost-label", default="mean cost per step (Gymnasium's -reward)")
+    p.add_argument("--reference", default="peer", help="what the --peer line is, for its label")
     args = p.parse_args(argv)
     groups = gather(args.runs)
     args.out.mkdir(parents=True, exist_ok=True)
-    table = summarise(groups, args.peer)
-    print(draw(groups, args.peer, args.out, title=args.title))
+    table = summarise(groups, args.peer, args.event)
+    print(
+        draw(
+            groups,
+            args.peer,
+            args.out,
+            title=args.title,
+            cost=args.cost,
+            cost_label=args.cost_label,
+            event=args.event,
+            reference=args.reference,
+        )
+    )
     print(write_table(table, args.peer, args.out, args.title))
     print(write_model_error(args.runs, args.out))
 
