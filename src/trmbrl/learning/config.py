@@ -39,6 +39,10 @@ class LoopConfig:
     """Beyond the thesis (which refits between trials only): every k steps within a trial,
     add the trial's newest samples to its phase's model with ``update`` (exact posterior
     update, no hyperparameter refit); 0 disables."""
+    belief_noise: bool = False
+    """Add the model's noise σ²_n to every propagated belief, the thesis' "+ε" of Eq. 4.12
+    (lines 168-170, 776), so that the planner and the control space read aleatoric as
+    well as epistemic variance; False propagates the epistemic variance of f only."""
     explore_in: Literal["standard", "control_space"] = "standard"
     """Where exploration controls are drawn: the standard space U, so the first trial is the
     same for every control space under a seed, or the state-dependent space itself."""

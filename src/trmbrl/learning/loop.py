@@ -256,13 +256,23 @@ def learn(
             else phase.space.for_trial(max(1, len(datasets[label])))
             for label, phase in task.phases.items()
         }
-        log = run(task, models, spaces, datasets, trial=trial, config=config, key=k_plan, rng=rng)
+        planning = _planning_models(models, config)
+        log = run(task, planning, spaces, datasets, trial=trial, config=config, key=k_plan, rng=rng)
         logs.append(log)
         if on_trial_end is not None:
             on_trial_end(trial, log, dict(models))
         if stop is not None and stop(trial, log):
             break
     return LearningResult(logs, models, datasets)
+
+
+def _planning_models(models: dict[Hashable, Any], config: LoopConfig) -> dict[Hashable, Any]:
+    """The models the planner propagates: with ε added under ``config.belief_noise``."""
+    if not config.belief_noise:
+        return models
+    from trmbrl.models.process_noise import WithProcessNoise
+
+    return {label: WithProcessNoise(m) for label, m in models.items()}
 
 
 def _order(task: Task):
