@@ -130,14 +130,14 @@ def draw(
     return save_figure(fig, out / "interactions.png")
 
 
-def write_table(table: dict, peer: float, out: Path, title: str) -> Path:
+def write_table(table: dict, peer: float, out: Path, title: str, reference: str = "peer") -> Path:
     """``interactions.md`` and ``interactions.json``."""
     lines = [
         f"# {title}: interactions to success per seed",
         "",
-        f"Peer's number: {peer:g} interactions. NaN: not solved within the run's budget.",
+        f"Reference ({reference}): {peer:g} interactions. NaN: not solved within the run's budget.",
         "",
-        "| setting | seeds solved | within peer | median | per seed |",
+        f"| setting | seeds solved | within {reference} | median | per seed |",
         "|---|---|---|---|---|",
     ]
     for setting, row in table.items():
@@ -201,7 +201,7 @@ def main(argv=None) -> None:
             reference=args.reference,
         )
     )
-    print(write_table(table, args.peer, args.out, args.title))
+    print(write_table(table, args.peer, args.out, args.title, args.reference))
     print(write_model_error(args.runs, args.out))
 
 
