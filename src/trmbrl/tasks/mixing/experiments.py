@@ -37,6 +37,7 @@ from trmbrl.lab.registry import PlotSpec, register
 from trmbrl.lab.stats import finite_mean
 from trmbrl.learning.config import LoopConfig
 from trmbrl.tasks.mixing.claims import report_section
+from trmbrl.tasks.mixing.maps import report_section as fig3_8_section
 from trmbrl.tasks.mixing.metrics import trial_metrics
 from trmbrl.tasks.mixing.task import MIXING_LOOP
 
@@ -195,7 +196,7 @@ register(
         metrics=("force_max", "speed_max", "tracking_error"),
         heatmaps=(("tip_0", "tip_1", "stick_force"), ("tip_0", "tip_1", "tip_speed")),
         headline="force_max",
-        analysis=report_section,
+        analysis=fig3_8_section,
     ),
     default_grid=ALPHA_GRID,
     default_seeds=1,
