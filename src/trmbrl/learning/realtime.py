@@ -335,8 +335,9 @@ class RealTimeRunner:
             if ctl.explores(label):
                 continue
             planner, model, space = phase.planner, ctl.models[label], ctl.spaces[label]
-            state, _ = planner.start(jax.random.key(0), ob.x, model, space, 0)
-            jax.block_until_ready(planner.step(state, ob.x, model, space, 0))  # compile
+            loss = phase.loss_for(ob.observation, ob.info)
+            state, _ = planner.start(jax.random.key(0), ob.x, model, space, 0, loss)
+            jax.block_until_ready(planner.step(state, ob.x, model, space, 0, loss))  # compile
         if not ctl.explores(ob.phase):
             ctl._start(ob, 0)
             pending = np.asarray(ctl._ahead.pending)

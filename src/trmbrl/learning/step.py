@@ -148,7 +148,9 @@ class ControlStep:
     def _start(self, ob: Observation, t: int) -> None:
         """Alg. 1's initial loop for the phase of ``ob`` (trial start or phase switch)."""
         phase, model = self.task.phases[ob.phase], self.models[ob.phase]
-        self._ahead, infos = phase.planner.start(self._planner_key(), ob.x, model, self.spaces[ob.phase], t)
+        loss = phase.loss_for(ob.observation, ob.info)
+        space = self.spaces[ob.phase]
+        self._ahead, infos = phase.planner.start(self._planner_key(), ob.x, model, space, t, loss)
         self._infos = collections.deque(infos)
         self._active = ob.phase
 
@@ -165,7 +167,8 @@ class ControlStep:
         if self._active != ob.phase:
             self._start(ob, t)
         state = AheadState(self._ahead.planner, jnp.asarray(pending))
-        _, self._ahead, info, _ = phase.planner.step(state, ob.x, model, space, t)
+        loss = phase.loss_for(ob.observation, ob.info)
+        _, self._ahead, info, _ = phase.planner.step(state, ob.x, model, space, t, loss)
         u = np.asarray(jax.block_until_ready(self._ahead.pending[-1]))
         u, fallback = self._checked(ob, u, info, info, t + phase.planner.steps_ahead)
         nan_d = np.full(ob.x.shape[0], np.nan)
@@ -199,7 +202,8 @@ class ControlStep:
         model, planner = self.models[ob.phase], phase.planner
         if self._active != ob.phase:  # trial start or phase switch: Alg. 1's initial loop
             self._start(ob, t)
-        u, self._ahead, plan_info, _ = planner.step(self._ahead, ob.x, model, space, t)
+        loss = phase.loss_for(ob.observation, ob.info)
+        u, self._ahead, plan_info, _ = planner.step(self._ahead, ob.x, model, space, t, loss)
         u = np.asarray(jax.block_until_ready(u))
         self._infos.append(plan_info)
         applied = self._infos.popleft()  # the plan that produced u_t (n steps ago)

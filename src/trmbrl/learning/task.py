@@ -13,6 +13,8 @@ A :class:`Phase` holds its stage loss (§5.2 step 4) and control space (step 5),
 pMPC that plans in that space, and ``act(u, obs, info) -> action``: how a pMPC control
 becomes the env's action (e.g. the biped's PD holds on the joints that pMPC does not
 drive). Each phase has its own model (Eq. 4.13): the loop fits it on that phase's samples.
+A loss may read the observation (``loss_of``, e.g. a target drawn per episode that is not a
+model state): it is a traced planner argument, so a new value never recompiles the planner.
 
 At a phase switch the biped's leg roles swap, so the state of t+1 is ordered by the new
 roles. ``target_info(info_next, info_t)`` re-expresses t+1's readings in the phase and
@@ -52,6 +54,9 @@ class Phase:
             ``PlanInfo.finite``) or late (real time): an array (U,) or
             ``(obs, info) -> u``; None is the zero vector, which for this package's
             acceleration-command arms (u = Δq̇ per step) keeps the commanded velocity.
+        loss_of: ``(obs, info) -> loss`` giving the stage loss for this reading, a pytree
+            with ``loss``'s structure and new array leaves (e.g. the episode's target);
+            None plans with ``loss`` itself.
     """
 
     loss: StageLoss
@@ -59,6 +64,7 @@ class Phase:
     planner: AheadPMPC
     act: ActFn | None = None
     safe_control: Any = None
+    loss_of: Callable[[Any, dict], StageLoss] | None = None
 
     def __post_init__(self):
         if not isinstance(self.space, ControlSpace):
@@ -93,11 +99,12 @@ class Phase:
         steps_ahead: int = 1,
         act: ActFn | None = None,
         safe_control: Any = None,
+        loss_of: Callable[[Any, dict], StageLoss] | None = None,
     ) -> Phase:
         """A phase with an ahead pMPC (default: gradient optimiser, 20 iterations, lr 0.1)."""
         opt = GradientOptimizer(Budget(iterations=20), learning_rate=0.1) if optimizer is None else optimizer
         pmpc = PMPC(loss, horizon=horizon, control_dim=space.control_dim, optimizer=opt)
-        return cls(loss, space, AheadPMPC(pmpc, steps_ahead), act, safe_control)
+        return cls(loss, space, AheadPMPC(pmpc, steps_ahead), act, safe_control, loss_of)
 
     @property
     def control_dim(self) -> int:
@@ -115,6 +122,10 @@ class Phase:
         if u.shape != (self.control_dim,) or not np.all(np.isfinite(u)):
             raise ConfigError(f"safe_control returned {u!r}; need {self.control_dim} finite numbers")
         return u
+
+    def loss_for(self, observation: Any, info: dict) -> StageLoss | None:
+        """The planner's loss for this reading (``loss_of``); None: the phase's own ``loss``."""
+        return None if self.loss_of is None else self.loss_of(observation, info)
 
     def action(self, u: np.ndarray, observation: Any, info: dict) -> np.ndarray:
         """The env action for pMPC control u."""

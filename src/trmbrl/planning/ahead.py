@@ -62,10 +62,10 @@ class AheadPMPC:
             raise ConfigError(f"steps_ahead must be an int >= 0, got {self.steps_ahead!r}")
         object.__setattr__(self, "jitted_step", jax.jit(self._step))
 
-    def start(self, key: jax.Array, x0, model, space, t0=0) -> tuple[AheadState, list[PlanInfo]]:
+    def start(self, key: jax.Array, x0, model, space, t0=0, loss=None) -> tuple[AheadState, list[PlanInfo]]:
         """Algorithm 1's initial loop: plan u_{t0}..u_{t0+n-1} from x_{t0} and its predictions.
 
-        Runs n jitted plans (nothing is planned when n = 0).
+        Runs n jitted plans (nothing is planned when n = 0); ``loss`` as in ``PMPC.plan``.
 
         Returns:
             The ahead state and the n PlanInfos, one per pending control, in order.
@@ -74,7 +74,7 @@ class AheadPMPC:
         belief = Belief.observed(jnp.asarray(x0))
         pending, infos = [], []
         for i in range(self.steps_ahead):
-            u, ps, info = self.pmpc.plan(ps, belief, model, space, float(t0) + i)
+            u, ps, info = self.pmpc.plan(ps, belief, model, space, float(t0) + i, loss)
             pending.append(u)
             infos.append(info)
             belief = _propagate(model, belief, u)
@@ -82,19 +82,21 @@ class AheadPMPC:
         pend = jnp.stack(pending) if pending else jnp.zeros(shape, belief.mean.dtype)
         return AheadState(ps, pend), infos
 
-    def step(self, state: AheadState, x_t, model, space, t):
+    def step(self, state: AheadState, x_t, model, space, t, loss=None):
         """One control step; see ``_step``. Never recompiles across steps."""
-        return self.jitted_step(state, jnp.asarray(x_t), model, space, time_index(t))
+        return self.jitted_step(state, jnp.asarray(x_t), model, space, time_index(t), loss)
 
-    def _step(self, state: AheadState, x_t: jax.Array, model, space, t):
-        """One control step at time t, given the observation x_t (D,).
+    def _step(self, state: AheadState, x_t: jax.Array, model, space, t, loss=None):
+        """One control step at time t, given the observation x_t (D,); ``loss`` as in
+        ``PMPC.plan`` (None: the planner's own).
 
         Returns:
             u_t (U,) to apply now, the new ahead state, the PlanInfo of the plan for u_{t+n},
             and the ahead-predicted belief p(x̂_{t+n}) that plan started from.
         """
         belief = predict_ahead(model, Belief.observed(x_t), state.pending)
-        u_new, ps, info = self.pmpc.jitted_plan(state.planner, belief, model, space, t + self.steps_ahead)
+        t_new = t + self.steps_ahead
+        u_new, ps, info = self.pmpc.jitted_plan(state.planner, belief, model, space, t_new, loss)
         if self.steps_ahead == 0:
             return u_new, AheadState(ps, state.pending), info, belief
         pending = jnp.concatenate([state.pending[1:], u_new[None, :]], axis=0)

@@ -14,7 +14,9 @@ construction, and a solution stays meaningful when shifted to warm-start the nex
 
 ``PMPC.init`` and ``PMPC.plan`` are pure and jit-compiled. The model, the control space and
 the time index are ordinary (traced) arguments, so retraining the model, updating the
-sample count of a control space, or advancing time never recompiles ``plan``.
+sample count of a control space, or advancing time never recompiles ``plan``. So may the
+loss be: ``plan(..., loss=ℓ')`` plans with a pytree ℓ' of the same structure as ``PMPC.loss``
+(e.g. a new per-episode target in its array leaves) without recompiling.
 """
 
 from __future__ import annotations
@@ -181,28 +183,32 @@ class PMPC:
         object.__setattr__(self, "init", jax.jit(self._init))
         object.__setattr__(self, "jitted_plan", jax.jit(self._plan))
 
-    def plan(self, planner_state: PlannerState, belief: Belief, model, space, t):
+    def plan(self, planner_state: PlannerState, belief: Belief, model, space, t, loss=None):
         """One pMPC solve: ``(control (U,), planner_state, PlanInfo)``; see ``_plan``.
 
         ``t`` is cast to a float array first, so that a Python int and an array time index
         hit the same compiled ``jitted_plan`` (a weak-typed int would compile twice).
         """
-        return self.jitted_plan(planner_state, belief, model, space, time_index(t))
+        return self.jitted_plan(planner_state, belief, model, space, time_index(t), loss)
 
     def _init(self, key: jax.Array) -> PlannerState:
         """Planner state with z = 0 (the middle of each step's control space)."""
         return PlannerState(jnp.zeros((self.horizon, self.control_dim)), key)
 
-    def objective(self, model, space, belief: Belief, t) -> Callable[[jax.Array], jax.Array]:
-        """z (H, U) -> L, the finite-horizon loss of Eq. 3.4 (differentiable in z)."""
+    def objective(self, model, space, belief: Belief, t, loss=None) -> Callable[[jax.Array], jax.Array]:
+        """z (H, U) -> L, the finite-horizon loss of Eq. 3.4 (differentiable in z).
+
+        ``loss`` replaces ``self.loss`` (None keeps it).
+        """
+        loss = self.loss if loss is None else loss
 
         def f(z):
             states, controls, _ = predict(model, space, belief, z)
-            return horizon_cost(self.loss, states, controls, t)
+            return horizon_cost(loss, states, controls, t)
 
         return f
 
-    def _plan(self, planner_state: PlannerState, belief: Belief, model, space, t):
+    def _plan(self, planner_state: PlannerState, belief: Belief, model, space, t, loss=None):
         """One pMPC solve: ``(control (U,), planner_state, PlanInfo)``.
 
         Args:
@@ -212,7 +218,10 @@ class PMPC:
                 recompile.
             space: the control space (a pytree).
             t: time index (step count) of ``belief``; the loss sees t+1..t+H.
+            loss: None plans with ``self.loss``; else a traced stage loss (a pytree of
+                arrays with ``self.loss``'s structure, e.g. a new target), no recompile.
         """
+        loss = self.loss if loss is None else loss
         z0 = planner_state.z
         if z0.shape != (self.horizon, self.control_dim):
             raise ShapeError(
@@ -221,9 +230,9 @@ class PMPC:
         if belief.mean.ndim != 1 or belief.var.shape != belief.mean.shape:
             raise ShapeError(f"belief mean/var must be (D,), got {belief.mean.shape}, {belief.var.shape}")
         key, sub = jax.random.split(planner_state.key)
-        sol = self.optimizer.solve(self.objective(model, space, belief, t), z0, sub)
+        sol = self.optimizer.solve(self.objective(model, space, belief, t, loss), z0, sub)
         states, controls, b = predict(model, space, belief, sol.z)
-        cost = horizon_cost(self.loss, states, controls, t)
+        cost = horizon_cost(loss, states, controls, t)
         # Warm start: shift by one step, repeating the last normalised control.
         z_next = jnp.concatenate([sol.z[1:], sol.z[-1:]], axis=0)
         finite = plan_is_finite(belief, states, b.lo, b.hi, controls, cost)
