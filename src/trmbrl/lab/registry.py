@@ -50,6 +50,10 @@ EXPERIMENTS: dict[str, tuple[str, str]] = {
         f"{_GYM}.pendulum.experiments",
         "Gymnasium Pendulum-v1 swing-up learnt from scratch; interactions to |θ| < 0.2 rad (issue 17).",
     ),
+    "reacher": (
+        f"{_GYM}.reacher.experiments",
+        "Gymnasium Reacher-v5 learnt from scratch; episodes ending within 1 cm of the target (issue 17).",
+    ),
     "fig4_7": (
         _BIPED,
         "Biped: energy 9-dim vs TDE2 13-dim vs standard 16-dim state, success vs sample time (Fig. 4.7).",
