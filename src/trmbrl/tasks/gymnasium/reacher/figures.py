@@ -5,7 +5,8 @@
 
 - ``reacher.png``: left, each seed's final fingertip-target distance per episode against
   the interactions collected by the episode's end (log scale, the 1 cm success radius
-  dashed); right, the fraction of seeds whose episode succeeded, with the target
+  dashed); right, the success rate pooled over seeds and a window of 5 episodes
+  (250 interactions) centred on each episode, with the target
   (≥ 90 % after ≤ 1,000 interactions) drawn as reference lines;
 - ``reacher.md`` / ``reacher.json``: per seed the success rate of the episodes starting
   after 1,000 interactions, of all model-based episodes, the median final distance and
@@ -28,6 +29,12 @@ from trmbrl.lab.plots import new_figure, save_figure
 from trmbrl.tasks.gymnasium.reacher import metrics
 from trmbrl.tasks.gymnasium.reacher.state import ReacherState
 
+#: plot labels of the run folders of the README's commands
+LABELS = {
+    "space=box": "online update every 10 steps",
+    "loop.online_every=0": "no online update",
+    "every_trial": "online, search every trial",
+}
 ELBOW_LIMIT = 2.95  # rad: within 0.05 rad of Reacher's ±3 rad elbow range
 
 
@@ -110,13 +117,14 @@ def draw(groups, out: Path) -> Path:
         for j, (_seed, run) in enumerate(sorted(runs.items())):
             t = R.load_trials(run)
             ax_d.semilogy(t["interactions"], t["final_distance"], "o-", ms=3, lw=0.8, alpha=0.6, color=color,
-                          label=label if j == 0 else None)  # fmt: skip
+                          label=LABELS.get(label, label) if j == 0 else None)  # fmt: skip
             for n, s, e in zip(t["interactions"], t["success"], t["exploration"], strict=True):
                 if not e:
                     per_episode[int(n)].append(bool(s))
         xs = sorted(per_episode)
-        ax_s.plot(xs, [np.mean(per_episode[x]) for x in xs], "o-", ms=3, color=color,
-                  label=f"{label} ({len(runs)} seeds)")  # fmt: skip
+        rate = [np.mean(sum((per_episode[x] for x in xs[max(0, k - 2) : k + 3]), [])) for k in range(len(xs))]
+        name = LABELS.get(label, label)
+        ax_s.plot(xs, rate, "o-", ms=3, color=color, label=f"{name} ({len(runs)} seeds)")
     ax_d.axhline(metrics.SUCCESS_RADIUS, color="C3", ls=":", lw=1.2, label="success radius 1 cm")
     ax_s.axhline(metrics.TARGET_RATE, color="k", ls=":", lw=1, label="target: 90 % of episodes")
     for ax in (ax_d, ax_s):
@@ -125,7 +133,7 @@ def draw(groups, out: Path) -> Path:
         )
         ax.set_xlabel("environment interactions (from scratch, exploration included)")
     ax_d.set(ylabel="final fingertip-target distance [m]", title="Reacher-v5: distance at each episode's end")
-    ax_s.set(ylabel="fraction of seeds within 1 cm at the end", ylim=(-0.03, 1.03),
+    ax_s.set(ylabel="success rate (< 1 cm at the end), 5 episodes", ylim=(-0.03, 1.03),
              title="Reacher-v5: success per episode")  # fmt: skip
     ax_d.legend(fontsize=7)
     ax_s.legend(fontsize=7, loc="lower right")
