@@ -1,8 +1,8 @@
 """``reacher``: learn ``Reacher-v5`` from scratch (issue 17, thesis §5.2).
 
 One random 50-step episode, then 50-step episodes of ahead pMPC on the LGM-FF arm model,
-refit between episodes (hyperparameters searched when the data doubled, :mod:`.refit`) and
-(by default) updated online every 10 steps, to 1,500
+refit before every episode (Algorithm 1; ``--refit doubling`` searches only when the data
+doubled, :mod:`.refit`) and updated online every 10 steps, to 1,500
 interactions in all. Recorded per episode: the final fingertip-target distance (the env's),
 success (< 1 cm at the end), the interactions before and after it, Gymnasium's return,
 K_s and plan times; per step the distance, the torques and their bounds; arrays for
@@ -50,9 +50,10 @@ class ReacherConfig:
     """ln α_t of Eq. 3.7 (thesis: 6)."""
     control_weight: float = CONTROL_WEIGHT
     """w_u [m²] of the objective (1.4 mm² per full-torque step)."""
-    refit: Literal["doubling", "every_trial"] = "doubling"
-    """Hyperparameter searches: when the data doubled, exact posterior updates between
-    (:mod:`.refit`), or before every trial (Algorithm 1)."""
+    refit: Literal["doubling", "every_trial"] = "every_trial"
+    """Hyperparameter searches before every trial (Algorithm 1, the thesis' schedule), or
+    only when the data doubled with exact posterior updates between (:mod:`.refit`; ~6×
+    cheaper, but it kept a bad optimum for 16 episodes in seed 0)."""
 
     def __post_init__(self):
         if self.horizon < 1 or self.iterations < 1:
