@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import signal
 import subprocess
@@ -203,3 +204,16 @@ def test_killed_sweep_resumes_to_the_uninterrupted_result(tmp_path):
         assert R.read_json(killed / "runs/base" / f"seed_{s:03d}" / R.META)["start"] == start
     assert main([*args, "--out", str(tmp_path / "clean"), "--workers", "1"]) == 0
     assert fingerprints(killed) == fingerprints(tmp_path / "clean"), (before, delay)
+
+
+def test_a_retried_run_that_finds_itself_finished_is_done_not_skipped():
+    # Under load a run can finish while the pool breaks: its result is lost, the retry
+    # finds the run done on disk and reported "skipped" (seen in a loaded make test).
+    from trmbrl.lab.executors import retry_result
+    from trmbrl.lab.runner import RunResult
+
+    skipped = RunResult("base/seed_000", "base", 0, "x", "skipped")
+    assert retry_result(skipped, retried=True).status == "done"
+    assert retry_result(skipped, retried=False).status == "skipped"  # finished in an earlier sweep
+    failed = dataclasses.replace(skipped, status="failed")
+    assert retry_result(failed, retried=True).status == "failed"

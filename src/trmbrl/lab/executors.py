@@ -28,6 +28,7 @@ when it is computed (the Ray test checks this).
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import multiprocessing as mp
 import os
 import queue as queue_mod
@@ -70,6 +71,14 @@ def _died(task: RunTask, why: str) -> RunResult:
     except (OSError, TrmbrlError):
         pass  # the result below still reports the failure; on disk the run reads unfinished
     return RunResult(task.run_id, task.setting, task.seed, task.run_dir, "failed", error=why)
+
+
+def retry_result(result: RunResult, retried: bool) -> RunResult:
+    """A resubmitted run that finds itself finished was finished by its own first attempt,
+    whose result the broken pool lost: it is ``done`` in this sweep, not ``skipped``."""
+    if retried and result.status == "skipped":
+        return dataclasses.replace(result, status="done")
+    return result
 
 
 class InlineExecutor:
@@ -238,6 +247,7 @@ class LocalExecutor:
         pool = self._pool or self._fresh_pool()
         pending = {pool.submit(_pool_execute, t): t for t in tasks}
         ended: set[str] = set()
+        retried: set[str] = set()
         outer_emit = emit
 
         def emit(event):
@@ -252,10 +262,14 @@ class LocalExecutor:
             for future in done:
                 task = pending.pop(future)
                 try:
-                    yield future.result()
+                    yield retry_result(future.result(), task.run_id in retried)
                 except BrokenProcessPool:
                     broken.append(task)
             if broken:
+                for future, task in list(pending.items()):  # finished since wait(): keep it
+                    if future.done() and future.exception() is None:
+                        del pending[future]
+                        yield retry_result(future.result(), task.run_id in retried)
                 broken += list(pending.values())
                 crashed = self._crashed_workers()
                 self._reap_old_workers()
@@ -268,6 +282,7 @@ class LocalExecutor:
                         yield _died(task, why)
                     else:  # queued, or killed only because another worker crashed: redo it
                         pending[pool.submit(_pool_execute, task)] = task
+                        retried.add(task.run_id)
         # A worker's events travel apart from its result and may arrive just after it.
         self._drain(emit, wait_for={t.run_id for t in tasks} - ended)
 
