@@ -31,9 +31,11 @@ from trmbrl.tasks.gymnasium.reacher.state import ReacherState
 
 #: plot labels of the run folders of the README's commands
 LABELS = {
+    "every_trial": "search every trial (Algorithm 1, default), online every 10 steps",
+    "doubling_online": "search when the data doubled, online every 10 steps",
+    "doubling_no_online": "search when the data doubled, no online update",
     "space=box": "online update every 10 steps",
     "loop.online_every=0": "no online update",
-    "every_trial": "online, search every trial",
 }
 ELBOW_LIMIT = 2.95  # rad: within 0.05 rad of Reacher's ±3 rad elbow range
 
