@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import os
 import signal
 import subprocess
@@ -217,3 +218,44 @@ def test_a_retried_run_that_finds_itself_finished_is_done_not_skipped():
     assert retry_result(skipped, retried=False).status == "skipped"  # finished in an earlier sweep
     failed = dataclasses.replace(skipped, status="failed")
     assert retry_result(failed, retried=True).status == "failed"
+
+
+def _drop_key(sweep_dir, key):
+    """Make a sweep look written before config field ``key`` existed."""
+    spec = R.read_json(sweep_dir / R.SWEEP)
+    del spec["base"][key]
+    R.atomic_write_json(sweep_dir / R.SWEEP, spec)
+    for run in R.find_runs(sweep_dir / "runs"):
+        cfg = R.read_json(run / R.CONFIG)
+        del cfg["config"][key]
+        R.atomic_write_json(run / R.CONFIG, cfg)
+        meta = R.read_json(run / R.META)  # the manifest of such a run lists this config.json
+        meta["files"][R.CONFIG] = hashlib.sha256((run / R.CONFIG).read_bytes()).hexdigest()
+        R.atomic_write_json(run / R.META, meta)
+
+
+def test_a_config_field_added_since_the_sweep_keeps_it_resumable(tmp_path):
+    # Adding LoopConfig.belief_noise made every earlier sweep refuse to resume.
+    S.run_sweep(EXP, FAST, seeds=[0, 1], sweep_dir=tmp_path, executor=InlineExecutor())
+    _drop_key(tmp_path, "success_tol")  # FAST keeps its default: the same config
+    reference = fingerprints(tmp_path)
+    res = S.run_sweep(EXP, FAST, seeds=[0, 1], sweep_dir=tmp_path, executor=InlineExecutor())
+    assert [r.status for r in res.results] == ["skipped", "skipped"]
+    assert fingerprints(tmp_path) == reference
+
+
+def test_a_missing_field_with_a_non_default_value_is_another_config(tmp_path):
+    S.run_sweep(EXP, FAST, seeds=[0], sweep_dir=tmp_path, executor=InlineExecutor())
+    _drop_key(tmp_path, "trials")  # FAST has trials=3, the default is 8: not the same sweep
+    with pytest.raises(R.ResultsError, match="different base"):
+        S.run_sweep(EXP, FAST, seeds=[0], sweep_dir=tmp_path, executor=InlineExecutor())
+
+
+def test_same_config_compares_nested_dicts_against_defaults():
+    from trmbrl.lab.config import same_config
+
+    defaults = {"a": 1, "loop": {"x": 0, "new": False}}
+    assert same_config({"a": 1, "loop": {"x": 0}}, {"a": 1, "loop": {"x": 0, "new": False}}, defaults)
+    assert not same_config({"a": 1, "loop": {"x": 0}}, {"a": 1, "loop": {"x": 0, "new": True}}, defaults)
+    assert not same_config({"a": 1, "gone": 2}, {"a": 1}, defaults)  # a removed field differs
+    assert not same_config({"a": 2}, {"a": 1}, defaults)

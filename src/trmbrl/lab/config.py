@@ -47,6 +47,29 @@ def _is_config(tp: Any) -> bool:
     return isinstance(tp, type) and dataclasses.is_dataclass(tp)
 
 
+_MISSING = object()
+
+
+def same_config(stored: Any, current: Any, defaults: Any = _MISSING) -> bool:
+    """Whether a config written earlier (``stored``, a JSON dict) is the ``current`` one.
+
+    A field added to the config classes since ``stored`` was written is absent from it; it
+    counts as equal when its current value is the field's default (``defaults``, the
+    config class's defaults as a dict), because a new field's default keeps the old
+    behaviour. So upgrading trmbrl does not orphan a sweep; any other difference does.
+    """
+    if isinstance(stored, dict) and isinstance(current, dict):
+        d = defaults if isinstance(defaults, dict) else {}
+        for key, value in current.items():
+            if key in stored:
+                if not same_config(stored[key], value, d.get(key, _MISSING)):
+                    return False
+            elif key not in d or d[key] != value:
+                return False
+        return all(key in current for key in stored)
+    return stored == current
+
+
 def config_to_dict(config: Any) -> dict[str, Any]:
     """Return a JSON-ready dict of a (possibly nested) config; tuples become lists."""
 

@@ -157,6 +157,15 @@ def task_identity(task: RunTask) -> dict[str, Any]:
     return {"experiment": task.experiment, "seed": task.seed, "config": task.config}
 
 
+def config_defaults(experiment: str, module: str | None = None) -> dict[str, Any] | None:
+    """The experiment's config defaults as a dict (for :func:`~trmbrl.lab.config.same_config`);
+    None if it cannot be built without arguments."""
+    try:
+        return config_to_dict(registry.get(experiment, module).config_cls())
+    except (TypeError, TrmbrlError):
+        return None
+
+
 def execute(task: RunTask, emit: EventSink | None = None, *, replace_done: bool = False) -> RunResult:
     """Execute ``task`` into its run directory and return its result.
 
@@ -184,7 +193,8 @@ def execute(task: RunTask, emit: EventSink | None = None, *, replace_done: bool 
     except OSError as exc:
         return _failed_result(task, f"cannot create {run_dir}: {R.error_text(exc)}", wall_start, emit)
     try:
-        if not replace_done and store.why_not_done(run_dir, task_identity(task)) is None:
+        defaults = config_defaults(task.experiment, task.module)
+        if not replace_done and store.why_not_done(run_dir, task_identity(task), defaults) is None:
             return skipped_result(task)  # finished by another invocation meanwhile
         return _execute_locked(task, emit, run_dir, lock, wall_start)
     except (OSError, TrmbrlError) as exc:  # recording failed: the run stays unfinished

@@ -33,6 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from trmbrl.lab import results as R
+from trmbrl.lab.config import same_config
 
 LOCK = ".trmbrl-lock"
 QUARANTINE = "quarantine"
@@ -218,11 +219,15 @@ def verify_files(run_dir: str | os.PathLike, files: dict[str, str]) -> list[str]
     return problems
 
 
-def why_not_done(run_dir: str | os.PathLike, expect: dict[str, Any] | None = None) -> str | None:
+def why_not_done(
+    run_dir: str | os.PathLike, expect: dict[str, Any] | None = None, defaults: dict | None = None
+) -> str | None:
     """None if the run is finished and intact; else why it must be redone.
 
     ``expect`` (``experiment``, ``seed``, ``config``) must equal its config.json, so that a
-    directory holding another run is never taken for this one.
+    directory holding another run is never taken for this one; with ``defaults`` (the
+    config class's defaults as a dict) a field added since the run was written matches
+    when it holds its default (:func:`~trmbrl.lab.config.same_config`).
     """
     run_dir = Path(run_dir)
     try:
@@ -239,7 +244,12 @@ def why_not_done(run_dir: str | os.PathLike, expect: dict[str, Any] | None = Non
         if expect is not None:
             cfg = R.read_json(run_dir / R.CONFIG)
             for key, value in expect.items():
-                if cfg.get(key) != value:
+                same = (
+                    same_config(cfg.get(key), value, defaults)
+                    if key == "config" and defaults is not None
+                    else cfg.get(key) == value
+                )
+                if not same:
                     return f"its config.json has a different {key}"
     except R.ResultsError as exc:
         return str(exc)

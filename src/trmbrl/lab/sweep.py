@@ -38,6 +38,7 @@ from trmbrl.lab.config import (
     config_to_dict,
     flat_keys,
     replace_fields,
+    same_config,
     unknown_key_error,
 )
 from trmbrl.lab.executors import Executor
@@ -45,6 +46,7 @@ from trmbrl.lab.runner import (
     EventSink,
     RunResult,
     RunTask,
+    config_defaults,
     make_task,
     skipped_result,
     task_identity,
@@ -184,7 +186,7 @@ def check_sweep_dir(sweep_dir: Path) -> None:
         )
 
 
-def _check_or_write_spec(sweep_dir: Path, spec: dict[str, Any]) -> None:
+def _check_or_write_spec(sweep_dir: Path, spec: dict[str, Any], defaults: dict | None = None) -> None:
     path = sweep_dir / R.SWEEP
     if path.exists():
         try:
@@ -195,7 +197,12 @@ def _check_or_write_spec(sweep_dir: Path, spec: dict[str, Any]) -> None:
                 f"against its own config.json and kept"
             ) from None
         for key in ("experiment", "base", "grid"):
-            if old.get(key) != spec[key]:
+            same = (
+                same_config(old.get(key), spec[key], defaults)
+                if key == "base" and defaults is not None
+                else old.get(key) == spec[key]
+            )
+            if not same:
                 raise R.ResultsError(
                     f"{sweep_dir} holds a sweep with a different {key}: {old.get(key)!r} "
                     f"vs {spec[key]!r} now; use a new output directory"
@@ -287,6 +294,7 @@ def run_sweep(
                 "grid": config_to_dict(grid),
                 "seeds": list(seeds),
             },
+            config_to_dict(experiment.config_cls()),
         )
         finished, todo = split_finished(tasks, keep_failed=not rerun_failed)
         by_id: dict[str, RunResult] = {}
@@ -355,7 +363,7 @@ def split_finished(
             todo.append((task, None))
             continue
         status = R.run_status(run_dir)
-        why = store.why_not_done(run_dir, task_identity(task))
+        why = store.why_not_done(run_dir, task_identity(task), config_defaults(task.experiment, task.module))
         if why is None or (keep_failed and status == "failed"):
             finished[task.run_id] = skipped_result(task)
         else:
