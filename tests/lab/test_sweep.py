@@ -259,3 +259,17 @@ def test_same_config_compares_nested_dicts_against_defaults():
     assert not same_config({"a": 1, "loop": {"x": 0}}, {"a": 1, "loop": {"x": 0, "new": True}}, defaults)
     assert not same_config({"a": 1, "gone": 2}, {"a": 1}, defaults)  # a removed field differs
     assert not same_config({"a": 2}, {"a": 1}, defaults)
+
+
+def test_runs_execute_seed_by_seed_so_a_partial_sweep_is_paired(tmp_path):
+    order = []
+    S.run_sweep(
+        EXP,
+        FAST,
+        seeds=[0, 1],
+        sweep_dir=tmp_path,
+        executor=InlineExecutor(),
+        grid={"gain": [0.25, 0.5]},
+        on_result=lambda r: order.append(r.run_id),
+    )
+    assert order == ["gain=0.25/seed_000", "gain=0.5/seed_000", "gain=0.25/seed_001", "gain=0.5/seed_001"]

@@ -318,6 +318,9 @@ def run_sweep(
                     task.run_id, task.setting, task.seed, task.run_dir, "failed", error=text
                 )
         executed = []
+        # seed-major: a sweep stopped early holds whole seeds of every setting, so paired
+        # tests across settings can already run on it (results stay in plan order)
+        runnable.sort(key=lambda t: t.seed)
         for result in executor.run(runnable, emit or (lambda event: None)):
             by_id[result.run_id] = result
             executed.append(result)
