@@ -201,6 +201,13 @@ def is_sweep_dir(path: str | os.PathLike) -> bool:
     return (Path(path) / SWEEP).is_file()
 
 
+def report_dir(runs) -> Path:
+    """The sweep directory that holds ``runs`` (or their common parent), where ``trmbrl
+    plot`` writes its ``figures/`` by default."""
+    base = Path(os.path.commonpath([str(p) for p in runs]))
+    return next((d for d in (base, *base.parents) if is_sweep_dir(d)), base)
+
+
 def find_runs(path: str | os.PathLike) -> list[Path]:
     """Return the run directories at or below ``path``, sorted by path."""
     path = Path(path)

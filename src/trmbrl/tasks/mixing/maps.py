@@ -161,15 +161,11 @@ def draw_fig3_8(
 def report_section(groups: Mapping[str, list[Path]]) -> tuple[list[str], dict]:
     """``PlotSpec.analysis`` hook of ``fig3_8``: the mixing claims section, plus
     ``fig3_8_maps.png`` in the sweep's ``figures/`` (the common parent of its runs)."""
-    import os
-
     from trmbrl.tasks.mixing.claims import report_section as claims_section
 
     lines, result = claims_section(dict(groups))
     runs = [Path(p) for paths in groups.values() for p in paths]
     if not runs:
         return lines, result
-    base = Path(os.path.commonpath([str(p) for p in runs]))
-    top = next((d for d in (base, *base.parents) if R.is_sweep_dir(d)), base)
-    path = draw_fig3_8(collect(runs), top / "figures")
+    path = draw_fig3_8(collect(runs), R.report_dir(runs) / "figures")
     return lines + ([f"Maps in the thesis' form: figures/{path.name}", ""] if path else []), result

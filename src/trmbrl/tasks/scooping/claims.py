@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import os
 from pathlib import Path
 
 import numpy as np
@@ -166,16 +165,6 @@ def markdown(result: dict) -> list[str]:
     return lines
 
 
-def _report_dir(runs: list[Path]) -> Path:
-    """The sweep directory that holds ``runs`` (or the run itself), where ``trmbrl plot``
-    writes its ``figures/`` by default."""
-    base = Path(os.path.commonpath([str(p) for p in runs]))
-    for d in (base, *base.parents):
-        if R.is_sweep_dir(d):
-            return d
-    return base
-
-
 def report_section(groups: dict[str, list[Path]]) -> tuple[list[str], dict]:
     """``PlotSpec.analysis`` hook: the claims section, plus the Fig. 3.14/3.15 pictures in
     the sweep's ``figures/`` (the common parent of its runs)."""
@@ -184,7 +173,7 @@ def report_section(groups: dict[str, list[Path]]) -> tuple[list[str], dict]:
     runs = [p for paths in groups.values() for p in paths]
     by_method = collect(runs)
     result = analyse(by_method)
-    out = _report_dir(runs) / "figures"
+    out = R.report_dir(runs) / "figures"
     paths = figures.draw_all(by_method, out)
     return markdown(result) + ["", "Pictures: " + ", ".join(p.name for p in paths), ""], result
 
