@@ -68,3 +68,44 @@ def test_a_run_that_never_reaches_six_drops_out_of_that_pair(tmp_path):
     assert np.isnan(claims.scattered_at_success(run))
     out = claims.paired_less({0: float("nan"), 1: 1.0}, {0: 2.0, 1: 3.0})
     assert out["pairs"] == 1 and out["p_one_sided"] is None
+
+
+def test_prior_per_seed_stats_join_the_runs_as_if_all_were_here(tmp_path):
+    """Seeds whose run directories are gone enter through their saved analysis: the claims
+    over 3 runs + a prior file of 3 other seeds equal the claims over all 6 runs."""
+    rng = np.random.default_rng(1)
+    dirs = {}
+    for seed in range(6):
+        for space, scale in (("fixed", 0.2), ("uncertainty", 0.1)):
+            dist = [rng.uniform(0, scale, 10) for _ in range(7)]
+            succ = [k < (6 if seed in (1, 4) else 2) for k in range(7)]
+            scat = rng.integers(0, 50, 7)
+            dirs[(space, seed)] = _run(tmp_path, space, seed, succ, scat, dist)
+    every = claims.analyse(claims.collect(list(dirs.values())))
+    early = claims.analyse(claims.collect([d for (sp, s), d in dirs.items() if s < 3]))
+    R.atomic_write_json(tmp_path / "early.json", early)
+    late = claims.collect([d for (sp, s), d in dirs.items() if s >= 3])
+    joined = claims.analyse(late, claims.load_prior(tmp_path / "early.json"))
+    assert joined["success"] == every["success"]
+    for name, test in every["tests"].items():
+        for metric, r in test.items():
+            assert joined["tests"][name][metric]["seeds"] == r["seeds"]
+            got = joined["tests"][name][metric]["p_one_sided"]
+            assert got == pytest.approx(r["p_one_sided"], nan_ok=True)
+    assert every["success"]["fixed"]["reached_6"] == 2  # seeds 1 and 4, one in each half
+    # the same seed with a different value is refused, naming it
+    clash = R.read_json(tmp_path / "early.json")
+    clash["per_seed"]["fixed"]["spread_p95"]["0"] += 1.0
+    R.atomic_write_json(tmp_path / "clash.json", clash)
+    with pytest.raises(ValueError, match="seed 0"):
+        claims.analyse(claims.collect([dirs[("fixed", 0)]]), claims.load_prior(tmp_path / "clash.json"))
+    # an old file holding reached_6 as a count of 0 expands to every seed False
+    old = R.read_json(tmp_path / "early.json")
+    for stats in old["per_seed"].values():
+        del stats["reached_6"], stats["trials"]
+    for s in old["success"].values():
+        s["reached_6"] = 0
+    R.atomic_write_json(tmp_path / "old.json", old)
+    prior = claims.load_prior(tmp_path / "old.json")
+    assert prior["fixed"]["reached_6"] == {0: False, 1: False, 2: False}
+    assert prior["fixed"]["trials"] == {0: 7, 1: 7, 2: 7}

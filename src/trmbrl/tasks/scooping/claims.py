@@ -12,7 +12,8 @@ seed, so methods are compared *paired by seed*:
 - **Mess** (Fig. 3.15): particles outside both containers after the 6th successful scoop
   (seeds that never reach 6 drop out of that pair) and after the last trial; same tests.
 
-``python -m trmbrl.tasks.scooping.claims DIR [DIR ...] --out OUT`` writes ``claims.md``,
+``python -m trmbrl.tasks.scooping.claims DIR [DIR ...] --out OUT [--prior claims.json]`` writes
+``claims.md``,
 ``claims.json`` and the Fig. 3.14/3.15 pictures; ``trmbrl plot`` adds the same section
 to a scooping sweep's ``report.md`` and the pictures to its ``figures/``.
 """
@@ -95,36 +96,85 @@ def paired_less(a: dict[int, float], b: dict[int, float]) -> dict:
     return out
 
 
-def analyse(groups: dict[str, list[Run]]) -> dict:
-    """All three claims over runs grouped by method (see the module docstring)."""
-    success = {}
-    for label, runs in groups.items():
-        hits = sum(int(np.sum(r.trials["success"]) >= SUCCESSES) for r in runs)
-        lo, hi = wilson_interval(hits, len(runs))
-        success[label] = {
-            "seeds": len(runs),
-            "reached_6": hits,
-            "rate": hits / len(runs),
-            "rate_ci": [lo, hi],
-            "trials": int(min(len(r.trials["trial"]) for r in runs)),
-        }
-    per_seed = {
+def per_seed_stats(groups: dict[str, list[Run]]) -> dict:
+    """Per method and seed: reached ≥ 6 successes, p95 spread and scattered particles."""
+    return {
         label: {
+            "reached_6": {r.seed: bool(np.sum(r.trials["success"]) >= SUCCESSES) for r in runs},
+            "trials": {r.seed: int(len(r.trials["trial"])) for r in runs},
             "spread_p95": {r.seed: spread_p95(r) for r in runs},
             "scattered_at_6": {r.seed: scattered_at_success(r) for r in runs},
             "scattered_final": {r.seed: float(r.trials["scattered"][-1]) for r in runs},
         }
         for label, runs in groups.items()
     }
+
+
+def load_prior(path: Path) -> dict:
+    """The per-seed stats of an earlier ``claims.json``/``analysis.json``, so a claim can be
+    checked over seeds whose run directories are gone (each value was computed from its run
+    by this module). Files written before per-seed success was stored hold ``reached_6`` as
+    a count; it is expanded only where it is unambiguous (0 or every seed)."""
+    data = R.read_json(path)
+    out = {}
+    for label, stats in data["per_seed"].items():
+        seeds = sorted(int(s) for s in stats["spread_p95"])
+        entry = {k: {int(s): v for s, v in stats[k].items()} for k in SEED_METRICS}
+        success = data["success"][label]
+        if "reached_6" in stats:
+            entry["reached_6"] = {int(s): bool(v) for s, v in stats["reached_6"].items()}
+        elif success["reached_6"] in (0, len(seeds)):
+            entry["reached_6"] = dict.fromkeys(seeds, bool(success["reached_6"]))
+        else:
+            raise ValueError(f"{path}: per-seed success of {label!r} is not recorded")
+        entry["trials"] = {int(s): v for s, v in stats.get("trials", {}).items()} or dict.fromkeys(
+            seeds, int(success["trials"])
+        )
+        out[label] = entry
+    return out
+
+
+SEED_METRICS = ("spread_p95", "scattered_at_6", "scattered_final")
+
+
+def merge(per_seed: dict, prior: dict) -> dict:
+    """Per-seed stats of both; a seed present in both must agree (same code, same seed)."""
+    out = {label: {k: dict(v) for k, v in stats.items()} for label, stats in prior.items()}
+    for label, stats in per_seed.items():
+        for key, values in stats.items():
+            target = out.setdefault(label, {}).setdefault(key, {})
+            for seed, v in values.items():
+                old = target.get(seed)
+                if old is not None and not (old == v or (np.isnan(old) and np.isnan(v))):
+                    raise ValueError(f"{label} seed {seed}: {key} is {v} here but {old} in the prior file")
+                target[seed] = v
+    return out
+
+
+def analyse(groups: dict[str, list[Run]], prior: dict | None = None) -> dict:
+    """All three claims over runs grouped by method (see the module docstring), with the
+    per-seed stats of ``prior`` (:func:`load_prior`) added."""
+    per_seed = per_seed_stats(groups)
+    if prior:
+        per_seed = merge(per_seed, prior)
+    success = {}
+    for label, stats in per_seed.items():
+        hits = sum(stats["reached_6"].values())
+        seeds = len(stats["reached_6"])
+        lo, hi = wilson_interval(hits, seeds)
+        success[label] = {
+            "seeds": seeds,
+            "reached_6": hits,
+            "rate": hits / seeds,
+            "rate_ci": [lo, hi],
+            "trials": int(min(stats["trials"].values())),
+        }
     tests = {}
-    ours = [m for m in groups if m.startswith("ours")]
-    others = [m for m in groups if m == "fixed" or m.startswith("linear")]
+    ours = [m for m in per_seed if m.startswith("ours")]
+    others = [m for m in per_seed if m == "fixed" or m.startswith("linear")]
     for o in ours:
         for b in others:
-            tests[f"{o} < {b}"] = {
-                k: paired_less(per_seed[o][k], per_seed[b][k])
-                for k in ("spread_p95", "scattered_at_6", "scattered_final")
-            }
+            tests[f"{o} < {b}"] = {k: paired_less(per_seed[o][k], per_seed[b][k]) for k in SEED_METRICS}
     return {"success": success, "per_seed": per_seed, "tests": tests}
 
 
@@ -182,11 +232,21 @@ def main(argv=None) -> Path:
     ap = argparse.ArgumentParser(description="Check the thesis' scooping claims on sweeps.")
     ap.add_argument("dirs", nargs="+", type=Path, help="sweep or run directories")
     ap.add_argument("--out", type=Path, default=Path("claims"), help="output directory")
+    ap.add_argument(
+        "--prior",
+        type=Path,
+        action="append",
+        default=[],
+        help="claims.json/analysis.json of seeds whose runs are gone: their per-seed stats join these",
+    )
     args = ap.parse_args(argv)
     from trmbrl.tasks.scooping import figures
 
     groups = collect([r for d in args.dirs for r in R.find_runs(d)])
-    result = analyse(groups)
+    prior: dict = {}
+    for path in args.prior:
+        prior = merge(load_prior(path), prior)
+    result = analyse(groups, prior)
     figures.draw_all(groups, args.out)
     R.atomic_write_json(args.out / "claims.json", result)
     text = "\n".join(markdown(result)) + "\n"
