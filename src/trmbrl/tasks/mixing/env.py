@@ -45,7 +45,6 @@ import numpy as np  # noqa: E402
 
 from trmbrl.errors import ConfigError, check_action
 from trmbrl.tasks.mixing.scene import (
-    BOTTOM_Z,
     MixingConfig,
     build_model,
     disable_settle_walls,
@@ -55,6 +54,9 @@ from trmbrl.tasks.mixing.scene import (
 from trmbrl.tasks.toy.arm import PlanarArm
 
 ESCAPE_TOLERANCE_M = 0.01
+#: ``same``: every trial starts from one settled pile; ``per_trial``: the pile is settled
+#: again from a jitter drawn from the reset seed (issue 15: no two trials start alike).
+PARTICLE_RESETS = ("same", "per_trial")
 
 
 class MixingEnv(gym.Env):
@@ -92,6 +94,7 @@ class MixingEnv(gym.Env):
         render_mode: str | None = None,
         info_qpos: bool = False,
         command_base: str = "measured",
+        particle_reset: str = "same",
         **options,
     ):
         config = MixingConfig() if config is None else config
@@ -114,6 +117,9 @@ class MixingEnv(gym.Env):
         if command_base not in ("measured", "commanded"):
             raise ConfigError(f"command_base must be 'measured' or 'commanded', got {command_base!r}")
         self.command_base = command_base
+        if particle_reset not in PARTICLE_RESETS:
+            raise ConfigError(f"particle_reset must be one of {PARTICLE_RESETS}, got {particle_reset!r}")
+        self.particle_reset = particle_reset
         self.config, self.marker = config, marker
         self.substeps = int(round(substeps))
         self.max_steps, self.dt, self.u_max, self.v_max = int(max_steps), dt, u_max, v_max
@@ -157,7 +163,7 @@ class MixingEnv(gym.Env):
         r = np.hypot(p[:, 0] - self.config.bowl_center[0], p[:, 1] - self.config.bowl_center[1])
         rad = 0.5 * self.config.particle_diameter
         wall = r + rad - 0.5 * self.config.bowl_diameter
-        bottom = BOTTOM_Z - (p[:, 2] - rad)
+        bottom = self.config.bottom_z - (p[:, 2] - rad)
         return bool(
             np.all(np.isfinite(p)) and wall.max() <= ESCAPE_TOLERANCE_M and bottom.max() <= ESCAPE_TOLERANCE_M
         )
@@ -182,9 +188,16 @@ class MixingEnv(gym.Env):
         return info
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
-        """Restore the settled particles and start at rest on the IK solution for p*(0)."""
+        """Restore the settled particles and start at rest on the IK solution for p*(0).
+
+        With ``particle_reset="per_trial"`` the particles are settled from a jitter seeded by
+        ``seed`` (each such pile is settled once and cached)."""
         super().reset(seed=seed)
-        qpos, qvel, warm = settled_state(self.config, self._q0)
+        config = self.config
+        if self.particle_reset == "per_trial":
+            jitter = int(self.np_random.integers(2**31))  # from ``seed``, or the env's stream
+            config = dataclasses.replace(config, settle_seed=jitter)
+        qpos, qvel, warm = settled_state(config, self._q0)
         mujoco.mj_resetData(self.model, self.data)
         self.data.qpos[:] = qpos
         self.data.qvel[:] = qvel

@@ -58,8 +58,13 @@ class MixingRunConfig:
     """Algorithm 1 settings: 12 trials x 100 steps at 0.1 s, M = 65 (the run's seed wins)."""
     num_particles: int = 900
     """Particles in the bowl (thesis: 900)."""
-    particle_diameter: float = 0.03
-    """Particle diameter [m] (thesis: 0.03)."""
+    particle_diameter: float | None = None
+    """Particle diameter [m]; None: the scene's (cylinder 0.03 as the thesis, bowl 0.015)."""
+    scene: Literal["cylinder", "bowl"] = "cylinder"
+    """cylinder: the thesis' literal sizes (a 0.5 m-deep pile, the committed results);
+    bowl: a shallow bowl with a 5.6 cm bed whose rim the stick reaches (issue 15)."""
+    particle_reset: Literal["same", "per_trial"] = "same"
+    """same: every trial starts from one settled pile; per_trial: settled anew per trial."""
     iterations: int = 20
     """Gradient pMPC iterations per plan."""
     success_error: float = 0.02
@@ -78,9 +83,11 @@ class MixingRunConfig:
 def mujoco_model(config: MixingRunConfig, seed: int = 0):
     """The model whose qpos the run saves (no particles unless ``record_qpos``)."""
     from trmbrl.tasks.mixing.env import MixingEnv
+    from trmbrl.tasks.mixing.scene import scene_config
 
     n = config.num_particles if config.record_qpos else 0
-    return MixingEnv(num_particles=n, particle_diameter=config.particle_diameter).model
+    sized = {} if config.particle_diameter is None else {"particle_diameter": config.particle_diameter}
+    return MixingEnv(config=scene_config(config.scene, num_particles=n, **sized)).model
 
 
 def _trial_record(log, task, objective, trial: int, config: MixingRunConfig):
@@ -142,6 +149,8 @@ def run_mixing(config: MixingRunConfig, seed: int, rec: Recorder) -> dict:
         iterations=config.iterations,
         num_particles=config.num_particles,
         particle_diameter=config.particle_diameter,
+        scene=config.scene,
+        particle_reset=config.particle_reset,
         record_qpos=config.record_qpos,
         loop=loop,
     )

@@ -53,6 +53,7 @@ ASSET = pathlib.Path(__file__).with_name("mixing.xml")
 # z of the bowl's inner bottom; the stick tip is at 0.6 - 0.5 = 0.1 m, 5 cm above it.
 BOTTOM_Z = 0.05
 WALL_TOP_Z = 0.58
+STICK_TIP_Z = 0.1
 WALL_THICKNESS = 0.08
 N_WALLS = 32
 SETTLE_TOP_Z = 1.6
@@ -80,6 +81,8 @@ class MixingConfig:
         settle_seed: seed of the initial particle jitter (part of the cache key).
         particle_dofs: 3 (translation only: three slide joints, qpos = centre) or 6 (free
             joints, so particles also roll). 3 halves nv and the nonzeros per contact row.
+        bottom_z: z of the bowl's inner bottom, m (the stick tip is at 0.1 m).
+        rim_z: z of the top of the bowl's wall, m.
     """
 
     num_particles: int = 900
@@ -95,6 +98,8 @@ class MixingConfig:
     settle_time: float = 1.5
     settle_seed: int = 0
     particle_dofs: int = 3
+    bottom_z: float = BOTTOM_Z
+    rim_z: float = WALL_TOP_Z
 
     def __post_init__(self):
         if not (isinstance(self.num_particles, int) and self.num_particles >= 0):
@@ -112,11 +117,38 @@ class MixingConfig:
             raise ConfigError(f"particle_dofs must be 3 or 6, got {self.particle_dofs!r}")
         if not (isinstance(self.iterations, int) and self.iterations >= 1):
             raise ConfigError(f"iterations must be an int >= 1, got {self.iterations!r}")
+        if not (0.0 < self.bottom_z < STICK_TIP_Z):
+            raise ConfigError(f"bottom_z={self.bottom_z!r} m must lie in (0, {STICK_TIP_Z}): the stick tip")
+        if not (self.bottom_z + self.particle_diameter < self.rim_z < SETTLE_TOP_Z):
+            raise ConfigError(
+                f"rim_z={self.rim_z!r} m must lie above bottom_z + one particle "
+                f"({self.bottom_z + self.particle_diameter:.3f}) and below {SETTLE_TOP_Z}"
+            )
 
     @property
     def particle_mass(self) -> float:
         """kg per particle."""
         return self.total_mass / max(self.num_particles, 1)
+
+
+#: Named scenes. ``cylinder``: the thesis' literal numbers (900 x 0.03 m in a 0.24 m bowl,
+#: which only fits as a 0.5 m-deep column: the stick is buried, its force is drag; the
+#: committed results before issue 15 use it). ``bowl``: a shallow bowl whose rim the stick
+#: can reach (line 556, Fig. 3.8): the same 900 particles and 9 kg, 0.015 m across, settle to
+#: a bed 5.6 cm deep (95th percentile of the particle tops); the bottom sits 3 cm below the
+#: stick tip so the tip stirs mid-bed without touching it (lines 514, 570), and the rim
+#: stands 8 cm above the bottom, 2.4 cm above the bed. Neither depth is in the thesis.
+SCENES: dict[str, dict] = {
+    "cylinder": {},
+    "bowl": {"particle_diameter": 0.015, "bottom_z": STICK_TIP_Z - 0.03, "rim_z": STICK_TIP_Z - 0.03 + 0.08},
+}
+
+
+def scene_config(scene: str = "cylinder", **options) -> MixingConfig:
+    """The :class:`MixingConfig` of a named scene (:data:`SCENES`), with ``options`` on top."""
+    if scene not in SCENES:
+        raise ConfigError(f"unknown mixing scene {scene!r}; valid: {sorted(SCENES)}")
+    return MixingConfig(**{**SCENES[scene], **options})
 
 
 def initial_particle_positions(config: MixingConfig, keep_out_xy) -> np.ndarray:
@@ -141,7 +173,7 @@ def initial_particle_positions(config: MixingConfig, keep_out_xy) -> np.ndarray:
     if len(layer) == 0:
         raise ConfigError("no particle fits between the bowl wall and the stick")
     n_layers = -(-config.num_particles // len(layer))
-    z = BOTTOM_Z + 0.5 * d + 0.001 + spacing * np.arange(n_layers)
+    z = config.bottom_z + 0.5 * d + 0.001 + spacing * np.arange(n_layers)
     pos = np.concatenate([np.column_stack([layer, np.full(len(layer), zk)]) for zk in z])
     rng = np.random.default_rng(config.settle_seed)
     pos = pos[: config.num_particles] + rng.uniform(-1e-3, 1e-3, (config.num_particles, 3))
@@ -183,11 +215,11 @@ def build_model(config: MixingConfig, keep_out_xy=(0.45, 0.20)) -> tuple[mujoco.
     world.add_geom(
         name="bowl_bottom",
         type=mujoco.mjtGeom.mjGEOM_BOX,
-        pos=[cx, cy, BOTTOM_Z - 0.1],
+        pos=[cx, cy, config.bottom_z - 0.1],
         size=[r_in + WALL_THICKNESS, r_in + WALL_THICKNESS, 0.1],
         **wall_geom,
     )
-    half_h = 0.5 * (WALL_TOP_Z - BOTTOM_Z + 0.04)
+    half_h = 0.5 * (config.rim_z - config.bottom_z + 0.04)
     # walls overlap at the corners so the inscribed polygon leaves no gap to slip through
     half_w = (r_in + WALL_THICKNESS) * math.tan(math.pi / N_WALLS) + 0.002
     for k in range(N_WALLS):
@@ -196,20 +228,20 @@ def build_model(config: MixingConfig, keep_out_xy=(0.45, 0.20)) -> tuple[mujoco.
         world.add_geom(
             name=f"bowl_wall{k}",
             type=mujoco.mjtGeom.mjGEOM_BOX,
-            pos=[cx + rc * math.cos(a), cy + rc * math.sin(a), WALL_TOP_Z - half_h],
+            pos=[cx + rc * math.cos(a), cy + rc * math.sin(a), config.rim_z - half_h],
             size=[0.5 * WALL_THICKNESS, half_w, half_h],
             quat=[math.cos(a / 2), 0, 0, math.sin(a / 2)],
             **wall_geom,
         )
     # settling-only extension of the walls: the loose initial stack is taller than the bowl
-    top_h = 0.5 * (SETTLE_TOP_Z - WALL_TOP_Z)
+    top_h = 0.5 * (SETTLE_TOP_Z - config.rim_z)
     for k in range(N_WALLS):
         a = 2 * math.pi * k / N_WALLS
         rc = r_in + 0.5 * WALL_THICKNESS
         world.add_geom(
             name=f"settle_wall{k}",
             type=mujoco.mjtGeom.mjGEOM_BOX,
-            pos=[cx + rc * math.cos(a), cy + rc * math.sin(a), WALL_TOP_Z + top_h],
+            pos=[cx + rc * math.cos(a), cy + rc * math.sin(a), config.rim_z + top_h],
             size=[0.5 * WALL_THICKNESS, half_w, top_h],
             quat=[math.cos(a / 2), 0, 0, math.sin(a / 2)],
             **{**wall_geom, "rgba": [0.75, 0.75, 0.8, 0.0]},

@@ -53,7 +53,9 @@ def make_mixing(
     ln_alpha_t: float | None = 6.0,
     iterations: int = 20,
     num_particles: int = 900,
-    particle_diameter: float = 0.03,
+    particle_diameter: float | None = None,
+    scene: str = "cylinder",
+    particle_reset: str = "same",
     record_qpos: bool = False,
     loop: LoopConfig = MIXING_LOOP,
 ) -> Task:
@@ -63,14 +65,19 @@ def make_mixing(
         space: "fixed", "linear" or "uncertainty".
         ln_alpha_s, ln_alpha_t: ln α of Eq. 3.6 / 3.7; None disables that mechanism.
         iterations: gradient-optimiser iterations per plan.
-        num_particles, particle_diameter: particle options of the env.
+        num_particles, particle_diameter: particle options of the env (diameter None: the
+            scene's, 0.03 m in the cylinder, 0.015 m in the bowl).
+        scene: a named scene of :data:`~trmbrl.tasks.mixing.scene.SCENES`.
+        particle_reset: "same" pile every trial or settled "per_trial" (MixingEnv).
         record_qpos: log the full MuJoCo state each step (for videos; large with 900).
         loop: loop settings (``loop.max_steps`` is also the env's trial length).
     """
     from trmbrl.tasks.mixing.env import MixingEnv
-    from trmbrl.tasks.mixing.scene import MixingConfig
+    from trmbrl.tasks.mixing.scene import scene_config
 
-    center = MixingConfig().bowl_center
+    sized = {} if particle_diameter is None else {"particle_diameter": particle_diameter}
+    config = scene_config(scene, num_particles=num_particles, **sized)
+    center = config.bowl_center
     objective = CircleTracking(circle=Circle(center=center), dt=0.1)
     state = ArmState(2)
     phase = Phase.create(
@@ -87,8 +94,8 @@ def make_mixing(
             marker=objective.reference_np,
             max_steps=loop.max_steps,
             u_max=U_MAX,
-            num_particles=num_particles,
-            particle_diameter=particle_diameter,
+            config=config,
+            particle_reset=particle_reset,
             info_qpos=record_qpos,
         )
 
