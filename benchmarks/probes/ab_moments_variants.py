@@ -23,7 +23,7 @@ from trmbrl.models import LGMFF, rollout  # noqa: E402
 
 U, H = 2, 3
 VARIANTS = {"now": None, "A (C and a in one dot)": (1, 0, 0), "B (R and w in one dot)": (0, 1, 0)}
-VARIANTS |= {"C (four n x n products in one dot)": (0, 0, 1), "A+B": (1, 1, 0)}
+VARIANTS |= {"C (four n x n products in one dot)": (0, 0, 1), "A+B": (1, 1, 0), "A+B+C": (1, 1, 1)}
 
 
 def main():
