@@ -27,7 +27,7 @@ def test_bowl_bed_is_shallow_and_the_tip_stirs_inside_it_above_the_bottom():
     assert env._particles_in_bowl()
 
 
-def test_the_stick_reaches_the_rim_only_beyond_the_reference_circle():
+def test_the_stick_reaches_the_rim_only_far_outside_the_reference_circle():
     config = scene_config("bowl", num_particles=0)
     env = MixingEnv(config=config)
     arm, (cx, cy) = PlanarArm(), config.bowl_center
@@ -41,8 +41,9 @@ def test_the_stick_reaches_the_rim_only_beyond_the_reference_circle():
             names |= {env.model.geom(c.geom1).name, env.model.geom(c.geom2).name}
         return "stick" in names and any(n.startswith("bowl_wall") for n in names)
 
-    assert not touches_wall(0.10)  # the 0.1 m reference circle stays clear of the rim
-    assert touches_wall(0.115)  # 1.5 cm further out the stick's side meets it
+    assert not touches_wall(0.05)  # on the reference circle (0.1 m across)
+    assert not touches_wall(0.10)
+    assert touches_wall(0.115)  # the stick's side (1 cm radius) meets the 0.12 m wall
 
 
 def test_per_trial_piles_differ_by_seed_and_repeat_for_the_same_seed():
