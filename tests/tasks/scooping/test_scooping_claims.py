@@ -109,3 +109,13 @@ def test_prior_per_seed_stats_join_the_runs_as_if_all_were_here(tmp_path):
     prior = claims.load_prior(tmp_path / "old.json")
     assert prior["fixed"]["reached_6"] == {0: False, 1: False, 2: False}
     assert prior["fixed"]["trials"] == {0: 7, 1: 7, 2: 7}
+
+
+def test_a_run_still_running_is_left_out_with_a_warning(tmp_path):
+    done = _run(tmp_path, "fixed", 0, [True] * 3, [1, 2, 3], [np.zeros(4)] * 3)
+    live = _run(tmp_path, "fixed", 1, [True] * 2, [1, 2], [np.zeros(4)] * 2)
+    R.atomic_write_json(done / R.META, {"status": "done"})
+    R.atomic_write_json(live / R.META, {"status": "running"})
+    with pytest.warns(UserWarning, match="'running'"):
+        groups = claims.collect([done, live])
+    assert [r.seed for r in groups["fixed"]] == [0]

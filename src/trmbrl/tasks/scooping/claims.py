@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -53,9 +54,17 @@ def method_label(config: dict) -> str:
 
 
 def collect(run_dirs) -> dict[str, list[Run]]:
-    """Runs with trials grouped by method, one per (method, seed), sorted by seed."""
+    """Runs with trials grouped by method, one per (method, seed), sorted by seed.
+
+    A run that a sweep is still running (or that failed) is left out, with a warning: a
+    paired test over a 25-trial and a 40-trial run would compare different things. Runs
+    without a ``meta.json`` (written outside the runner) are taken as they are."""
     groups: dict[str, dict[int, Run]] = {}
     for path in run_dirs:
+        status = R.run_status(path)
+        if status not in ("done", "missing"):
+            warnings.warn(f"{path}: left out of the claims, its status is {status!r}", stacklevel=2)
+            continue
         cfg = R.read_json(Path(path) / R.CONFIG)
         trials = R.load_trials(path)
         if trials:
