@@ -140,3 +140,35 @@ def test_report_section_lists_every_present_claim(tmp_path):
     assert "one-sided Wilcoxon p" in text and "Brown-Forsythe" in text
     assert data["roles"]["ours(9,6)"]["entry_speed_mean"] == pytest.approx(0.2)
     assert data["roles"]["ours(9,6)"]["force_max"] == 9.0
+
+
+def test_runs_of_two_scenes_are_analysed_apart_never_pooled(tmp_path):
+    """A bowl sweep next to a cylinder sweep: each scene's claims use its own runs only, and
+    equal the claims of that scene analysed alone."""
+    cyl = _sweep(tmp_path / "cyl", n_seeds=4, shift=-2.0, seed=1)
+    bowl_dirs = _sweep(tmp_path / "bowl", n_seeds=4, shift=+3.0, seed=2)
+    for runs in bowl_dirs.values():  # mark them as bowl runs with per-trial piles
+        for run in runs:
+            cfg = R.read_json(run / R.CONFIG)
+            cfg["config"] |= {"scene": "bowl", "particle_reset": "per_trial"}
+            R.atomic_write_json(run / R.CONFIG, cfg)
+    assert (
+        C.method_label({"space": "fixed", "scene": "bowl", "particle_reset": "per_trial"})
+        == "fixed@bowl+per_trial"
+    )
+    every = [p for runs in (*cyl.values(), *bowl_dirs.values()) for p in runs]
+    both = C.analyse(C.collect(every))
+    alone_cyl = C.analyse(C.collect([p for runs in cyl.values() for p in runs]))
+    alone_bowl = C.analyse(C.collect([p for runs in bowl_dirs.values() for p in runs]))
+    assert set(both["learning"]) == {"fixed", "ours(6,6)", "linear(6,6)"}
+    assert both["force_ours66_vs_fixed"] == alone_cyl["force_ours66_vs_fixed"]
+    assert (
+        both["scenes"]["@bowl+per_trial"]["force_ours66_vs_fixed"]
+        == (alone_bowl["scenes"]["@bowl+per_trial"]["force_ours66_vs_fixed"])
+    )
+    assert (
+        both["force_ours66_vs_fixed"]["diff_mean"]
+        < 0
+        < both["scenes"]["@bowl+per_trial"]["force_ours66_vs_fixed"]["diff_mean"]
+    )
+    assert any(line.startswith("### Runs @bowl+per_trial") for line in C.markdown(both))

@@ -52,7 +52,18 @@ class Run:
 
 
 def method_label(config: dict) -> str:
-    """``fixed``, ``linear(s,t)`` or ``ours(s,t)`` for a mixing run's config dict."""
+    """``fixed``, ``linear(s,t)`` or ``ours(s,t)`` for a mixing run's config dict, with
+    ``@bowl`` (``@scene``) and ``+per_trial`` appended for runs off the default scene, so that
+    claims over runs of two scenes never pool them."""
+    return _space_label(config) + _scene_suffix(config)
+
+
+def _scene_suffix(config: dict) -> str:
+    scene, reset = config.get("scene", "cylinder"), config.get("particle_reset", "same")
+    return ("" if scene == "cylinder" else f"@{scene}") + ("" if reset == "same" else f"+{reset}")
+
+
+def _space_label(config: dict) -> str:
 
     def ln(v):
         return "-" if v is None else f"{float(v):g}"
@@ -199,8 +210,26 @@ def roles(runs: list[Run]) -> dict:
     }
 
 
+def split_scenes(groups: dict) -> dict[str, dict]:
+    """{scene suffix ("" for the default scene): {method label without it: runs}}."""
+    out: dict[str, dict] = {}
+    for label, runs in groups.items():
+        base = label.split("@")[0].split("+")[0]
+        out.setdefault(label[len(base) :], {})[base] = runs
+    return out
+
+
 def analyse(groups: dict[str, list[Run]]) -> dict:
-    """Every claim whose methods are present in ``groups``."""
+    """Every claim whose methods are present in ``groups``, per scene: the default scene's
+    at the top level, any other's under ``"scenes"`` by its label suffix (``@bowl``...)."""
+    by_scene = split_scenes(groups)
+    out = _analyse_scene(by_scene.pop("", {}))
+    if by_scene:
+        out["scenes"] = {sfx: _analyse_scene(g) for sfx, g in sorted(by_scene.items())}
+    return out
+
+
+def _analyse_scene(groups: dict[str, list[Run]]) -> dict:
     out: dict = {"learning": {k: learning(v) for k, v in groups.items()}}
     if "ours(6,6)" in groups and "fixed" in groups:
         out["force_ours66_vs_fixed"] = force_comparison(groups["ours(6,6)"], groups["fixed"])
@@ -211,10 +240,15 @@ def analyse(groups: dict[str, list[Run]]) -> dict:
 
 
 def markdown(result: dict) -> list[str]:
-    """The report section for :func:`analyse`'s result."""
+    """The report section for :func:`analyse`'s result (one part per scene)."""
+    lines = ["## Thesis claims (§3.3.3)", ""] + _markdown_scene(result)
+    for sfx, r in result.get("scenes", {}).items():
+        lines += [f"### Runs {sfx}", ""] + _markdown_scene(r)
+    return lines
+
+
+def _markdown_scene(result: dict) -> list[str]:
     lines = [
-        "## Thesis claims (§3.3.3)",
-        "",
         f"Learning: share of seeds below {100 * SUCCESS_M:g} cm in some trial <= {LEARN_BY_TRIAL}.",
         "",
         "| method | seeds | learned by trial 8 | rate (95 % CI) | error in trial 8 [cm] |",
