@@ -87,6 +87,8 @@ class PlotSpec:
         analysis: ``analysis(groups) -> (markdown lines, json-able dict)`` over the
             setting -> run directories of a sweep; its section is added to report.md and
             its dict written to ``analysis.json`` (e.g. the thesis' claims, tested).
+        labels: ``(metric, "human name [unit]")`` pairs for the curves' titles and axes;
+            a metric without one is labelled by its column name.
     """
 
     metrics: tuple[str, ...] = ()
@@ -95,6 +97,11 @@ class PlotSpec:
     heatmaps: tuple[tuple[str, str, str], ...] = ()
     headline: str | None = None
     analysis: Callable[[dict], tuple[list[str], dict]] | None = None
+    labels: tuple[tuple[str, str], ...] = ()
+
+    def label(self, metric: str) -> str:
+        """The metric's human name with its unit, else the column name."""
+        return dict(self.labels).get(metric, metric)
 
 
 @dataclass(frozen=True)

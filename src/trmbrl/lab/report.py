@@ -95,17 +95,22 @@ def make_report(directory: str | Path, out: str | Path | None = None) -> list[Pa
     metrics = _metric_names([t for ts in trials.values() for t in ts], spec)
     for metric in metrics:
         fig, (ax,) = new_figure()
+        label = spec.label(metric)
         for setting, ts in trials.items():
             values = _stack(ts, metric)
-            plot_mean_ci(ax, np.arange(values.shape[1]), values, label=setting)
-        ax.set(xlabel="trial", ylabel=metric, title=f"{metric} (mean ± 95 % CI)")
+            plot_mean_ci(ax, np.arange(1, values.shape[1] + 1), values, label=setting)  # trial 1 first
+        ax.set(xlabel="trial", ylabel=label, title=f"{label.split(' [')[0]}: mean ± 95 % CI over seeds")
         ax.legend(fontsize=8)
         written.append(save_figure(fig, out / f"{metric}_vs_trial.png"))
         if spec.time_column:
             fig, (ax,) = new_figure()
             for setting, ts in trials.items():
                 plot_mean_ci_vs_time(ax, _stack(ts, spec.time_column), _stack(ts, metric), label=setting)
-            ax.set(xlabel=f"{spec.time_column} [s]", ylabel=metric, title=f"{metric} vs sample time")
+            ax.set(
+                xlabel=f"{spec.time_column} [s]",
+                ylabel=label,
+                title=f"{label.split(' [')[0]} vs sample time",
+            )
             ax.legend(fontsize=8)
             written.append(save_figure(fig, out / f"{metric}_vs_time.png"))
     if spec.success_column:

@@ -177,6 +177,16 @@ def run_mixing(config: MixingRunConfig, seed: int, rec: Recorder) -> dict:
 
 _COMMON = dict(env_id=ENV_ID, mujoco_model=mujoco_model)
 _CURVES = ("tracking_error", "force_top3", "force_top5", "force_top10", "k_s_mean")
+#: Curve titles and axes of ``trmbrl plot`` (Figs. 3.6-3.8's quantities).
+LABELS = (
+    ("tracking_error", "tracking error, mean over the trial [m]"),
+    ("force_top3", "stick force, mean of the top 3 % [N]"),
+    ("force_top5", "stick force, mean of the top 5 % [N]"),
+    ("force_top10", "stick force, mean of the top 10 % [N]"),
+    ("k_s_mean", "scaling K_s (Eq. 3.6), trial mean [-]"),
+    ("force_max", "stick force, max over the trial [N]"),
+    ("speed_max", "stick-tip speed, max over the trial [m/s]"),
+)
 
 # The thesis' settings: Fig. 3.6 is the 3 x 3 grid (it contains Fig. 3.8's six pairs).
 ALPHA_GRID = ("ln_alpha_s=None,6,9", "ln_alpha_t=None,6,9")
@@ -185,7 +195,13 @@ SPACE_GRID = ("space=fixed,linear,uncertainty",)
 register(
     "fig3_6",
     MixingRunConfig,
-    plot=PlotSpec(metrics=_CURVES, success_column="success", headline="force_top5", analysis=report_section),
+    plot=PlotSpec(
+        metrics=_CURVES,
+        success_column="success",
+        headline="force_top5",
+        analysis=report_section,
+        labels=LABELS,
+    ),
     default_grid=ALPHA_GRID,
     **_COMMON,
 )(run_mixing)
@@ -193,7 +209,10 @@ register(
     "fig3_7",
     MixingRunConfig,
     plot=PlotSpec(
-        metrics=("force_top5", "k_s_mean", "tracking_error"), headline="force_top5", analysis=report_section
+        metrics=("force_top5", "k_s_mean", "tracking_error"),
+        headline="force_top5",
+        analysis=report_section,
+        labels=LABELS,
     ),
     default_grid=SPACE_GRID,
     **_COMMON,
@@ -206,6 +225,7 @@ register(
         heatmaps=(("tip_0", "tip_1", "stick_force"), ("tip_0", "tip_1", "tip_speed")),
         headline="force_max",
         analysis=fig3_8_section,
+        labels=LABELS,
     ),
     default_grid=ALPHA_GRID,
     default_seeds=1,

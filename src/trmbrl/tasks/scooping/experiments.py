@@ -191,6 +191,18 @@ _COMMON = dict(
     default_grid=("space=fixed,linear,uncertainty",),
 )
 
+#: Curve titles and axes of ``trmbrl plot`` (Figs. 3.14-3.15's quantities).
+LABELS = (
+    ("distance_p95", "top-view distance to the reference, 95th percentile [m]"),
+    ("distance_mean", "top-view distance to the reference, mean [m]"),
+    ("cells_visited", "1 cm top-view cells visited [count]"),
+    ("transferred", "particles transferred to the target container [count]"),
+    ("force_top5", "wrist force, mean of the top 5 % [N]"),
+    ("scattered", "particles outside both containers [count]"),
+    ("successes", "successful scoops so far [count]"),
+)
+
+
 register(
     "fig3_14",
     ScoopingRunConfig,
@@ -199,6 +211,7 @@ register(
         success_column="success",
         headline="distance_p95",
         analysis=report_section,
+        labels=LABELS,
     ),
     **_COMMON,
 )(run_scooping)
@@ -209,6 +222,7 @@ register(
         metrics=("scattered", "distance_p95", "transferred", "successes"),
         headline="scattered",
         analysis=report_section,
+        labels=LABELS,
     ),
     **_COMMON,
 )(run_scooping)
