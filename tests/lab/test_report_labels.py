@@ -33,8 +33,9 @@ def test_curves_use_the_experiments_labels_and_number_trials_from_one(tmp_path, 
     monkeypatch.setattr(report, "save_figure", capture)
     report.make_report(tmp_path, out=tmp_path / "figures")
     ax = drawn["distance_p95_vs_trial.png"]
-    assert ax.get_ylabel() == LABEL
-    assert ax.get_title() == "top-view distance to the reference, 95th percentile: mean ± 95 % CI over seeds"
+    assert " ".join(ax.get_ylabel().split()) == LABEL  # wrapped to fit the axis
+    title = "top-view distance to the reference, 95th percentile: mean ± 95 % CI over seeds"
+    assert " ".join(ax.get_title().split()) == title
     np.testing.assert_array_equal(ax.lines[0].get_xdata(), [1, 2, 3])
     assert PlotSpec().label("anything") == "anything"  # no label: the column name
 

@@ -17,6 +17,7 @@ each metric per setting, with links to the figures.
 
 from __future__ import annotations
 
+import textwrap
 from collections import defaultdict
 from pathlib import Path
 from typing import Any
@@ -99,7 +100,8 @@ def make_report(directory: str | Path, out: str | Path | None = None) -> list[Pa
         for setting, ts in trials.items():
             values = _stack(ts, metric)
             plot_mean_ci(ax, np.arange(1, values.shape[1] + 1), values, label=setting)  # trial 1 first
-        ax.set(xlabel="trial", ylabel=label, title=f"{label.split(' [')[0]}: mean ± 95 % CI over seeds")
+        ax.set(xlabel="trial", ylabel=textwrap.fill(label, 38))
+        ax.set_title(textwrap.fill(f"{label.split(' [')[0]}: mean ± 95 % CI over seeds", 56), fontsize=10)
         ax.legend(fontsize=8)
         written.append(save_figure(fig, out / f"{metric}_vs_trial.png"))
         if spec.time_column:
