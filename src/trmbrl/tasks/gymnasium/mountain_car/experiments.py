@@ -6,7 +6,8 @@ trials and updated online every 5 control steps. The run stops at the first epis
 reaches the goal (position ≥ 0.45, the env's own termination). Recorded per trial: the
 Gymnasium return, whether and at which interaction the goal was reached, the interactions
 before the trial, the highest position, K_s and plan times; per step the position,
-velocity, force and bounds.
+velocity, force and bounds; arrays for ``trmbrl video`` (the rendering-only scene of
+:mod:`.scene`).
 
 The peer (a public GP-pMPC implementation) solves this env with an action repeat of 5;
 issue 17's target is the goal in the first model-based episode within
@@ -27,10 +28,13 @@ from trmbrl.lab.registry import PlotSpec, register
 from trmbrl.lab.stats import finite_mean
 from trmbrl.learning.config import LoopConfig
 from trmbrl.tasks.gymnasium.interactions import first_success
+from trmbrl.tasks.gymnasium.mountain_car import scene
 from trmbrl.tasks.gymnasium.mountain_car.task import GOAL_POSITION, MOUNTAIN_CAR_LOOP, REPEAT
 
 #: issue 17: the goal in the first model-based episode, within this many interactions.
 TARGET_INTERACTIONS = 300
+#: s of video per control step: Gymnasium shows this env at 30 env steps a second.
+DISPLAY_DT = REPEAT / 30.0
 
 
 @dataclass(frozen=True)
@@ -59,8 +63,15 @@ class MountainCarConfig:
             )
 
 
+def mujoco_model(config: MountainCarConfig, seed: int = 0):
+    """The rendering-only scene of the hill and car (for ``trmbrl video``)."""
+    return scene.mujoco_model()
+
+
 def trial_record(log, trial: int, before: int):
-    """(metrics, steps) of one trial; ``before`` = interactions before it."""
+    """(metrics, steps, arrays) of one trial; ``before`` = interactions before it. The video
+    arrays hold the car at every control step and after the last one (T + 1 frames), so
+    a video ends where the trial did, at the goal or not."""
     taken = np.asarray(log.extras["interactions"], dtype=np.int64)
     position = np.asarray(log.next_states)[:, 0]
     reached = bool(position[-1] >= GOAL_POSITION)
@@ -85,13 +96,21 @@ def trial_record(log, trial: int, before: int):
         "hi": np.asarray(log.hi),
         "k_s": k_s,
     }
-    return m, steps
+    visited = np.concatenate([np.asarray(log.states)[:, 0], np.asarray(log.next_states)[-1:, 0]])
+    arrays = {
+        **log.as_dict(),
+        "qpos": scene.car_qpos(visited),
+        "dt": np.asarray(DISPLAY_DT),
+        "trial": np.asarray(trial),
+    }
+    return m, steps, arrays
 
 
 @register(
     "mountain_car",
     MountainCarConfig,
     env_id="MountainCarContinuous-v0",
+    mujoco_model=mujoco_model,
     plot=PlotSpec(
         metrics=("return", "max_position", "k_s_mean"),
         time_column="interactions",
@@ -119,9 +138,9 @@ def run(config: MountainCarConfig, seed: int, rec: Recorder) -> dict:
     done = {"interactions": 0}
 
     def on_trial_end(trial, log, models):
-        m, steps = trial_record(log, trial, done["interactions"])
+        m, steps, arrays = trial_record(log, trial, done["interactions"])
         done["interactions"] = m["interactions"]
-        rec.callback(trial, m, steps=steps, arrays=log.as_dict(), model=models.get("main"))
+        rec.callback(trial, m, steps=steps, arrays=arrays, model=models.get("main"))
 
     def stop(trial, log):
         return config.stop_on_success and bool(np.asarray(log.next_states)[-1, 0] >= GOAL_POSITION)
