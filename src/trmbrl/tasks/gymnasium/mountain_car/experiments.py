@@ -27,7 +27,7 @@ from trmbrl.lab.recorder import Recorder
 from trmbrl.lab.registry import PlotSpec, register
 from trmbrl.lab.stats import finite_mean
 from trmbrl.learning.config import LoopConfig
-from trmbrl.tasks.gymnasium.interactions import first_success
+from trmbrl.tasks.gymnasium.episodes import first_success_of, learn_recorded
 from trmbrl.tasks.gymnasium.mountain_car import scene
 from trmbrl.tasks.gymnasium.mountain_car.task import GOAL_POSITION, MOUNTAIN_CAR_LOOP, REPEAT
 
@@ -123,7 +123,6 @@ def trial_record(log, trial: int, before: int):
 )
 def run(config: MountainCarConfig, seed: int, rec: Recorder) -> dict:
     """Learn to reach the goal from scratch with the given seed, recording every trial."""
-    from trmbrl.learning import learn
     from trmbrl.tasks.gymnasium.mountain_car.task import make_mountain_car
 
     loop = dataclasses.replace(config.loop, seed=seed)
@@ -134,24 +133,8 @@ def run(config: MountainCarConfig, seed: int, rec: Recorder) -> dict:
         population=config.population,
         loop=loop,
     )
-    rec.expect_trials(loop.trials)
-    done = {"interactions": 0}
-
-    def on_trial_end(trial, log, models):
-        m, steps, arrays = trial_record(log, trial, done["interactions"])
-        done["interactions"] = m["interactions"]
-        rec.callback(trial, m, steps=steps, arrays=arrays, model=models.get("main"))
-
-    def stop(trial, log):
-        return config.stop_on_success and bool(np.asarray(log.next_states)[-1, 0] >= GOAL_POSITION)
-
-    learn(task, loop, on_trial_end=on_trial_end, stop=stop)
-    trials = rec.trials
-    k, at = first_success(
-        [t["success"] for t in trials],
-        [t["interactions_before"] for t in trials],
-        [t["goal_at"] - t["interactions_before"] for t in trials],
-    )
+    trials = learn_recorded(task, loop, rec, trial_record, stop_on_success=config.stop_on_success)
+    k, at = first_success_of(trials, "goal_at")
     first_model_based = next((i for i, t in enumerate(trials) if not t["exploration"]), None)
     return {
         "solved": k is not None,

@@ -25,7 +25,7 @@ from trmbrl.lab.recorder import Recorder
 from trmbrl.lab.registry import PlotSpec, register
 from trmbrl.lab.stats import finite_mean
 from trmbrl.learning.config import LoopConfig
-from trmbrl.tasks.gymnasium.interactions import first_success
+from trmbrl.tasks.gymnasium.episodes import first_success_of, learn_recorded
 from trmbrl.tasks.gymnasium.pendulum import metrics
 from trmbrl.tasks.gymnasium.pendulum.state import PendulumState
 from trmbrl.tasks.gymnasium.pendulum.task import PENDULUM_LOOP
@@ -130,7 +130,6 @@ def trial_record(log, trial: int, before: int, model_dt: float = DT):
 )
 def run(config: PendulumConfig, seed: int, rec: Recorder) -> dict:
     """Learn the swing-up from scratch with the given seed, recording every trial."""
-    from trmbrl.learning import learn
     from trmbrl.tasks.gymnasium.pendulum.task import make_pendulum
 
     loop = dataclasses.replace(config.loop, seed=seed)
@@ -143,24 +142,8 @@ def run(config: PendulumConfig, seed: int, rec: Recorder) -> dict:
         velocity_weight=config.velocity_weight,
         loop=loop,
     )
-    rec.expect_trials(loop.trials)
-    done = {"interactions": 0}
-
-    def on_trial_end(trial, log, models):
-        m, steps, arrays = trial_record(log, trial, done["interactions"])
-        done["interactions"] = m["interactions"]
-        rec.callback(trial, m, steps=steps, arrays=arrays, model=models.get("main"))
-
-    def stop(trial, log):
-        return config.stop_on_success and metrics.upright(PendulumState.angle(log.next_states))
-
-    learn(task, loop, on_trial_end=on_trial_end, stop=stop)
-    trials = rec.trials
-    k, at = first_success(
-        [t["success"] for t in trials],
-        [t["interactions_before"] for t in trials],
-        [t["settle_at"] - t["interactions_before"] for t in trials],
-    )
+    trials = learn_recorded(task, loop, rec, trial_record, stop_on_success=config.stop_on_success)
+    k, at = first_success_of(trials, "settle_at")
     return {
         "solved": k is not None,
         "success_trial": -1 if k is None else k,

@@ -23,6 +23,7 @@ from trmbrl.lab.recorder import Recorder
 from trmbrl.lab.registry import PlotSpec, register
 from trmbrl.lab.stats import finite_mean
 from trmbrl.learning.config import LoopConfig
+from trmbrl.tasks.gymnasium.episodes import learn_recorded
 from trmbrl.tasks.gymnasium.reacher import metrics
 from trmbrl.tasks.gymnasium.reacher.refit import doubling_fit
 from trmbrl.tasks.gymnasium.reacher.state import ReacherState
@@ -125,7 +126,6 @@ def trial_record(log, trial: int, before: int, model_dt: float = DT):
 )
 def run(config: ReacherConfig, seed: int, rec: Recorder) -> dict:
     """Learn to reach from scratch with the given seed, recording every episode."""
-    from trmbrl.learning import learn
     from trmbrl.tasks.gymnasium.reacher.task import make_reacher
 
     loop = dataclasses.replace(config.loop, seed=seed)
@@ -138,17 +138,8 @@ def run(config: ReacherConfig, seed: int, rec: Recorder) -> dict:
         control_weight=config.control_weight,
         loop=loop,
     )
-    rec.expect_trials(loop.trials)
-    done = {"interactions": 0}
-
-    def on_trial_end(trial, log, models):
-        m, steps, arrays = trial_record(log, trial, done["interactions"])
-        done["interactions"] = m["interactions"]
-        rec.callback(trial, m, steps=steps, arrays=arrays, model=models.get("main"))
-
     fit = doubling_fit(loop) if config.refit == "doubling" else None
-    learn(task, loop, on_trial_end=on_trial_end, fit=fit)
-    trials = rec.trials
+    trials = learn_recorded(task, loop, rec, trial_record, fit=fit)
     success = [t["success"] for t in trials]
     before = [t["interactions_before"] for t in trials]
     explore = [t["exploration"] for t in trials]
