@@ -160,7 +160,10 @@ def test_energy_state_aware_stays_inside_u_for_any_theoretical_control(bounds_, 
     space = EnergyStateAware.create(lo, hi, delta=delta, theoretical=lambda s: jnp.asarray(u_star))
     b = space.bounds(jnp.zeros(4))
     assert_inside(b, lo, hi)
-    assert np.all(np.asarray(b.hi) - np.asarray(b.lo) <= 2 * delta * (1 + 1e-12))
+    # (u* + δ) - (u* - δ) = 2δ up to rounding at the scale of the operands (u*, U's bounds)
+    eps = np.finfo(np.asarray(b.hi).dtype).eps
+    scale = np.maximum.reduce([np.abs(u_star), np.abs(lo), np.abs(hi), delta])
+    assert np.all(np.asarray(b.hi) - np.asarray(b.lo) <= 2 * delta + 4 * eps * scale)
 
 
 BAD_NUMBERS = st.sampled_from([math.nan, math.inf, -math.inf, -1.0])
