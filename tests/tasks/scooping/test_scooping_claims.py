@@ -97,7 +97,7 @@ def test_prior_per_seed_stats_join_the_runs_as_if_all_were_here(tmp_path):
     clash = R.read_json(tmp_path / "early.json")
     clash["per_seed"]["fixed"]["spread_p95"]["0"] += 1.0
     R.atomic_write_json(tmp_path / "clash.json", clash)
-    with pytest.raises(ValueError, match="seed 0"):
+    with pytest.raises(R.ResultsError, match="seed 0"):
         claims.analyse(claims.collect([dirs[("fixed", 0)]]), claims.load_prior(tmp_path / "clash.json"))
     # an old file holding reached_6 as a count of 0 expands to every seed False
     old = R.read_json(tmp_path / "early.json")

@@ -86,8 +86,7 @@ def mujoco_model(config: MixingRunConfig, seed: int = 0):
     from trmbrl.tasks.mixing.scene import scene_config
 
     n = config.num_particles if config.record_qpos else 0
-    sized = {} if config.particle_diameter is None else {"particle_diameter": config.particle_diameter}
-    return MixingEnv(config=scene_config(config.scene, num_particles=n, **sized)).model
+    return MixingEnv(config=scene_config(config.scene, config.particle_diameter, num_particles=n)).model
 
 
 def _trial_record(log, task, objective, trial: int, config: MixingRunConfig):

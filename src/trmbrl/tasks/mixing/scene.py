@@ -144,10 +144,13 @@ SCENES: dict[str, dict] = {
 }
 
 
-def scene_config(scene: str = "cylinder", **options) -> MixingConfig:
-    """The :class:`MixingConfig` of a named scene (:data:`SCENES`), with ``options`` on top."""
+def scene_config(scene: str = "cylinder", particle_diameter: float | None = None, **options) -> MixingConfig:
+    """The :class:`MixingConfig` of a named scene (:data:`SCENES`), with ``options`` on top;
+    ``particle_diameter=None`` keeps the scene's."""
     if scene not in SCENES:
         raise ConfigError(f"unknown mixing scene {scene!r}; valid: {sorted(SCENES)}")
+    if particle_diameter is not None:
+        options["particle_diameter"] = particle_diameter
     return MixingConfig(**{**SCENES[scene], **options})
 
 

@@ -75,8 +75,7 @@ def make_mixing(
     from trmbrl.tasks.mixing.env import MixingEnv
     from trmbrl.tasks.mixing.scene import scene_config
 
-    sized = {} if particle_diameter is None else {"particle_diameter": particle_diameter}
-    config = scene_config(scene, num_particles=num_particles, **sized)
+    config = scene_config(scene, particle_diameter, num_particles=num_particles)
     center = config.bowl_center
     objective = CircleTracking(circle=Circle(center=center), dt=0.1)
     state = ArmState(2)

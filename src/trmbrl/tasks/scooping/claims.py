@@ -12,9 +12,8 @@ seed, so methods are compared *paired by seed*:
 - **Mess** (Fig. 3.15): particles outside both containers after the 6th successful scoop
   (seeds that never reach 6 drop out of that pair) and after the last trial; same tests.
 
-``python -m trmbrl.tasks.scooping.claims DIR [DIR ...] --out OUT [--prior claims.json]`` writes
-``claims.md``,
-``claims.json`` and the Fig. 3.14/3.15 pictures; ``trmbrl plot`` adds the same section
+``python -m trmbrl.tasks.scooping.claims DIR [DIR ...] --out OUT [--prior claims.json]``
+writes ``claims.md``, ``claims.json`` and the Fig. 3.14/3.15 pictures; ``trmbrl plot`` adds the same section
 to a scooping sweep's ``report.md`` and the pictures to its ``figures/``.
 """
 
@@ -105,6 +104,9 @@ def paired_less(a: dict[int, float], b: dict[int, float]) -> dict:
     return out
 
 
+SEED_METRICS = ("spread_p95", "scattered_at_6", "scattered_final")
+
+
 def per_seed_stats(groups: dict[str, list[Run]]) -> dict:
     """Per method and seed: reached ≥ 6 successes, p95 spread and scattered particles."""
     return {
@@ -135,15 +137,12 @@ def load_prior(path: Path) -> dict:
         elif success["reached_6"] in (0, len(seeds)):
             entry["reached_6"] = dict.fromkeys(seeds, bool(success["reached_6"]))
         else:
-            raise ValueError(f"{path}: per-seed success of {label!r} is not recorded")
+            raise R.ResultsError(f"{path}: per-seed success of {label!r} is not recorded")
         entry["trials"] = {int(s): v for s, v in stats.get("trials", {}).items()} or dict.fromkeys(
             seeds, int(success["trials"])
         )
         out[label] = entry
     return out
-
-
-SEED_METRICS = ("spread_p95", "scattered_at_6", "scattered_final")
 
 
 def merge(per_seed: dict, prior: dict) -> dict:
@@ -155,7 +154,7 @@ def merge(per_seed: dict, prior: dict) -> dict:
             for seed, v in values.items():
                 old = target.get(seed)
                 if old is not None and not (old == v or (np.isnan(old) and np.isnan(v))):
-                    raise ValueError(f"{label} seed {seed}: {key} is {v} here but {old} in the prior file")
+                    raise R.ResultsError(f"{label} seed {seed}: {key} is {v} here, {old} in the prior file")
                 target[seed] = v
     return out
 
