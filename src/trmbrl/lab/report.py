@@ -108,7 +108,8 @@ def make_report(directory: str | Path, out: str | Path | None = None) -> list[Pa
             fig, (ax,) = new_figure()
             for setting, ts in trials.items():
                 plot_mean_ci_vs_time(ax, _stack(ts, spec.time_column), _stack(ts, metric), label=setting)
-            ax.set(xlabel=f"{spec.time_column} [s]", ylabel=textwrap.fill(label, 38))
+            time_label = dict(spec.labels).get(spec.time_column, f"{spec.time_column} [s]")
+            ax.set(xlabel=time_label, ylabel=textwrap.fill(label, 38))
             ax.set_title(textwrap.fill(f"{label.split(' [')[0]} vs sample time", 56), fontsize=10)
             ax.legend(fontsize=8)
             written.append(save_figure(fig, out / f"{metric}_vs_time.png"))

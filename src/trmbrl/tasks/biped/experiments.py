@@ -222,12 +222,20 @@ def run_biped(config: BipedRunConfig, seed: int, rec: Recorder) -> dict:
     }
 
 
+#: Curve titles and axes of ``trmbrl plot`` (Figs. 4.7 and 4.9's quantities).
+LABELS = (
+    ("distance", "distance walked in the trial [m]"),
+    ("energy_err_1step", "one-step model error of 1ᵀE, RMSE over the trial [J]"),
+    ("ds_share", "share of the trial's steps in double support [-]"),
+    ("sample_time", "samples collected before the trial [s]"),
+)
 _PLOT = PlotSpec(
     metrics=("distance", "energy_err_1step", "ds_share"),
     time_column="sample_time",
     success_column="success",
     headline="distance",
     analysis=report_section,
+    labels=LABELS,
 )
 _COMMON = dict(
     env_id=ENV_ID, mujoco_model=mujoco_model, plot=_PLOT, wall_clock_keys=("plan_time*",), default_seeds=30
