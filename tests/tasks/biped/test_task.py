@@ -141,6 +141,20 @@ def test_exploration_trial_fills_one_dataset_per_phase():
     assert np.all(np.nan_to_num(hi - lo, nan=2.4) <= 2.4 + 1e-6)
 
 
+def test_logged_qpos_replays_the_trial_for_videos():
+    """Each step's qpos is logged, and setting it reproduces that step's reading (hip x)."""
+    loop = dataclasses.replace(BIPED_LOOP, trials=1, max_steps=30)
+    log = learn(make_biped(state="energy", loop=loop), loop).trials[0]
+    qpos = np.asarray(log.extras["qpos"])
+    env = SpringBipedEnv()
+    assert qpos.shape == (log.steps, env.model.nq)
+    x, pitch = env.model.joint("root_x").qposadr[0], env.model.joint("root_pitch").qposadr[0]
+    # the same step as the other logged readings (no off-by-one), and the body moved
+    np.testing.assert_allclose(qpos[:, x], log.extras["distance"], atol=1e-12)
+    np.testing.assert_allclose(qpos[:, pitch], log.extras["torso_pitch"], atol=1e-12)
+    assert np.ptp(qpos, axis=0).max() > 1e-3
+
+
 @pytest.mark.slow  # two evidence fits: ~30 s idle, minutes on a loaded machine
 def test_refitter_updates_equal_a_posterior_refit():
     rng = np.random.default_rng(0)

@@ -329,6 +329,7 @@ class SpringBipedEnv(gym.Env):
             "termination": reason,
             "success": reason == "goal",
             "distance": float(hip[0]),
+            "qpos": d.qpos.copy(),  # 11 numbers: what `trmbrl video` replays
         }
         m = cfg.model
         info.update(role_readings(info, self._phase.support, m.mass, m.gravity, m.spring_stiffness))

@@ -151,7 +151,8 @@ def _run_learning(config: BipedRunConfig, seed: int, rec: Recorder) -> None:
         nonlocal n
         metrics, steps = _trial_metrics(log, n, view, config)
         n += log.steps
-        rec.callback(trial, metrics, steps=steps, arrays=log.as_dict())
+        arrays = {**log.as_dict(), "qpos": np.asarray(log.extras["qpos"]), "dt": np.asarray(CONTROL_DT)}
+        rec.callback(trial, metrics, steps=steps, arrays=arrays)
 
     learn(
         task,

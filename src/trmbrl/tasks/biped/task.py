@@ -51,7 +51,7 @@ STATES = {
     "tde2-elastic": TDE2ElasticState,
     "standard": StandardState,
 }
-LOG_KEYS = ("distance", "energy", "com_vel", "torso_pitch", "foot_force", "phase", "time")
+LOG_KEYS = ("distance", "energy", "com_vel", "torso_pitch", "foot_force", "phase", "time", "qpos")
 LABELS = {DS: "DS", SS: "SS"}
 
 
