@@ -56,6 +56,24 @@ def test_recorder_writes_the_layout(tmp_path):
     assert not [p for p in run.rglob(".*")]  # no temporary files left behind
 
 
+def test_per_phase_models_are_saved_and_load_back_exactly(tmp_path):
+    rec = Recorder(tmp_path / "run", table_every_s=0.0)
+    ds, ss = (
+        QuadraticModel(coef=np.array([1.0, 2.0, 3.0, 4.0])),
+        QuadraticModel(coef=np.array([-1.0, 0.5, 0, 9])),
+    )
+    rec.log_trial({"e": 0.0})
+    rec.log_trial({"e": 1.0}, model={"DS": ds, "SS": ss})
+    run = tmp_path / "run"
+    assert sorted(p.name for p in (run / R.MODELS_DIR).iterdir()) == ["trial_001_DS.npz", "trial_001_SS.npz"]
+    np.testing.assert_array_equal(R.load_model(run, 1, QuadraticModel, phase="DS").coef, ds.coef)
+    np.testing.assert_array_equal(R.load_model(run, 1, QuadraticModel, phase="SS").coef, ss.coef)
+    with pytest.raises(R.ResultsError, match="trial_001.npz does not exist"):
+        R.load_model(run, 1, QuadraticModel)
+    with pytest.raises(TrmbrlError, match="phase label '../x' cannot name a model file"):
+        rec.log_trial({"e": 2.0}, model={"../x": ds})
+
+
 def test_recorder_rejects_bad_metrics(tmp_path):
     rec = Recorder(tmp_path)
     with pytest.raises(ShapeError, match="'err' must be a real scalar"):

@@ -125,7 +125,9 @@ class Recorder:
             metrics: Scalar metrics of the trial (float, int or bool); NaN is allowed.
             steps: Per-step series, each of shape (T,) or (T, k); same T for all.
             arrays: Arrays of any shape, saved to ``arrays/trial_XXX.npz``.
-            model: An object with ``save(path)``; saved to ``models/trial_XXX.npz``.
+            model: An object with ``save(path)``; saved to ``models/trial_XXX.npz``. A
+                mapping phase label -> model saves one ``models/trial_XXX_<label>.npz``
+                per phase (multi-phase tasks such as the biped).
 
         Raises:
             ShapeError: A metric is not a scalar or the step series differ in length.
@@ -133,6 +135,11 @@ class Recorder:
         trial = len(self._trials)
         row = {"trial": trial, **{str(k): _scalar(k, v) for k, v in metrics.items()}}
         columns = _step_columns(steps) if steps else None
+        for label in model if isinstance(model, Mapping) else ():  # checked before any write
+            if not str(label).replace("_", "").replace("-", "").isalnum():
+                raise TrmbrlError(
+                    f"phase label {label!r} cannot name a model file (letters, digits, _ and -)"
+                )
         start = time.perf_counter()
         self._guard()
         name = R.trial_name(trial)
@@ -142,7 +149,10 @@ class Recorder:
             self._wrote(R.atomic_write_parquet(self.run_dir / R.STEPS_DIR / f"{name}.parquet", table))
         if arrays:
             self._wrote(R.atomic_write_npz(self.run_dir / R.ARRAYS_DIR / f"{name}.npz", dict(arrays)))
-        if model is not None:
+        if isinstance(model, Mapping):
+            for label, m in model.items():
+                self._save_model(trial, m, str(label))
+        elif model is not None:
             self._save_model(trial, model)
         self._trials.append(row)
         if time.monotonic() - self._table_written >= self.table_every_s:
@@ -181,10 +191,10 @@ class Recorder:
         self.io_seconds += time.perf_counter() - start
         return path
 
-    def _save_model(self, trial: int, model: Any) -> Path:
+    def _save_model(self, trial: int, model: Any, phase: str | None = None) -> Path:
         if not callable(getattr(model, "save", None)):
             raise TrmbrlError(f"model of type {type(model).__name__} has no save(path) method")
-        path = R.model_path(self.run_dir, trial)
+        path = R.model_path(self.run_dir, trial, phase)
         self._guard()
         with R.atomic_path(path) as tmp:
             model.save(tmp)

@@ -255,14 +255,15 @@ def load_arrays(run_dir: str | os.PathLike, trial: int) -> dict[str, np.ndarray]
         return {k: data[k] for k in data.files}
 
 
-def model_path(run_dir: str | os.PathLike, trial: int) -> Path:
-    """Where the model after ``trial`` is saved."""
-    return Path(run_dir) / MODELS_DIR / f"{trial_name(trial)}.npz"
+def model_path(run_dir: str | os.PathLike, trial: int, phase: str | None = None) -> Path:
+    """Where the model after ``trial`` is saved (``trial_XXX_<phase>.npz`` for one phase's)."""
+    suffix = "" if phase is None else f"_{phase}"
+    return Path(run_dir) / MODELS_DIR / f"{trial_name(trial)}{suffix}.npz"
 
 
-def load_model(run_dir: str | os.PathLike, trial: int, model_cls: type) -> Any:
-    """Load the model saved after ``trial`` with ``model_cls.load(path)``."""
-    path = model_path(run_dir, trial)
+def load_model(run_dir: str | os.PathLike, trial: int, model_cls: type, phase: str | None = None) -> Any:
+    """Load the model saved after ``trial`` (of ``phase``, if per phase) with ``model_cls.load``."""
+    path = model_path(run_dir, trial, phase)
     if not path.exists():
         raise ResultsError(f"{path} does not exist")
     return model_cls.load(path)
