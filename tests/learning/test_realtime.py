@@ -157,3 +157,30 @@ def test_learns_against_the_wall_clock_with_the_simulated_loops_step():
     # the one-step predictions were filled in after the trial, off the clock
     assert np.all(np.isfinite(log.predicted_mean[planned]))
     np.testing.assert_array_equal(res.dataset.inputs[30:, 6:], log.controls)
+
+
+def test_nothing_compiles_while_the_clock_runs(monkeypatch):
+    """Every XLA compile of a trial happens before its first tick (the job's small ops too)."""
+    import jax
+
+    toy = make_toy(iterations=5, dt=0.05)
+    explored = learn(toy, LoopConfig(trials=1, max_steps=30, seed=3), fit=lstsq_fit)
+    model = lstsq_fit(explored.dataset.inputs, explored.dataset.targets, None)
+    jax.clear_caches()  # as in a fresh process: nothing compiled yet
+    compiles, steps = [], []
+
+    def on_event(name, secs, **kw):
+        if "compil" in name:
+            compiles.append((time.perf_counter(), name))
+
+    env = toy.environment
+    step = env.step
+    monkeypatch.setattr(env, "step", lambda a: (steps.append(time.perf_counter()), step(a))[1])
+    jax.monitoring.register_event_duration_secs_listener(on_event)
+    try:
+        RealTimeRunner(toy, rate_hz=20.0).run_trial({"main": model}, ticks=20, seed=0)
+    finally:
+        jax.monitoring.unregister_event_duration_listener(on_event)
+    assert len(steps) >= 10 and compiles, "the trial ran and compiled before its clock"
+    on_clock = [name for t, name in compiles if steps[0] <= t <= steps[-1]]
+    assert on_clock == []

@@ -1,0 +1,116 @@
+"""A learnt biped walk at 40 Hz against the wall clock (issue 12, item 8; thesis §4.3.4).
+
+Loads the per-phase LGM-FF models a ``fig4_7``/``fig4_9`` run saved after its last trial
+(``models/trial_XXX_DS.npz``, ``..._SS.npz``), builds the same task, and walks one trial
+with :class:`trmbrl.learning.RealTimeRunner`: the simulator stepped on a 40 Hz tick, the
+planner on its worker thread, ahead planning with n = 1 (the plan for u_{t+1} must be ready
+by tick t+1). Each plan runs gradient iterations until its wall-clock budget is spent.
+
+Reports deadline misses (ticks that applied the safe control because the plan was late),
+tick jitter, plan latency and the iterations achieved per plan. Measure it on an idle,
+pinned machine::
+
+    taskset -c 0 python scripts/biped_realtime.py runs/biped_ours_s0 --seeds 0 1 2
+
+Writes ``<out>/realtime.json`` atomically.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+from rich.console import Console
+from rich.table import Table
+
+from trmbrl.errors import ConfigError
+from trmbrl.lab import results as R
+from trmbrl.learning.realtime import RealTimeRunner
+from trmbrl.models import LGMFF
+from trmbrl.tasks.biped.control import LITERAL, Holds
+from trmbrl.tasks.biped.task import make_biped
+
+
+def last_models(run_dir: Path) -> tuple[int, dict]:
+    """The trial index and phase -> model of the newest per-phase model files."""
+    files = sorted((run_dir / R.MODELS_DIR).glob("trial_*_DS.npz"))
+    if not files:
+        raise ConfigError(f"{run_dir} holds no per-phase models (models/trial_XXX_DS.npz)")
+    trial = int(files[-1].name.split("_")[1])
+    return trial, {p: R.load_model(run_dir, trial, LGMFF, phase=p) for p in ("DS", "SS")}
+
+
+def atomic_json(path: Path, data) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
+    with os.fdopen(fd, "w") as f:
+        json.dump(data, f, indent=1)
+    os.replace(tmp, path)
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("run_dir", type=Path)
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0], help="env reset seeds, one trial each")
+    ap.add_argument("--ticks", type=int, default=3200, help="tick limit (3200 = 80 s)")
+    ap.add_argument("--budget-ms", type=float, default=20.0, help="wall-clock budget of one plan")
+    ap.add_argument("--max-iterations", type=int, default=400, help="iteration cap of one plan")
+    ap.add_argument("--out", type=Path, default=None, help="default: <run_dir>/realtime")
+    args = ap.parse_args(argv)
+    if not 0 < args.budget_ms < 25.0:
+        raise ConfigError(f"--budget-ms must lie in (0, 25) ms (one 40 Hz tick), got {args.budget_ms}")
+    cfg = R.read_json(args.run_dir / "config.json")["config"]
+    trial, models = last_models(args.run_dir)
+    task = make_biped(
+        state=cfg["state"],
+        space=cfg["space"],
+        iterations=args.max_iterations,
+        wall_clock_s=args.budget_ms / 1e3,
+        holds=Holds() if cfg["holds"] == "fixed" else LITERAL,
+        reset_noise=cfg["reset_noise"],
+        stall_s=cfg["stall_s"],
+    )
+    runner = RealTimeRunner(task, rate_hz=40.0)
+    con = Console(width=180)
+    table = Table(title=f"40 Hz real time, models after trial {trial} of {args.run_dir}")
+    cols = ("seed", "ticks", "distance [m]", "20 m", "misses", "skipped jobs")
+    cols += ("|jitter| mean / p99 / max [ms]", "plan p50 / p99 / max [ms]", "iterations per plan p5 / p50")
+    for c in cols:
+        table.add_column(c)
+    rows = []
+    for seed in args.seeds:
+        log, rt = runner.run_trial(models, ticks=args.ticks, seed=seed)
+        s = rt.summary()
+        its = np.asarray(log.plan_iterations, dtype=np.float64)
+        its = its[np.isfinite(its) & (its > 0)]
+        dist = np.asarray(log.extras["distance"], dtype=np.float64)
+        row = {
+            "seed": seed,
+            **s,
+            "distance_m": float(dist[-1]),
+            "reached_20m": bool(dist[-1] >= 20.0),
+            "iterations_p5": float(np.percentile(its, 5)) if its.size else float("nan"),
+            "iterations_p50": float(np.median(its)) if its.size else float("nan"),
+        }
+        rows.append(row)
+        atomic_json((args.out or args.run_dir / "realtime") / "realtime.json", rows)
+        table.add_row(
+            str(seed),
+            str(s["ticks"]),
+            f"{row['distance_m']:.2f}",
+            "yes" if row["reached_20m"] else "no",
+            str(s["deadline_misses"]),
+            str(s["skipped_jobs"]),
+            f"{s['jitter_mean_ms']:.3f} / {s['jitter_p99_ms']:.3f} / {s['jitter_max_ms']:.3f}",
+            f"{s['plan_p50_ms']:.1f} / {s['plan_p99_ms']:.1f} / {s['plan_max_ms']:.1f}",
+            f"{row['iterations_p5']:.0f} / {row['iterations_p50']:.0f}",
+        )
+    con.print(table)
+
+
+if __name__ == "__main__":
+    main()
