@@ -71,6 +71,29 @@ def episode(seed: int, space: str, max_steps: int) -> dict:
     }
 
 
+def probe(seed: int, step: int, space: str) -> None:
+    """Print the loss of 9 constant offsets in U'_k at control step ``step`` of ``seed``."""
+    env = SpringBipedEnv(reset_noise=0.01)
+    oracle = Oracle(env, OracleConfig(seed=seed, space=space, **FIXED))
+    _, info = env.reset(seed=seed)
+    for t in range(step + 1):
+        phase = env.phase.phase
+        u, loss = oracle.plan(env, info)
+        if t == step:
+            print(f"seed {seed} step {t} ({'DS' if phase == DS else 'SS'}): chosen u {u}, loss {loss:.3f}")
+            for off in np.linspace(-1.0, 1.0, 9):
+                offsets = np.full((oracle.config.horizon, len(u)), off)
+                cost, us, preds = oracle.rollout(env, info, offsets)
+                energy = [round(float(np.sum(q["energy"])), 2) for q in preds]
+                flight = ["air" if (np.asarray(q["foot_force"]) < FLIGHT_N).all() else "-" for q in preds]
+                print(
+                    f"  offset {off:+.2f}: loss {cost:.3f}, u {np.round(us[:, 0], 2)}, 1ᵀE {energy}, {flight}"
+                )
+        _, _, term, trunc, info = env.step(act(u, info, phase, oracle.config.holds, **FIXED))
+        if term or trunc:
+            raise SystemExit(f"the trial ended at step {t}, before step {step}")
+
+
 def atomic_json(path: Path, data) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
@@ -85,7 +108,11 @@ def main(argv=None) -> None:
     ap.add_argument("--spaces", nargs="+", default=["energy", "box"], choices=["energy", "box"])
     ap.add_argument("--max-steps", type=int, default=2800, help="40 Hz control steps")
     ap.add_argument("--out", type=Path, default=Path("runs/biped_ds_energy"))
+    ap.add_argument("--probe", metavar="SEED:STEP", help="only print the loss of 9 offsets at that step")
     args = ap.parse_args(argv)
+    if args.probe:
+        seed, step = (int(v) for v in args.probe.split(":"))
+        return probe(seed, step, args.spaces[0])
     con = Console(width=180)
     out = []
     table = Table(title=f"Oracle DS steps: energy and kicks (E* = {gt.target_energy():.2f} J)")

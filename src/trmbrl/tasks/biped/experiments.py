@@ -151,7 +151,8 @@ def _run_learning(config: BipedRunConfig, seed: int, rec: Recorder) -> None:
         nonlocal n
         metrics, steps = _trial_metrics(log, n, view, config)
         n += log.steps
-        arrays = {**log.as_dict(), "qpos": np.asarray(log.extras["qpos"]), "dt": np.asarray(CONTROL_DT)}
+        arrays = {k: v for k, v in log.as_dict().items() if k != "info.qpos"}
+        arrays.update(qpos=np.asarray(log.extras["qpos"]), dt=np.asarray(CONTROL_DT))
         # the last trial's per-phase models (1-2 MB each) for real-time replays
         last = n >= budget and models
         rec.callback(trial, metrics, steps=steps, arrays=arrays, model=dict(models) if last else None)
