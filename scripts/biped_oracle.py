@@ -41,6 +41,12 @@ VARIANTS = {
     "fixed": {"length_hold": "actuator", "pitch_ff": True, "kick_floor": math.radians(5.0)},
     # diagnostics: does a longer horizon or the full box (standard pMPC) change the answer?
     "fixed-H6": {"length_hold": "actuator", "pitch_ff": True, "kick_floor": math.radians(5.0), "horizon": 6},
+    "fixed-springs": {
+        "length_hold": "actuator",
+        "pitch_ff": True,
+        "kick_floor": math.radians(5.0),
+        "kick_with_springs": True,
+    },
     "fixed-box": {
         "length_hold": "actuator",
         "pitch_ff": True,

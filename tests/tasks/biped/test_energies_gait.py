@@ -69,6 +69,11 @@ def test_ds_kick_velocity_eq_4_33_4_34():
     # no energy needed -> no kick
     phi_dot, l_dot = gait.ds_kick_velocity(np.array([60.0, 0, 0, 0]), phi, p)
     assert phi_dot == 0 and l_dot == 0
+    # the diagnostic reading counts the springs' energy as provided; E_R stays out
+    _, l_dot = gait.ds_kick_velocity(e, phi, p, with_springs=True)
+    assert l_dot == pytest.approx(math.sqrt(2 * (e_r - 2.0) / 11.25))
+    _, l_dot = gait.ds_kick_velocity(np.array([51.0, 0.0, 0.5, 3.0]), phi, p, with_springs=True)
+    assert l_dot == 0  # 54.5 J > E* = 54.43 J: nothing to kick for
 
 
 def test_ss_velocities_eq_4_35_4_36():

@@ -74,11 +74,17 @@ def reference_energies(p: GaitParams = GaitParams()) -> tuple[float, float]:
     return p.mass * p.gravity * p.l_stance, 0.5 * p.mass * p.v_peak**2
 
 
-def ds_kick_velocity(energy, phi_sup, p: GaitParams = GaitParams()):
+def ds_kick_velocity(energy, phi_sup, p: GaitParams = GaitParams(), with_springs: bool = False):
     """Theoretical DS kick φ̇*_sup, Eq. (4.33)-(4.34) and (A.12).
 
     E_R* = max(E* - E_g - sign(Ṗ_T)E_T, 0) and L̇* = sqrt(2 E_R*/m); the leg extends at
     L̇*, so φ̇*_sup = -L̇* / ((l_thigh + l_shin) sin φ_sup) ≤ 0.
+
+    ``with_springs`` also counts the elastic energy E_S as already provided,
+    E_R* = max(E* - E_g - sign(Ṗ_T)E_T - E_S, 0): the deficit of the 1ᵀE that the DS loss
+    (Eq. 4.30) scores. Eq. 4.33 leaves E_S out; the oracle showed that this forces kicks
+    at DS steps where 1ᵀE is already above E* (docs/results/biped/oracle.md). A diagnostic
+    variant, not the default.
 
     Args:
         energy: The energy vector of Eq. 4.27, shape (..., 4) [J].
@@ -88,7 +94,8 @@ def ds_kick_velocity(energy, phi_sup, p: GaitParams = GaitParams()):
         (φ̇*_sup [rad/s], L̇*_sup [m/s]), each shape (...).
     """
     e = np.asarray(energy)
-    e_r = np.maximum(target_energy(p) - e[..., 0] - e[..., 2], 0.0)
+    stored = e[..., 3] if with_springs else 0.0
+    e_r = np.maximum(target_energy(p) - e[..., 0] - e[..., 2] - stored, 0.0)
     l_dot = np.sqrt(2.0 * e_r / p.mass)
     return kin.phi_rate_from_extension(np.asarray(phi_sup), l_dot), l_dot
 

@@ -49,10 +49,13 @@ CONTROL_DIM = {DS: 1, SS: 2}
 
 
 # ---------------------------------------------------------------- per-phase task pieces
-def theoretical(info: dict, phase: int, p: gt.GaitParams) -> np.ndarray:
-    """u* of Eq. 4.33-4.36 at the state in ``info`` (roles of ``info``), shape (U,)."""
+def theoretical(info: dict, phase: int, p: gt.GaitParams, with_springs: bool = False) -> np.ndarray:
+    """u* of Eq. 4.33-4.36 at the state in ``info`` (roles of ``info``), shape (U,).
+
+    ``with_springs``: the DS deficit also counts E_S (:func:`gait.ds_kick_velocity`).
+    """
     if phase == DS:
-        phi_dot, _ = gt.ds_kick_velocity(info["energy"], info["phi_sup"], p)
+        phi_dot, _ = gt.ds_kick_velocity(info["energy"], info["phi_sup"], p, with_springs)
         return np.array([float(phi_dot)])
     _, phi_ref, psi_w_ref = gt.swing_reference(info["psi_w_sup"], p)
     return np.array(
@@ -126,6 +129,8 @@ class OracleConfig:
         seed: seed of the CEM draws.
         holds: the PD holds (and gait) of the joints pMPC does not drive.
         space: "energy" (u* ± δ, ours) or "box" (the standard pMPC box, ±limit).
+        kick_with_springs: u* of the DS kick counts E_S as provided (a diagnostic reading
+            of Eq. 4.33, :func:`gait.ds_kick_velocity`).
     """
 
     horizon: int = 3
@@ -141,6 +146,7 @@ class OracleConfig:
     length_hold: str = "link"
     pitch_ff: bool = False
     kick_floor: float | None = None
+    kick_with_springs: bool = False
 
     def __post_init__(self):
         if self.horizon < 1:
@@ -171,7 +177,7 @@ class Oracle:
         n = CONTROL_DIM[phase]
         if c.space == "box":
             return np.full(n, -c.limit), np.full(n, c.limit)
-        u_star = np.clip(theoretical(info, phase, c.holds.gait), -c.limit, c.limit)
+        u_star = np.clip(theoretical(info, phase, c.holds.gait, c.kick_with_springs), -c.limit, c.limit)
         return np.clip(u_star - c.delta, -c.limit, c.limit), np.clip(u_star + c.delta, -c.limit, c.limit)
 
     def rollout(
