@@ -37,6 +37,8 @@ from trmbrl.tasks.biped.task import BIPED_LOOP, SAMPLE_BUDGET_S
 ENV_ID = "trmbrl/SpringBiped-v0"
 CONTROL_DT = 0.025
 ENDINGS = ("goal", "fall", "backward", "unstable", "stall", "time limit")
+#: Save the per-phase models each time this many samples (60 s) have been collected.
+MODEL_EVERY = int(round(60.0 / CONTROL_DT))
 
 
 @dataclass(frozen=True)
@@ -150,12 +152,13 @@ def _run_learning(config: BipedRunConfig, seed: int, rec: Recorder) -> None:
     def on_trial_end(trial, log, models):
         nonlocal n
         metrics, steps = _trial_metrics(log, n, view, config)
+        crossed = n // MODEL_EVERY != (n + log.steps) // MODEL_EVERY
         n += log.steps
         arrays = {k: v for k, v in log.as_dict().items() if k != "info.qpos"}
         arrays.update(qpos=np.asarray(log.extras["qpos"]), dt=np.asarray(CONTROL_DT))
-        # the last trial's per-phase models (1-2 MB each) for real-time replays
-        last = n >= budget and models
-        rec.callback(trial, metrics, steps=steps, arrays=arrays, model=dict(models) if last else None)
+        # per-phase models (1-2 MB each) every 60 s of samples and after the last trial
+        save = (crossed or n >= budget) and models
+        rec.callback(trial, metrics, steps=steps, arrays=arrays, model=dict(models) if save else None)
 
     learn(
         task,
