@@ -347,6 +347,8 @@ class RealTimeRunner:
             ctl.plan_ahead(probe, 0, np.stack([self._safe[label](probe)] * planner.steps_ahead))
             ctl.__dict__.clear()
             ctl.__dict__.update(saved)
+        # a phase switch on the clock derives the new planner's key with fold_in
+        jax.block_until_ready(jax.random.fold_in(ctl._key, 1))
         if not ctl.explores(ob.phase):
             ctl._start(ob, 0)
             pending = np.asarray(ctl._ahead.pending)
