@@ -18,16 +18,14 @@ Prints one row per (space, seed) and writes ``<out>/ds_energy.json`` atomically.
 from __future__ import annotations
 
 import argparse
-import json
 import math
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 from rich.console import Console
 from rich.table import Table
 
+from trmbrl.lab import results as R
 from trmbrl.tasks.biped import gait as gt
 from trmbrl.tasks.biped.env import SpringBipedEnv
 from trmbrl.tasks.biped.oracle import Oracle, OracleConfig, act, theoretical
@@ -94,14 +92,6 @@ def probe(seed: int, step: int, space: str) -> None:
             raise SystemExit(f"the trial ended at step {t}, before step {step}")
 
 
-def atomic_json(path: Path, data) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
-    with os.fdopen(fd, "w") as f:
-        json.dump(data, f, indent=1)
-    os.replace(tmp, path)
-
-
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
@@ -133,7 +123,7 @@ def main(argv=None) -> None:
         for seed in args.seeds:
             r = episode(seed, space, args.max_steps)
             out.append(r)
-            atomic_json(args.out / "ds_energy.json", out)
+            R.atomic_write_json(args.out / "ds_energy.json", out)
             con.print(f"{space} seed {seed}: {r['distance_m']:.2f} m, {r['ended_by']}")
             table.add_row(
                 space,

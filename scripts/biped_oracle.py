@@ -18,10 +18,7 @@ Writes ``<out>/oracle.json`` (atomically); ``docs/results/biped/oracle.md`` quot
 from __future__ import annotations
 
 import argparse
-import json
 import math
-import os
-import tempfile
 import time
 from pathlib import Path
 
@@ -29,6 +26,7 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
+from trmbrl.lab import results as R
 from trmbrl.tasks.biped import oracle_errors as oe
 from trmbrl.tasks.biped.env import SpringBipedEnv
 from trmbrl.tasks.biped.oracle import Oracle, OracleConfig, run_episode
@@ -71,14 +69,6 @@ def summarise(log, end, wall: float) -> dict:
         "pitch_std_deg": float(pitch.std()) if len(log) else float("nan"),
         "wall_s": wall,
     }
-
-
-def atomic_json(path: Path, data) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
-    with os.fdopen(fd, "w") as f:
-        json.dump(data, f, indent=1)
-    os.replace(tmp, path)
 
 
 def main(argv=None) -> None:
@@ -128,7 +118,7 @@ def main(argv=None) -> None:
             con.print(f"{name} seed {seed}: {s['distance_m']:.2f} m, {s['termination']}")
     con.print(table)
     result = {"oracle": rows, "args": {k: str(v) for k, v in vars(args).items()}}
-    atomic_json(args.out / "oracle.json", result)
+    R.atomic_write_json(args.out / "oracle.json", result)
     if not args.no_errors and args.errors_variant in episodes:
         eps = episodes[args.errors_variant]
         if len(eps) < 2:
@@ -139,7 +129,7 @@ def main(argv=None) -> None:
             train = [e for i, e in enumerate(eps) if i != test]
             result["errors_test_seed"] = test
             result["errors"] = errors_table(con, train, [eps[test]], args.errors_variant)
-            atomic_json(args.out / "oracle.json", result)
+            R.atomic_write_json(args.out / "oracle.json", result)
     con.print(f"-> {args.out / 'oracle.json'}")
 
 

@@ -18,9 +18,6 @@ Writes ``<out>/realtime.json`` atomically.
 from __future__ import annotations
 
 import argparse
-import json
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -42,14 +39,6 @@ def last_models(run_dir: Path) -> tuple[int, dict]:
         raise ConfigError(f"{run_dir} holds no per-phase models (models/trial_XXX_DS.npz)")
     trial = int(files[-1].name.split("_")[1])
     return trial, {p: R.load_model(run_dir, trial, LGMFF, phase=p) for p in ("DS", "SS")}
-
-
-def atomic_json(path: Path, data) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
-    with os.fdopen(fd, "w") as f:
-        json.dump(data, f, indent=1)
-    os.replace(tmp, path)
 
 
 def main(argv=None) -> None:
@@ -97,7 +86,7 @@ def main(argv=None) -> None:
             "iterations_p50": float(np.median(its)) if its.size else float("nan"),
         }
         rows.append(row)
-        atomic_json((args.out or args.run_dir / "realtime") / "realtime.json", rows)
+        R.atomic_write_json((args.out or args.run_dir / "realtime") / "realtime.json", rows)
         table.add_row(
             str(seed),
             str(s["ticks"]),
