@@ -184,3 +184,38 @@ def test_nothing_compiles_while_the_clock_runs(monkeypatch):
     assert len(steps) >= 10 and compiles, "the trial ran and compiled before its clock"
     on_clock = [name for t, name in compiles if steps[0] <= t <= steps[-1]]
     assert on_clock == []
+
+
+def test_nothing_compiles_on_the_clock_at_a_phase_switch(monkeypatch):
+    """Two phases switching every 5 ticks: a switch starts a planner on the clock too."""
+    import dataclasses
+    import itertools
+
+    import jax
+
+    toy = make_toy(iterations=5, dt=0.05)
+    explored = learn(toy, LoopConfig(trials=1, max_steps=30, seed=3), fit=lstsq_fit)
+    model = lstsq_fit(explored.dataset.inputs, explored.dataset.targets, None)
+    calls = itertools.count()
+    task = dataclasses.replace(
+        toy,
+        phases={"a": toy.phases["main"], "b": toy.phases["main"]},
+        phase_of=lambda x, info: "ab"[(next(calls) // 5) % 2],
+    )
+    jax.clear_caches()
+    compiles, steps = [], []
+
+    def on_event(name, secs, **kw):
+        if "compil" in name:
+            compiles.append((time.perf_counter(), name))
+
+    step = task.environment.step
+    monkeypatch.setattr(task.environment, "step", lambda a: (steps.append(time.perf_counter()), step(a))[1])
+    jax.monitoring.register_event_duration_secs_listener(on_event)
+    try:
+        log, _ = RealTimeRunner(task, rate_hz=20.0).run_trial({"a": model, "b": model}, ticks=20, seed=0)
+    finally:
+        jax.monitoring.unregister_event_duration_listener(on_event)
+    assert len(set(log.phases.tolist())) == 2 and len(steps) >= 10, "both phases ran"
+    on_clock = [name for t, name in compiles if steps[0] <= t <= steps[-1]]
+    assert on_clock == []
