@@ -92,6 +92,29 @@ def probe(seed: int, step: int, space: str) -> None:
             raise SystemExit(f"the trial ended at step {t}, before step {step}")
 
 
+def trace(seed: int, space: str, max_steps: int) -> None:
+    """Print one line per control step: phase, foot forces, E, 1ᵀE, u*, u and the leg angles."""
+    env = SpringBipedEnv(reset_noise=0.01)
+    oracle = Oracle(env, OracleConfig(seed=seed, space=space, **FIXED))
+    p = gt.GaitParams()
+    _, info = env.reset(seed=seed)
+    for t in range(max_steps):
+        phase = env.phase.phase
+        u, _ = oracle.plan(env, info)
+        e, f = np.asarray(info["energy"]), np.asarray(info["foot_force"])
+        print(
+            f"{t:4d} {'DS' if phase == DS else 'SS'} F={f[0]:6.1f},{f[1]:6.1f} "
+            f"E={np.round(e, 2)} 1E={e.sum():5.2f} u*={np.round(theoretical(info, phase, p), 2)} "
+            f"u={np.round(u, 2)} psi_w_sup={math.degrees(info['psi_w_sup']):6.1f} "
+            f"psi_w_swg={math.degrees(info['psi_w_swg']):6.1f} "
+            f"theta_T={math.degrees(info['torso_pitch']):5.1f}"
+        )
+        _, _, term, trunc, info = env.step(act(u, info, phase, oracle.config.holds, **FIXED))
+        if term or trunc:
+            print(f"ended: {info.get('termination')} at {info['distance']:.2f} m")
+            return
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
@@ -99,7 +122,10 @@ def main(argv=None) -> None:
     ap.add_argument("--max-steps", type=int, default=2800, help="40 Hz control steps")
     ap.add_argument("--out", type=Path, default=Path("runs/biped_ds_energy"))
     ap.add_argument("--probe", metavar="SEED:STEP", help="only print the loss of 9 offsets at that step")
+    ap.add_argument("--trace", type=int, metavar="SEED", help="only print every step of that seed's trial")
     args = ap.parse_args(argv)
+    if args.trace is not None:
+        return trace(args.trace, args.spaces[0], args.max_steps)
     if args.probe:
         seed, step = (int(v) for v in args.probe.split(":"))
         return probe(seed, step, args.spaces[0])
