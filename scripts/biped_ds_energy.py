@@ -92,10 +92,10 @@ def probe(seed: int, step: int, space: str) -> None:
             raise SystemExit(f"the trial ended at step {t}, before step {step}")
 
 
-def trace(seed: int, space: str, max_steps: int) -> None:
+def trace(seed: int, space: str, max_steps: int, horizon: int = 3) -> None:
     """Print one line per control step: phase, foot forces, E, 1ᵀE, u*, u and the leg angles."""
     env = SpringBipedEnv(reset_noise=0.01)
-    oracle = Oracle(env, OracleConfig(seed=seed, space=space, **FIXED))
+    oracle = Oracle(env, OracleConfig(seed=seed, space=space, horizon=horizon, **FIXED))
     p = gt.GaitParams()
     _, info = env.reset(seed=seed)
     for t in range(max_steps):
@@ -123,9 +123,10 @@ def main(argv=None) -> None:
     ap.add_argument("--out", type=Path, default=Path("runs/biped_ds_energy"))
     ap.add_argument("--probe", metavar="SEED:STEP", help="only print the loss of 9 offsets at that step")
     ap.add_argument("--trace", type=int, metavar="SEED", help="only print every step of that seed's trial")
+    ap.add_argument("--horizon", type=int, default=3, help="H of the oracle in --trace (3, §4.3.4)")
     args = ap.parse_args(argv)
     if args.trace is not None:
-        return trace(args.trace, args.spaces[0], args.max_steps)
+        return trace(args.trace, args.spaces[0], args.max_steps, args.horizon)
     if args.probe:
         seed, step = (int(v) for v in args.probe.split(":"))
         return probe(seed, step, args.spaces[0])
