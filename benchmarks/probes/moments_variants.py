@@ -4,7 +4,7 @@ trmbrl.models.moments, different grouping of the XLA ops (A, B, C flags)."""
 import jax
 import jax.numpy as jnp
 
-from trmbrl.models.moments import _damped_expm1, _mean_features, _state_delta_cov, propagate
+from trmbrl.models.moments import _damped_expm1, _finish_moments, _mean_features, propagate
 
 
 def make(PA, PB, PC):
@@ -51,12 +51,7 @@ def make(PA, PB, PC):
         else:
             out_mean = pred.out_mean + jnp.sum(pred.weights * qs, axis=1)
             out_var = inner + jnp.sum(jnp.square(jnp.einsum("ijk,ik->ij", pred.weight_root, qs)), axis=1)
-        if include_noise:
-            out_var = out_var + pred.noise_var
-        if pred.delta:
-            out_mean = out_mean + mean
-            out_var = out_var + var + 2.0 * _state_delta_cov(pred, qs, var)
-        return out_mean, jnp.maximum(out_var, 0.0)
+        return _finish_moments(pred, out_mean, out_var, qs, mean, var, include_noise)
 
     def ro(model, mean, var, controls, include_noise=False):
         pred = getattr(model, "predictive", model)

@@ -202,6 +202,11 @@ def propagate(
         )
     out_mean = pred.out_mean + jnp.sum(pred.weights * qs, axis=1)
     out_var = inner + jnp.sum(jnp.square(jnp.einsum("ijk,ik->ij", pred.weight_root, qs)), axis=1)
+    return _finish_moments(pred, out_mean, out_var, qs, mean, var, include_noise)
+
+
+def _finish_moments(pred: Predictive, out_mean, out_var, qs, mean, var, include_noise: bool = False):
+    """Add the noise, the Δ-target terms and the variance floor to the outputs' moments."""
     if include_noise:
         out_var = out_var + pred.noise_var
     if pred.delta:
