@@ -234,7 +234,7 @@ LABELS = (
     ("distance", "distance walked in the trial [m]"),
     ("energy_err_1step", "one-step model error of 1ᵀE, RMSE over the trial [J]"),
     ("ds_share", "share of the trial's steps in double support [-]"),
-    ("sample_time", "samples collected before the trial [s]"),
+    ("sample_time", "samples collected by the end of the trial [s]"),
 )
 _PLOT = PlotSpec(
     metrics=("distance", "energy_err_1step", "ds_share"),
