@@ -27,11 +27,12 @@ from rich.table import Table
 
 from trmbrl.lab import results as R
 from trmbrl.tasks.biped import gait as gt
+from trmbrl.tasks.biped.control import phase_action
 from trmbrl.tasks.biped.env import SpringBipedEnv
-from trmbrl.tasks.biped.oracle import Oracle, OracleConfig, act, theoretical
+from trmbrl.tasks.biped.oracle import VARIANTS, Oracle, OracleConfig, theoretical
 from trmbrl.tasks.biped.phases import DS
 
-FIXED = {"length_hold": "actuator", "pitch_ff": True, "kick_floor": math.radians(5.0)}
+FIXED = VARIANTS["fixed"]  # session 8's holds, under which the oracle hopped
 FLIGHT_N = 5.0  # the DS→SS threshold: below it a foot carries no load
 
 
@@ -50,7 +51,7 @@ def episode(seed: int, space: str, max_steps: int) -> dict:
             flight = any(bool((np.asarray(q["foot_force"]) < FLIGHT_N).all()) for q in preds)
             u_star = float(theoretical(info, DS, p)[0])
             rows.append((float(np.sum(info["energy"])), float(u[0]), u_star, flight))
-        _, _, term, trunc, info = env.step(act(u, info, phase, oracle.config.holds, **FIXED))
+        _, _, term, trunc, info = env.step(phase_action(u, info, phase, oracle.config.holds))
         if term or trunc:
             break
     r = np.array(rows, dtype=np.float64).reshape(-1, 4)
@@ -87,7 +88,7 @@ def probe(seed: int, step: int, space: str) -> None:
                 print(
                     f"  offset {off:+.2f}: loss {cost:.3f}, u {np.round(us[:, 0], 2)}, 1ᵀE {energy}, {flight}"
                 )
-        _, _, term, trunc, info = env.step(act(u, info, phase, oracle.config.holds, **FIXED))
+        _, _, term, trunc, info = env.step(phase_action(u, info, phase, oracle.config.holds))
         if term or trunc:
             raise SystemExit(f"the trial ended at step {t}, before step {step}")
 
@@ -109,7 +110,7 @@ def trace(seed: int, space: str, max_steps: int, horizon: int = 3) -> None:
             f"psi_w_swg={math.degrees(info['psi_w_swg']):6.1f} "
             f"theta_T={math.degrees(info['torso_pitch']):5.1f}"
         )
-        _, _, term, trunc, info = env.step(act(u, info, phase, oracle.config.holds, **FIXED))
+        _, _, term, trunc, info = env.step(phase_action(u, info, phase, oracle.config.holds))
         if term or trunc:
             print(f"ended: {info.get('termination')} at {info['distance']:.2f} m")
             return

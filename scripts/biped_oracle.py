@@ -18,7 +18,6 @@ Writes ``<out>/oracle.json`` (atomically); ``docs/results/biped/oracle.md`` quot
 from __future__ import annotations
 
 import argparse
-import math
 import time
 from pathlib import Path
 
@@ -29,40 +28,8 @@ from rich.table import Table
 from trmbrl.lab import results as R
 from trmbrl.tasks.biped import oracle_errors as oe
 from trmbrl.tasks.biped.env import SpringBipedEnv
-from trmbrl.tasks.biped.oracle import Oracle, OracleConfig, run_episode
-from trmbrl.tasks.biped.scripted import ScriptedConfig
+from trmbrl.tasks.biped.oracle import VARIANTS, Oracle, OracleConfig, run_episode
 
-#: PD-hold variants (oracle.py documents each switch).
-VARIANTS = {
-    "thesis-literal": {},
-    "actuator-hold": {"length_hold": "actuator"},
-    "actuator+pitch-ff": {"length_hold": "actuator", "pitch_ff": True},
-    "fixed": {"length_hold": "actuator", "pitch_ff": True, "kick_floor": math.radians(5.0)},
-    # diagnostics: does a longer horizon or the full box (standard pMPC) change the answer?
-    "fixed-H6": {"length_hold": "actuator", "pitch_ff": True, "kick_floor": math.radians(5.0), "horizon": 6},
-    "fixed-springs": {
-        "length_hold": "actuator",
-        "pitch_ff": True,
-        "kick_floor": math.radians(5.0),
-        "kick_with_springs": True,
-    },
-    "fixed-box": {
-        "length_hold": "actuator",
-        "pitch_ff": True,
-        "kick_floor": math.radians(5.0),
-        "space": "box",
-    },
-}
-# session 9: in DS each planted leg's hip follows its rotation over its foot (control.Holds)
-FOLLOW = {"length_hold": "actuator", "pitch_ff": True, "kick_floor": math.radians(5.0), "ds_hips": "follow"}
-VARIANTS |= {
-    "follow": FOLLOW,
-    "follow-box": {**FOLLOW, "space": "box"},
-    "follow-H6": {**FOLLOW, "horizon": 6},
-}
-# ... and the torso hold without its pitch-rate term: the default holds (control.Holds())
-WALK = {**FOLLOW, "holds": ScriptedConfig(pitch_rate=0.0)}
-VARIANTS |= {"walk": WALK, "walk-box": {**WALK, "space": "box"}}
 DEFAULT_VARIANTS = ["thesis-literal", "actuator-hold", "actuator+pitch-ff", "fixed"]
 
 

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 from pathlib import Path
 
 import numpy as np
@@ -22,28 +21,21 @@ import numpy as np
 from trmbrl.lab import video
 from trmbrl.lab.results import atomic_write_json
 from trmbrl.tasks.biped.env import SpringBipedEnv
-from trmbrl.tasks.biped.oracle import Oracle, OracleConfig, run_episode
-from trmbrl.tasks.biped.scripted import ScriptedConfig
+from trmbrl.tasks.biped.oracle import VARIANTS, Oracle, OracleConfig, run_episode
 
 
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--max-steps", type=int, default=2000)
+    ap.add_argument("--variant", default="walk", choices=list(VARIANTS))
     ap.add_argument("--start", choices=["rest", "moving"], default="rest")
     ap.add_argument("--out", type=Path, default=Path("runs/oracle_walk"))
     args = ap.parse_args(argv)
     env = SpringBipedEnv(start=args.start)
     oracle = Oracle(
         env,
-        OracleConfig(
-            seed=args.seed,
-            holds=ScriptedConfig(pitch_rate=0.0),
-            length_hold="actuator",
-            pitch_ff=True,
-            kick_floor=math.radians(5.0),
-            ds_hips="follow",
-        ),
+        OracleConfig(seed=args.seed, **VARIANTS[args.variant]),
     )
     log, end = run_episode(env, oracle, seed=args.seed, max_steps=args.max_steps)
     qpos = np.array([t.info["qpos"] for t in log] + [end["qpos"]])

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import jax.numpy as jnp
 import numpy as np
@@ -13,6 +14,7 @@ from trmbrl.models.lgmff import LGMFF
 from trmbrl.tasks.biped import gait as gt
 from trmbrl.tasks.biped import oracle as orc
 from trmbrl.tasks.biped import oracle_errors as oe
+from trmbrl.tasks.biped.control import LITERAL, Holds, named_holds, phase_action
 from trmbrl.tasks.biped.env import SpringBipedEnv
 from trmbrl.tasks.biped.phases import DS, SS
 
@@ -28,7 +30,7 @@ def test_true_model_reproduces_env_step(env):
     """A loaded copy stepped with the same action lands on the env's own next state."""
     _, info = env.reset(seed=0)
     model = orc.TrueModel(env.config)
-    action = orc.act([-2.0], info, DS, orc.ScriptedConfig())
+    action = phase_action([-2.0], info, DS, LITERAL)
     model.load(env, env.phase)
     predicted = model.advance(action)
     _, _, _, _, actual = env.step(action)
@@ -56,7 +58,7 @@ def test_plan_lies_in_the_energy_aware_space_and_matches_its_loss(env):
     # replaying the returned first control from a copy gives the first predicted step
     model = orc.TrueModel(env.config)
     model.load(env, env.phase)
-    first = model.advance(orc.act(u, info, DS, cfg.holds))
+    first = model.advance(phase_action(u, info, DS, cfg.holds))
     _, _, preds = oracle.rollout(env, info, oracle._warm[DS])
     np.testing.assert_allclose(first["energy"], preds[0]["energy"], atol=1e-12)
     assert loss == pytest.approx(sum(orc.stage_loss(p, DS, P) for p in preds))
@@ -75,24 +77,23 @@ def test_stage_losses_follow_eqs_4_30_and_4_31():
 def test_act_drives_only_the_pmpc_joints(env):
     """DS: u is φ̇_sup; SS: u is [φ̇_swg, ψ̇_swg]; the other legs' commands do not change."""
     _, info = env.reset(seed=0)
-    cfg = orc.ScriptedConfig()
-    a0, a1 = orc.act([0.0], info, DS, cfg), orc.act([1.0], info, DS, cfg)
+    cfg = LITERAL
+    a0, a1 = phase_action([0.0], info, DS, cfg), phase_action([1.0], info, DS, cfg)
     sup, swg = info["support"], info["swing"]
     d = a1 - a0  # θ̇1 = -ψ̇ - φ̇, θ̇2 = -ψ̇ + φ̇: a unit φ̇ moves them by (-1, +1)
     np.testing.assert_allclose(d[2 * sup : 2 * sup + 2], [-1.0, 1.0], atol=1e-12)
     np.testing.assert_allclose(d[2 * swg : 2 * swg + 2], 0.0, atol=1e-12)
     ss_info = {**info, "phase": SS}
-    b0, b1 = orc.act([0.0, 0.0], ss_info, SS, cfg), orc.act([0.0, 0.5], ss_info, SS, cfg)
+    b0, b1 = phase_action([0.0, 0.0], ss_info, SS, cfg), phase_action([0.0, 0.5], ss_info, SS, cfg)
     np.testing.assert_allclose((b1 - b0)[2 * swg : 2 * swg + 2], [-0.5, -0.5], atol=1e-12)
     np.testing.assert_allclose((b1 - b0)[2 * sup : 2 * sup + 2], 0.0, atol=1e-12)
 
 
 def test_kick_floor_stops_the_kick_at_the_floor(env):
     _, info = env.reset(seed=0)
-    cfg = orc.ScriptedConfig()
     floor = info["phi_sup"] - 0.01
-    a = orc.act([-3.0], info, DS, cfg, kick_floor=floor)
-    free = orc.act([-3.0], info, DS, cfg)
+    a = phase_action([-3.0], info, DS, replace(LITERAL, kick_floor=floor))
+    free = phase_action([-3.0], info, DS, LITERAL)
     sup = info["support"]
     # φ̇_sup is clipped to α (floor - φ_sup) = -0.4 rad/s instead of -3
     phi_dot = 0.5 * (a[2 * sup + 1] - a[2 * sup])
@@ -114,6 +115,14 @@ def test_config_rejects_bad_values():
         orc.OracleConfig(space="wide")
     with pytest.raises(ConfigError, match="oracle or a policy"):
         orc.run_episode(SpringBipedEnv())
+
+
+def test_oracle_defaults_to_the_learning_runs_holds_and_every_variant_builds():
+    assert orc.OracleConfig().holds == Holds() == named_holds("fixed")
+    for name, settings in orc.VARIANTS.items():
+        assert isinstance(orc.OracleConfig(**settings).holds, Holds), name
+    assert orc.VARIANTS["thesis-literal"]["holds"] == LITERAL
+    assert orc.VARIANTS["fixed"]["holds"] == named_holds("stride")
 
 
 # ---------------------------------------------------------------- model errors

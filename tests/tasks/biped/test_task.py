@@ -14,6 +14,7 @@ from trmbrl.learning import learn
 from trmbrl.tasks.biped import gait as gt
 from trmbrl.tasks.biped import objective as ob
 from trmbrl.tasks.biped import oracle as orc
+from trmbrl.tasks.biped.control import LITERAL, phase_action
 from trmbrl.tasks.biped.env import SpringBipedEnv
 from trmbrl.tasks.biped.phases import DS, SS
 from trmbrl.tasks.biped.states import EnergyState, StandardState, TDE2ElasticState
@@ -121,7 +122,7 @@ def test_targets_at_a_role_swap_use_time_t_roles():
     for _ in range(60):
         prev = info
         u = orc.theoretical(info, info["phase"], P)
-        _, _, term, _, info = env.step(orc.act(u, info, info["phase"], orc.ScriptedConfig()))
+        _, _, term, _, info = env.step(phase_action(u, info, info["phase"], LITERAL))
         tgt = target_info(info, prev)
         assert tgt["support"] == prev["support"]
         swapped += info["support"] != prev["support"]

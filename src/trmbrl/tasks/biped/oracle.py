@@ -11,11 +11,11 @@ thesis' pMPC does (Eq. 4.24), but predicts with copies of the MuJoCo state
   evaluated at each *predicted* ψ^w_sup (Eq. 4.20-4.21);
 * the energy-state-aware space u ∈ [u*(ŝ_k) - δ, u*(ŝ_k) + δ] ∩ [-6, 6] (Eq. 4.32-4.38),
   with u* re-evaluated at every predicted state ŝ_k (Eq. 4.24's U'_k);
-* the joints pMPC does not drive are PD-held by :func:`trmbrl.tasks.biped.scripted`'s holds:
-  in DS the swing (front) leg's φ at L_stan and both ψ for the stride and the torso (the
-  thesis' line 945 names φ_sup as held, but φ̇_sup is the DS control, Eq. 4.29, so the
-  swing leg's φ is the one held, SPEC §6); in SS the support leg at L_stan and ψ_sup for
-  the -5° torso pitch (R^SS).
+* the joints pMPC does not drive are PD-held by a :class:`~trmbrl.tasks.biped.control.Holds`
+  (default: the walking holds that the learning runs use): in DS the swing (front) leg's φ
+  at L_stan and the hips (the thesis' line 945 names φ_sup as held, but φ̇_sup is the DS
+  control, Eq. 4.29, so the swing leg's φ is the one held, SPEC §6); in SS the support leg
+  at L_stan and ψ_sup for the -5° torso pitch (R^SS).
 
 The phase and the leg roles of the planning time t are kept over the whole horizon, as a
 learnt per-phase model would (Eq. 4.13): its predictions are in time t's roles. With a
@@ -31,14 +31,14 @@ gradient optimiser; only the model and the spaces matter for the question asked 
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import mujoco
 import numpy as np
 
 from trmbrl.errors import ConfigError
 from trmbrl.tasks.biped import gait as gt
-from trmbrl.tasks.biped.control import Holds, phase_action
+from trmbrl.tasks.biped.control import LITERAL, Holds, phase_action
 from trmbrl.tasks.biped.env import SpringBipedEnv
 from trmbrl.tasks.biped.phases import DS, SS, PhaseState
 from trmbrl.tasks.biped.scripted import ScriptedConfig
@@ -70,20 +70,6 @@ def stage_loss(info: dict, phase: int, p: gt.GaitParams) -> float:
     return -0.5 * float(np.exp(-abs(phi_ref - info["phi_swg"]))) - 0.5 * float(
         np.exp(-abs(psi_w_ref - info["psi_w_swg"]))
     )
-
-
-def act(
-    u,
-    info: dict,
-    phase: int,
-    cfg: ScriptedConfig,
-    length_hold: str = "link",
-    pitch_ff: bool = False,
-    kick_floor: float | None = None,
-    ds_hips: str = "stride",
-) -> np.ndarray:
-    """The env action (4,) for pMPC control ``u`` plus the PD holds (:mod:`.control`)."""
-    return phase_action(u, info, phase, Holds(cfg, length_hold, pitch_ff, kick_floor, ds_hips))
 
 
 # ---------------------------------------------------------------- the true model
@@ -127,11 +113,10 @@ class OracleConfig:
         grid: offsets per control dimension of the constant-offset grid (odd, so 0 is in).
         cem_rounds, cem_samples, cem_elites: cross-entropy refinement over per-step offsets.
         seed: seed of the CEM draws.
-        holds: the PD holds (and gait) of the joints pMPC does not drive.
+        holds: the PD holds (with their gains and gait) of the joints pMPC does not drive.
         space: "energy" (u* ± δ, ours) or "box" (the standard pMPC box, ±limit).
         kick_with_springs: u* of the DS kick counts E_S as provided (a diagnostic reading
             of Eq. 4.33, :func:`gait.ds_kick_velocity`).
-        ds_hips: the DS hip hold, "stride" or "follow" (:class:`.control.Holds`).
     """
 
     horizon: int = 3
@@ -142,13 +127,9 @@ class OracleConfig:
     cem_samples: int = 16
     cem_elites: int = 4
     seed: int = 0
-    holds: ScriptedConfig = field(default_factory=ScriptedConfig)
+    holds: Holds = field(default_factory=Holds)
     space: str = "energy"
-    length_hold: str = "link"
-    pitch_ff: bool = False
-    kick_floor: float | None = None
     kick_with_springs: bool = False
-    ds_hips: str = "stride"
 
     def __post_init__(self):
         if self.horizon < 1:
@@ -163,6 +144,28 @@ class OracleConfig:
             )
 
 
+#: Named oracle settings (``scripts/biped_oracle.py --variants``); control.py documents
+#: each switch of :class:`Holds`. The docs/results/biped/oracle.md tables use these names.
+_FIXED = Holds(ScriptedConfig(), ds_hips="stride")  # session 8's holds: NAMED["stride"]
+VARIANTS = {
+    "thesis-literal": {"holds": LITERAL},
+    "actuator-hold": {"holds": replace(LITERAL, length_hold="actuator")},
+    "actuator+pitch-ff": {"holds": replace(LITERAL, length_hold="actuator", pitch_ff=True)},
+    "fixed": {"holds": _FIXED},
+    # diagnostics: does a longer horizon or the full box (standard pMPC) change the answer?
+    "fixed-H6": {"holds": _FIXED, "horizon": 6},
+    "fixed-springs": {"holds": _FIXED, "kick_with_springs": True},
+    "fixed-box": {"holds": _FIXED, "space": "box"},
+    # session 9: in DS each planted leg's hip follows its rotation over its foot
+    "follow": {"holds": replace(_FIXED, ds_hips="follow")},
+    "follow-box": {"holds": replace(_FIXED, ds_hips="follow"), "space": "box"},
+    "follow-H6": {"holds": replace(_FIXED, ds_hips="follow"), "horizon": 6},
+    # ... and the torso hold without its pitch-rate term: the default holds, Holds()
+    "walk": {"holds": Holds()},
+    "walk-box": {"holds": Holds(), "space": "box"},
+}
+
+
 class Oracle:
     """pMPC on the true simulator (module docstring). One instance per env config."""
 
@@ -172,6 +175,7 @@ class Oracle:
         self._rng = np.random.default_rng(config.seed)
         self._warm: dict[int, np.ndarray] = {}
         self.evaluations = 0
+        self.gait = config.holds.scripted.gait
 
     # bounds of U'_k at a predicted state
     def _bounds(self, info: dict, phase: int) -> tuple[np.ndarray, np.ndarray]:
@@ -179,7 +183,7 @@ class Oracle:
         n = CONTROL_DIM[phase]
         if c.space == "box":
             return np.full(n, -c.limit), np.full(n, c.limit)
-        u_star = np.clip(theoretical(info, phase, c.holds.gait, c.kick_with_springs), -c.limit, c.limit)
+        u_star = np.clip(theoretical(info, phase, self.gait, c.kick_with_springs), -c.limit, c.limit)
         return np.clip(u_star - c.delta, -c.limit, c.limit), np.clip(u_star + c.delta, -c.limit, c.limit)
 
     def rollout(
@@ -192,14 +196,12 @@ class Oracle:
         """
         c, phase = self.config, env.phase
         self.model.load(env, phase)
-        g, cur = c.holds.gait, info
+        g, cur = self.gait, info
         loss, us, preds = 0.0, [], []
         for k in range(c.horizon):
             lo, hi = self._bounds(cur, phase.phase)
             u = lo + 0.5 * (offsets[k] + 1.0) * (hi - lo)
-            cur = self.model.advance(
-                act(u, cur, phase.phase, c.holds, c.length_hold, c.pitch_ff, c.kick_floor, c.ds_hips)
-            )
+            cur = self.model.advance(phase_action(u, cur, phase.phase, c.holds))
             loss += stage_loss(cur, phase.phase, g)
             us.append(u)
             preds.append(cur)
@@ -263,19 +265,18 @@ def run_episode(
     max_steps: int = 2400,
     policy=None,
     moving_start: bool = False,
+    holds: Holds = LITERAL,
 ) -> tuple[list[Transition], dict]:
     """One trial with the oracle (or ``policy(env, info) -> u``, e.g. u* for No pMPC).
 
-    ``moving_start`` starts at the target energy (:func:`target_energy_start`).
+    ``moving_start`` starts at the target energy (:func:`target_energy_start`). ``holds``
+    are the PD holds of a ``policy`` run; an oracle uses its own config's.
     Returns the transitions and the final info (termination, distance, steps).
     """
     if oracle is None and policy is None:
         raise ConfigError("give an oracle or a policy")
-    holds = oracle.config.holds if oracle is not None else ScriptedConfig()
-    length_hold = oracle.config.length_hold if oracle is not None else "link"
-    pitch_ff = oracle.config.pitch_ff if oracle is not None else False
-    kick_floor = oracle.config.kick_floor if oracle is not None else None
-    ds_hips = oracle.config.ds_hips if oracle is not None else "stride"
+    if oracle is not None:
+        holds = oracle.config.holds
     _, info = env.reset(seed=seed)
     if moving_start:
         info = target_energy_start(env, info)
@@ -287,9 +288,7 @@ def run_episode(
             u, loss = oracle.plan(env, info)
         else:
             u, loss = np.asarray(policy(env, info), dtype=np.float64), float("nan")
-        _, _, term, trunc, new = env.step(
-            act(u, info, phase.phase, holds, length_hold, pitch_ff, kick_floor, ds_hips)
-        )
+        _, _, term, trunc, new = env.step(phase_action(u, info, phase.phase, holds))
         if new.get("termination") == "unstable":
             info = new
             break
@@ -316,7 +315,7 @@ __all__ = [
     "OracleConfig",
     "Transition",
     "TrueModel",
-    "act",
+    "VARIANTS",
     "run_episode",
     "stage_loss",
     "theoretical",
