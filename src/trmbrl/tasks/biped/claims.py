@@ -1,99 +1,336 @@
-"""Pooled trial success against collected sample time, for Figs. 4.7 / 4.9 (thesis §4.3.5).
+"""The thesis' biped claims (§4.3.5, Figs. 4.7 / 4.9) checked on recorded runs.
 
 The thesis' "97.1 % success after two minutes of samples" (line 1055) is not k/30 for any
-k, so it is a rate pooled over trials. Per setting of a sweep, every trial is binned by the
-sample time collected *before* it started, and each bin reports successes / trials with a
-95 % Wilson interval, plus the pooled rate over all trials started after 120 s (the claim:
-≥ 90 % for ours) and the mean walked distance.
+k, so it is a rate pooled over trials. Every trial is binned by the sample time collected
+*before* it started; each bin reports successes / trials with a 95 % Wilson interval.
 
-``PlotSpec.analysis`` hook: :func:`report_section` (added to ``report.md`` by
-``trmbrl plot``).
+Runs are grouped by method, whatever sweep they came from (:func:`method_label`): "No
+pMPC", "standard pMPC" (the ±6 box) and "ours" (the energy-aware space), with the state
+("TDE2", "TDE2-elastic", "standard-16") appended when it is not the 9-dim energy state, an
+explicit iteration count ("43 it") when one was set, and the PD holds and the start when
+they are not the defaults, so runs under different holds are never pooled.
+
+Claims (issue 12):
+
+- **No pMPC fails**: 0 successes over all its trials (k / n, Wilson interval).
+- **Ours ≥ 90 % after 120 s**: pooled success of trials started after 120 s of samples;
+  shown when the Wilson lower bound is ≥ 90 %, consistent when the rate is.
+- **Standard pMPC learns more slowly**: per seed, the success rate of the trials started
+  in [120, 240) s and in [240, 480) s; ours against the box paired by seed, one-sided
+  Wilcoxon signed-rank test (ours higher), with the mean paired difference.
+- **Fig. 4.7**: the energy state against TDE2 and the standard state, same paired test on
+  the trials started after 120 s (two-sided: "at least as well" is not a one-sided claim
+  we can prove, so we report the direction and p).
+
+``python -m trmbrl.tasks.biped.claims DIR [DIR ...] --out OUT`` merges the runs under the
+given directories and writes ``claims.md`` and ``claims.json``; ``trmbrl plot`` adds the
+same section to a biped sweep's ``report.md``.
 """
 
 from __future__ import annotations
 
+import argparse
+import dataclasses
 from pathlib import Path
 
 import numpy as np
 import pyarrow.parquet as pq
 
+from trmbrl.lab import results as R
 from trmbrl.lab.stats import wilson_interval
 
 #: Bin edges of the sample time before a trial [s] (480 s budget).
 BINS = (0.0, 30.0, 60.0, 120.0, 240.0, 480.0, np.inf)
 CLAIM_AFTER_S = 120.0
 CLAIM_RATE = 0.90
+#: Windows of trial start times [s] in which "learns more slowly" is compared per seed.
+WINDOWS = ((120.0, 240.0), (240.0, 480.0))
+SPACE_NAMES = {"none": "No pMPC", "box": "standard pMPC", "energy": "ours"}
+STATE_NAMES = {"energy": "", "tde2": "TDE2", "tde2-elastic": "TDE2-elastic", "standard": "standard-16"}
 
 
-def _trials(run_dirs: list[Path]) -> list[dict]:
-    rows = []
-    for seed, run in enumerate(run_dirs):
-        path = Path(run) / "trials.parquet"
-        if path.exists():
-            rows += [{**r, "run": seed} for r in pq.read_table(path).to_pylist()]
-    return rows
+@dataclasses.dataclass(frozen=True, order=True)
+class Method:
+    """What a run compares: its space, state and iterations, under its holds and start."""
+
+    holds: str = "fixed"
+    start: str = "rest"
+    space: str = "energy"
+    state: str = "energy"
+    iterations: int = 0  # 0: the state's 25 ms budget (43 / 30 / 25)
+
+    @classmethod
+    def of(cls, config: dict) -> Method:
+        from trmbrl.tasks.biped.task import ITERATIONS
+
+        state = config.get("state", "energy")
+        it = int(config.get("iterations", 0))
+        space = config.get("space", "energy")
+        return cls(
+            holds=config.get("holds", "fixed"),
+            start=config.get("start", "rest"),
+            space=space,
+            state=state,
+            iterations=0 if space == "none" or it == ITERATIONS.get(state) else it,
+        )
+
+    @property
+    def context(self) -> tuple[str, str]:
+        return self.holds, self.start
+
+    @property
+    def label(self) -> str:
+        """A readable name (module docstring)."""
+        extras = [STATE_NAMES.get(self.state, self.state) if self.space != "none" else ""]
+        if self.iterations:
+            extras.append(f"{self.iterations} it")
+        if self.holds != "fixed":
+            extras.append(f"holds={self.holds}")
+        if self.start != "rest":
+            extras.append(f"start={self.start}")
+        extras = [e for e in extras if e]
+        name = SPACE_NAMES.get(self.space, self.space)
+        return name + (f" ({', '.join(extras)})" if extras else "")
+
+
+@dataclasses.dataclass(frozen=True)
+class Run:
+    """One recorded run: its seed, trial rows and directory."""
+
+    seed: int
+    trials: list[dict]
+    path: Path
+    budget_s: float
+
+
+def method_label(config: dict) -> str:
+    """A readable method name for a biped run's config dict (module docstring)."""
+    return Method.of(config).label
+
+
+def collect(run_dirs) -> dict[Method, list[Run]]:
+    """Runs with trials grouped by method; per (method, seed) the run with the largest
+    sample budget (e.g. a 480 s run over a 120 s development run of the same seed)."""
+    groups: dict[Method, dict[int, Run]] = {}
+    for path in run_dirs:
+        table = Path(path) / R.TRIALS
+        if not table.exists():
+            continue
+        cfg = R.read_json(Path(path) / R.CONFIG)
+        rows = pq.read_table(table).to_pylist()
+        if not rows:
+            continue
+        seed, config = int(cfg["seed"]), cfg["config"]
+        run = Run(seed, rows, Path(path), float(config.get("sample_budget_s", 480.0)))
+        kept = groups.setdefault(Method.of(config), {})
+        if seed not in kept or run.budget_s > kept[seed].budget_s:
+            kept[seed] = run
+    return {k: [v[s] for s in sorted(v)] for k, v in sorted(groups.items())}
+
+
+def _rate(k: int, n: int) -> dict:
+    ci = wilson_interval(k, n) if n else (float("nan"), float("nan"))
+    return {"k": k, "n": n, "rate": k / n if n else float("nan"), "ci": list(ci)}
+
+
+def _columns(trials: list[dict]):
+    start = np.array([t.get("sample_time_start", np.nan) for t in trials], dtype=np.float64)
+    ok = np.array([bool(t.get("success", False)) for t in trials])
+    dist = np.array([t.get("distance", np.nan) for t in trials], dtype=np.float64)
+    return start, ok, dist
 
 
 def pooled(trials: list[dict]) -> dict:
     """Per-bin pooled success (k, n, rate, Wilson 95 %) and the after-120 s claim numbers."""
-    start = np.array([t.get("sample_time_start", np.nan) for t in trials], dtype=np.float64)
-    ok = np.array([bool(t.get("success", False)) for t in trials])
-    dist = np.array([t.get("distance", np.nan) for t in trials], dtype=np.float64)
+    start, ok, dist = _columns(trials)
     bins = []
     for lo, hi in zip(BINS[:-1], BINS[1:]):
         sel = (start >= lo) & (start < hi)
-        k, n = int(ok[sel].sum()), int(sel.sum())
-        ci = wilson_interval(k, n) if n else (float("nan"), float("nan"))
-        bins.append(
-            {
-                "from_s": lo,
-                "to_s": hi,
-                "k": k,
-                "n": n,
-                "rate": k / n if n else float("nan"),
-                "ci": list(ci),
-                "distance_mean": float(np.nanmean(dist[sel])) if n else float("nan"),
-            }
+        b = _rate(int(ok[sel].sum()), int(sel.sum()))
+        b.update(
+            from_s=lo, to_s=hi, distance_mean=float(np.nanmean(dist[sel])) if sel.any() else float("nan")
         )
+        bins.append(b)
     late = start >= CLAIM_AFTER_S
-    k, n = int(ok[late].sum()), int(late.sum())
-    ci = wilson_interval(k, n) if n else (float("nan"), float("nan"))
+    after = _rate(int(ok[late].sum()), int(late.sum()))
+    after["claim_holds"] = bool(after["n"] and after["ci"][0] >= CLAIM_RATE)
+    after["consistent"] = bool(after["n"] and after["rate"] >= CLAIM_RATE)
     return {
         "bins": bins,
-        "after_120s": {
-            "k": k,
-            "n": n,
-            "rate": k / n if n else float("nan"),
-            "ci": list(ci),
-            "claim_holds": bool(n and ci[0] >= CLAIM_RATE),
-        },
+        "after_120s": after,
         "trials": len(trials),
         "distance_mean": float(np.nanmean(dist)) if len(dist) else float("nan"),
     }
 
 
-def report_section(groups: dict[str, list[Path]]) -> tuple[list[str], dict]:
-    """The pooled-success section of a biped sweep's report."""
-    result = {setting: pooled(_trials(runs)) for setting, runs in groups.items()}
+def window_rate(run: Run, lo: float, hi: float) -> float:
+    """Success rate of ``run``'s trials started in [lo, hi) s of samples (NaN if none)."""
+    start, ok, _ = _columns(run.trials)
+    sel = (start >= lo) & (start < hi)
+    return float(ok[sel].mean()) if sel.any() else float("nan")
+
+
+def paired_rates(a: list[Run], b: list[Run], lo: float, hi: float, alternative: str) -> dict:
+    """Per-seed window success rates of ``a`` vs ``b``, Wilcoxon signed-rank on the pairs."""
+    from scipy import stats as st
+
+    other = {r.seed: r for r in b}
+    pairs = [
+        (r.seed, window_rate(r, lo, hi), window_rate(other[r.seed], lo, hi)) for r in a if r.seed in other
+    ]
+    pairs = [p for p in pairs if np.isfinite(p[1]) and np.isfinite(p[2])]
+    out = {
+        "window_s": [lo, hi],
+        "seeds": [p[0] for p in pairs],
+        "a": [p[1] for p in pairs],
+        "b": [p[2] for p in pairs],
+    }
+    d = np.array([p[1] - p[2] for p in pairs])
+    out["mean_diff"] = float(d.mean()) if len(d) else float("nan")
+    out["p"] = float("nan")
+    if len(d) >= 2 and np.any(d != 0):
+        out["p"] = float(st.wilcoxon(d, alternative=alternative, zero_method="wilcox").pvalue)
+    out["alternative"] = alternative
+    return out
+
+
+def analyse(groups: dict[Method, list[Run]]) -> dict:
+    """Pooled curves per method and, per (holds, start), each claim its methods allow."""
+    methods = {
+        m.label: {"seeds": [r.seed for r in v], **pooled([t for r in v for t in r.trials])}
+        for m, v in groups.items()
+    }
+    claims = {}
+    for holds, start in sorted({m.context for m in groups}):
+        c = _claims_in(groups, Method(holds, start))
+        if c:
+            claims[f"holds={holds}, start={start}"] = c
+    return {"methods": methods, "claims": claims}
+
+
+def _claims_in(groups: dict[Method, list[Run]], ctx: Method) -> dict:
+    """The claims among the methods of one (holds, start) context."""
+
+    def runs(**kw) -> list[Run]:
+        return groups.get(dataclasses.replace(ctx, **kw), [])
+
+    c: dict = {}
+    none, ours, box = runs(space="none"), runs(), runs(space="box")
+    if none:
+        k = sum(int(t.get("success", False)) for r in none for t in r.trials)
+        c["no_pmpc_fails"] = {**_rate(k, sum(len(r.trials) for r in none)), "holds": k == 0}
+    if ours:
+        c["ours_after_120s"] = pooled([t for r in ours for t in r.trials])["after_120s"]
+    if ours and box:
+        c["box_slower"] = [paired_rates(ours, box, lo, hi, "greater") for lo, hi in WINDOWS]
+    for state in ("tde2", "standard"):
+        for it in (0, 43):  # 43: the equal-iterations control of Fig. 4.7
+            other = runs(state=state, iterations=it)
+            if ours and other:
+                name = f"energy_vs_{state}" + (f"_{it}it" if it else "")
+                c[name] = paired_rates(ours, other, CLAIM_AFTER_S, np.inf, "two-sided")
+    return c
+
+
+def _fmt_rate(r: dict) -> str:
+    if not r["n"]:
+        return "no trials"
+    return f"{r['k']}/{r['n']} = {r['rate']:.1%} [{r['ci'][0]:.1%}, {r['ci'][1]:.1%}]"
+
+
+def _claim_lines(c: dict) -> list[str]:
+    lines = []
+    if "no_pmpc_fails" in c:
+        r = c["no_pmpc_fails"]
+        lines.append(
+            f"- **No pMPC fails**: {_fmt_rate(r)} walk 20 m: {'holds' if r['holds'] else 'does not hold'}."
+        )
+    if "ours_after_120s" in c:
+        r = c["ours_after_120s"]
+        verdict = (
+            "not checked"
+            if not r["n"]
+            else "shown"
+            if r["claim_holds"]
+            else "consistent, not shown"
+            if r["consistent"]
+            else "does not hold"
+        )
+        lines.append(f"- **Ours ≥ 90 % after 120 s of samples**: {_fmt_rate(r)}: {verdict}.")
+    for r in c.get("box_slower", []):
+        lo, hi = r["window_s"]
+        if not r["seeds"]:
+            lines.append(
+                f"- **Standard pMPC learns more slowly** ({lo:g}–{hi:g} s): not checked, no seed pairs."
+            )
+            continue
+        lines.append(
+            f"- **Standard pMPC learns more slowly** (trials started in {lo:g}–{hi:g} s): "
+            f"{len(r['seeds'])} seed pairs, mean success ours − box = {r['mean_diff']:+.2f}, "
+            f"one-sided Wilcoxon p = {r['p']:.3g}."
+        )
+    for key, r in c.items():
+        if key.startswith("energy_vs_"):
+            lines.append(
+                f"- **Fig. 4.7, energy vs {key[10:]}** (trials after 120 s): {len(r['seeds'])} seed pairs, "
+                f"mean success difference {r['mean_diff']:+.2f}, two-sided Wilcoxon p = {r['p']:.3g}."
+            )
+    return lines
+
+
+def markdown(result: dict) -> list[str]:
+    """The claims as markdown: the pooled table, then one line per claim."""
     lines = [
         "## Pooled 20 m success vs collected sample time",
         "",
-        "| setting | "
+        "| method | seeds | "
         + " | ".join(f"{b[0]:g}–{b[1]:g} s" for b in zip(BINS[:-1], BINS[1:]))
         + " | after 120 s (claim ≥ 90 %) | mean distance |",
-        "|---|" + "---|" * (len(BINS) - 1) + "---|---|",
+        "|---|---|" + "---|" * (len(BINS) - 1) + "---|---|",
     ]
-    for setting, r in result.items():
+    for label, r in result["methods"].items():
         cells = [f"{b['k']}/{b['n']}" for b in r["bins"]]
-        a = r["after_120s"]
-        claim = (
-            f"{a['k']}/{a['n']} = {a['rate']:.1%} [{a['ci'][0]:.1%}, {a['ci'][1]:.1%}]"
-            if a["n"]
-            else "no trials"
+        lines.append(
+            f"| {label} | {len(r['seeds'])} | "
+            + " | ".join(cells)
+            + f" | {_fmt_rate(r['after_120s'])} | {r['distance_mean']:.2f} m |"
         )
-        lines.append(f"| {setting} | " + " | ".join(cells) + f" | {claim} | {r['distance_mean']:.2f} m |")
-    lines.append("")
-    return lines, result
+    lines += ["", "## Claims", ""]
+    for where, c in result["claims"].items():
+        lines.append(f"**{where}**")
+        lines.append("")
+        lines += _claim_lines(c)
+        lines.append("")
+    return lines + [""]
 
 
-__all__ = ["BINS", "pooled", "report_section"]
+def report_section(groups: dict[str, list[Path]]) -> tuple[list[str], dict]:
+    """``PlotSpec.analysis`` hook: the claims section for a sweep's run directories."""
+    result = analyse(collect([p for runs in groups.values() for p in runs]))
+    return markdown(result), result
+
+
+def main(argv=None) -> Path:
+    ap = argparse.ArgumentParser(description="Check the thesis' biped claims on sweeps.")
+    ap.add_argument("dirs", nargs="+", type=Path, help="sweep or run directories")
+    ap.add_argument("--out", type=Path, default=Path("claims"), help="output directory")
+    args = ap.parse_args(argv)
+    result = analyse(collect([r for d in args.dirs for r in R.find_runs(d)]))
+    return R.write_result(args.out, "claims", result, markdown(result))
+
+
+if __name__ == "__main__":
+    main()
+
+
+__all__ = [
+    "BINS",
+    "Method",
+    "analyse",
+    "collect",
+    "markdown",
+    "method_label",
+    "paired_rates",
+    "pooled",
+    "report_section",
+]

@@ -1,0 +1,96 @@
+"""The biped claims check (tasks/biped/claims.py) on synthetic run directories."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+import pytest
+from scipy import stats
+
+from trmbrl.tasks.biped import claims as C
+
+
+def _run(
+    root, name, seed, successes, *, space="energy", state="energy", holds="fixed", iterations=0, budget=480.0
+):
+    """A run dir whose trials start every 30 s of samples with the given successes."""
+    d = root / name / f"seed_{seed:03d}"
+    d.mkdir(parents=True)
+    config = {
+        "space": space,
+        "state": state,
+        "holds": holds,
+        "iterations": iterations,
+        "start": "rest",
+        "sample_budget_s": budget,
+    }
+    (d / "config.json").write_text(json.dumps({"config": config, "seed": seed, "experiment": "fig4_9"}))
+    rows = [
+        {"trial": i, "sample_time_start": 30.0 * i, "success": bool(s), "distance": 20.0 if s else 1.0}
+        for i, s in enumerate(successes)
+    ]
+    pq.write_table(pa.Table.from_pylist(rows), d / "trials.parquet")
+    return d
+
+
+def test_methods_are_named_and_never_pool_other_holds(tmp_path):
+    dirs = [
+        _run(tmp_path, "a", 0, [0, 1]),
+        _run(tmp_path, "b", 0, [0, 0], space="box"),
+        _run(tmp_path, "c", 0, [0], space="none", holds="stride"),
+        _run(tmp_path, "d", 0, [0], state="tde2", iterations=43),
+        _run(tmp_path, "e", 0, [0], state="tde2", iterations=30),  # its default: same as 0
+    ]
+    groups = C.collect(dirs)
+    labels = sorted(m.label for m in groups)
+    assert labels == ["No pMPC (holds=stride)", "ours", "ours (TDE2)", "ours (TDE2, 43 it)", "standard pMPC"]
+
+
+def test_the_longer_budget_run_of_a_seed_wins(tmp_path):
+    short = _run(tmp_path, "dev", 3, [0, 0], budget=120.0)
+    full = _run(tmp_path, "full", 3, [0, 0, 1, 1, 1])
+    (runs,) = C.collect([short, full]).values()
+    assert [r.path for r in runs] == [full]
+
+
+def test_box_slower_is_a_paired_one_sided_wilcoxon_on_window_rates(tmp_path):
+    rng = np.random.default_rng(0)
+    dirs, ours_rates, box_rates = [], [], []
+    for seed in range(8):
+        o = rng.random(16) < 0.8
+        b = rng.random(16) < 0.4
+        dirs += [_run(tmp_path, "ours", seed, o), _run(tmp_path, "box", seed, b, space="box")]
+        # trials start at 30 s steps: those in [120, 240) are trials 4..7
+        ours_rates.append(o[4:8].mean())
+        box_rates.append(b[4:8].mean())
+    result = C.analyse(C.collect(dirs))
+    first = result["claims"]["holds=fixed, start=rest"]["box_slower"][0]
+    assert first["window_s"] == [120.0, 240.0]
+    np.testing.assert_allclose(first["a"], ours_rates)
+    np.testing.assert_allclose(first["b"], box_rates)
+    d = np.array(ours_rates) - np.array(box_rates)
+    expected = stats.wilcoxon(d[d != 0], alternative="greater").pvalue
+    assert first["p"] == pytest.approx(expected)
+    assert first["mean_diff"] == pytest.approx(d.mean())
+
+
+def test_no_pmpc_and_the_90_percent_claim(tmp_path):
+    dirs = [_run(tmp_path, "none", s, [0] * 10, space="none") for s in range(3)]
+    dirs += [_run(tmp_path, "ours", s, [0, 0, 0, 0] + [1] * 30) for s in range(3)]
+    result = C.analyse(C.collect(dirs))
+    c = result["claims"]["holds=fixed, start=rest"]
+    assert c["no_pmpc_fails"]["holds"] and (c["no_pmpc_fails"]["k"], c["no_pmpc_fails"]["n"]) == (0, 30)
+    after = c["ours_after_120s"]
+    assert (after["k"], after["n"]) == (90, 90)
+    assert after["claim_holds"] and after["ci"][0] >= 0.9  # Wilson lower bound of 90/90 ≈ 0.96
+    text = "\n".join(C.markdown(result))
+    assert "does not hold" not in text and "holds." in text
+
+
+def test_a_single_success_breaks_no_pmpc_fails(tmp_path):
+    dirs = [_run(tmp_path, "none", 0, [0, 0, 1], space="none")]
+    c = C.analyse(C.collect(dirs))["claims"]["holds=fixed, start=rest"]
+    assert not c["no_pmpc_fails"]["holds"]
