@@ -15,7 +15,12 @@ pinned machine::
 
     taskset -c 0 python scripts/biped_realtime.py runs/biped_ours_s0 --seeds 0 1 2
 
-Writes ``<out>/realtime.json`` atomically.
+``--offline`` runs the same models from the same reset seeds without the clock instead:
+simulated steps with the state's deterministic iteration count (43 for the 9-dim state,
+or ``--offline-iterations``), so a real-time failure can be told from a model that fails
+anyway, and from one that fails with as few iterations as the clock allowed.
+
+Writes ``<out>/realtime.json`` (or ``offline.json``) atomically.
 """
 
 from __future__ import annotations
@@ -44,6 +49,31 @@ def last_models(run_dir: Path) -> tuple[int, dict]:
     return trial, {p: R.load_model(run_dir, trial, LGMFF, phase=p) for p in ("DS", "SS")}
 
 
+def offline_trial(task, models: dict, seed: int, ticks: int) -> dict:
+    """One simulated trial (no clock) from ``env.reset(seed=seed)``, as the learning loop runs it."""
+    import jax
+
+    from trmbrl.learning.step import ControlStep
+
+    env = task.environment
+    spaces = {k: p.space for k, p in task.phases.items()}
+    ctl = ControlStep(task, models, spaces, jax.random.key(0), np.random.default_rng(0))
+    ob = ctl.observe(*env.reset(seed=seed))
+    info = ob.info
+    for t in range(ticks):
+        plan = ctl.plan(ob, t)
+        obs, _, terminated, truncated, info = env.step(ctl.act(ob, plan.u))
+        ob = ctl.observe(obs, info)
+        if terminated or truncated or (task.terminate is not None and task.terminate(ob.x, ob.info)):
+            break
+    return {
+        "seed": seed,
+        "ticks": t + 1,
+        "distance_m": float(info["distance"]),
+        "reached_20m": bool(info["distance"] >= 20.0),
+    }
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("run_dir", type=Path)
@@ -55,6 +85,13 @@ def main(argv=None) -> None:
         "--reserve-ms", type=float, default=2.0, help="paced plans end this long before their tick"
     )
     ap.add_argument("--max-iterations", type=int, default=400, help="iteration cap of one plan")
+    ap.add_argument("--offline", action="store_true", help="simulated steps, a fixed iteration count")
+    ap.add_argument(
+        "--offline-iterations",
+        type=int,
+        default=0,
+        help="with --offline: per plan (0: the state's 25 ms count)",
+    )
     ap.add_argument("--out", type=Path, default=None, help="default: <run_dir>/realtime")
     args = ap.parse_args(argv)
     if not 0 < args.budget_ms < 25.0:
@@ -70,6 +107,26 @@ def main(argv=None) -> None:
         reset_noise=cfg["reset_noise"],
         stall_s=cfg["stall_s"],
     )
+    if args.offline:
+        task = make_biped(
+            state=cfg["state"],
+            space=cfg["space"],
+            iterations=args.offline_iterations,
+            holds=named_holds(cfg["holds"]),
+            reset_noise=cfg["reset_noise"],
+            stall_s=cfg["stall_s"],
+        )
+        rows = []
+        for seed in args.seeds:
+            rows.append(offline_trial(task, models, seed, args.ticks))
+            print(rows[-1])
+            name = f"offline_{args.offline_iterations}it.json" if args.offline_iterations else "offline.json"
+            R.atomic_write_json((args.out or args.run_dir / "realtime") / name, rows)
+        print(
+            f"offline, models after trial {trial}: "
+            f"{sum(r['reached_20m'] for r in rows)}/{len(rows)} walk 20 m"
+        )
+        return
     runner = RealTimeRunner(task, rate_hz=40.0, pace=not args.no_pace, reserve_s=args.reserve_ms / 1e3)
     con = Console(width=180)
     how = f"in-plan clock {args.budget_ms} ms" if args.no_pace else f"paced, {args.reserve_ms} ms reserve"
