@@ -29,13 +29,13 @@ same section to a biped sweep's ``report.md``.
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 from pathlib import Path
 
 import numpy as np
 import pyarrow.parquet as pq
 
+from trmbrl.lab import claims_cli
 from trmbrl.lab import results as R
 from trmbrl.lab.stats import wilson_interval
 
@@ -304,19 +304,19 @@ def markdown(result: dict) -> list[str]:
     return lines + [""]
 
 
+def check(run_dirs: list[Path]) -> tuple[dict, list[str]]:
+    """The claims on ``run_dirs``: the result dict and its markdown."""
+    result = analyse(collect(run_dirs))
+    return result, markdown(result)
+
+
 def report_section(groups: dict[str, list[Path]]) -> tuple[list[str], dict]:
     """``PlotSpec.analysis`` hook: the claims section for a sweep's run directories."""
-    result = analyse(collect([p for runs in groups.values() for p in runs]))
-    return markdown(result), result
+    return claims_cli.report_section(check, groups)
 
 
 def main(argv=None) -> Path:
-    ap = argparse.ArgumentParser(description="Check the thesis' biped claims on sweeps.")
-    ap.add_argument("dirs", nargs="+", type=Path, help="sweep or run directories")
-    ap.add_argument("--out", type=Path, default=Path("claims"), help="output directory")
-    args = ap.parse_args(argv)
-    result = analyse(collect([r for d in args.dirs for r in R.find_runs(d)]))
-    return R.write_result(args.out, "claims", result, markdown(result))
+    return claims_cli.main(check, "biped", argv)
 
 
 if __name__ == "__main__":
