@@ -147,8 +147,12 @@ def pooled(trials: list[dict]) -> dict:
     for lo, hi in zip(BINS[:-1], BINS[1:]):
         sel = (start >= lo) & (start < hi)
         b = _rate(int(ok[sel].sum()), int(sel.sum()))
+        d = dist[sel]
         b.update(
-            from_s=lo, to_s=hi, distance_mean=float(np.nanmean(dist[sel])) if sel.any() else float("nan")
+            from_s=lo,
+            to_s=hi,
+            distance_mean=float(np.nanmean(d)) if len(d) else float("nan"),
+            distance_sem=float(np.nanstd(d, ddof=1) / np.sqrt(len(d))) if len(d) > 1 else float("nan"),
         )
         bins.append(b)
     late = start >= CLAIM_AFTER_S
@@ -311,12 +315,23 @@ def check(run_dirs: list[Path]) -> tuple[dict, list[str]]:
 
 
 def report_section(groups: dict[str, list[Path]]) -> tuple[list[str], dict]:
-    """``PlotSpec.analysis`` hook: the claims section for a sweep's run directories."""
-    return claims_cli.report_section(check, groups)
+    """``PlotSpec.analysis`` hook: the claims section, and Figs. 4.7 / 4.9's bars in the
+    sweep's ``figures/``."""
+    from trmbrl.tasks.biped import figures
+
+    lines, result = claims_cli.report_section(check, groups)
+    runs = [p for paths in groups.values() for p in paths]
+    paths = figures.draw(result, R.report_dir(runs) / "figures") if runs else []
+    return lines + [f"![{p.stem}]({p.name})" for p in paths] + [""], result
 
 
 def main(argv=None) -> Path:
-    return claims_cli.main(check, "biped", argv)
+    """The command line; also draws the bars next to ``claims.md``."""
+    from trmbrl.tasks.biped import figures
+
+    path = claims_cli.main(check, "biped", argv)
+    figures.draw(R.read_json(path.with_suffix(".json")), path.parent)
+    return path
 
 
 if __name__ == "__main__":

@@ -1,0 +1,107 @@
+"""Figs. 4.7 and 4.9 as the thesis draws them, from the claims' pooled results.
+
+Both figures are bars of the distance walked per trial, one bar per method, with the
+pooled 20 m success rate written above each bar (thesis lines 1038, 1062). We draw one
+group of bars per stage of learning, binned by the samples collected before the trial
+(:data:`~trmbrl.tasks.biped.claims.BINS`), so "learns more slowly" is visible, and a
+second panel with the pooled success rate per stage and its Wilson 95 % interval.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from trmbrl.lab.plots import new_figure, save_figure
+
+
+def _stages(methods: dict) -> list[tuple[float, float]]:
+    """The sample-time bins that hold a trial of some method."""
+    first = next(iter(methods.values()))["bins"]
+    keep = [i for i in range(len(first)) if any(m["bins"][i]["n"] for m in methods.values())]
+    return [(first[i]["from_s"], first[i]["to_s"]) for i in keep]
+
+
+def _stage_name(lo: float, hi: float) -> str:
+    return f"≥ {lo:g} s" if not np.isfinite(hi) else f"{lo:g}–{hi:g} s"
+
+
+def success_bars(methods: dict, path: Path, title: str) -> Path:
+    """Distance bars with success labels (left) and pooled success per stage (right)."""
+    stages = _stages(methods)
+    names = list(methods)
+    fig, (ax, ax2) = new_figure(2, width=6.5, height=4.2)
+    width = 0.8 / max(1, len(names))
+    x = np.arange(len(stages))
+    for j, name in enumerate(names):
+        bins = {(b["from_s"], b["to_s"]): b for b in methods[name]["bins"]}
+        rows = [bins[s] for s in stages]
+        mean = np.array([b["distance_mean"] for b in rows])
+        sem = np.array([b["distance_sem"] for b in rows])
+        pos = x - 0.4 + width * (j + 0.5)
+        bars = ax.bar(
+            pos,
+            np.nan_to_num(mean),
+            width,
+            yerr=np.where(np.isfinite(sem), 1.96 * sem, 0.0),
+            capsize=2,
+            label=name,
+        )
+        for bar, b, top in zip(bars, rows, np.nan_to_num(mean + 1.96 * np.nan_to_num(sem))):
+            if b["n"]:
+                ax.annotate(
+                    f"{b['rate']:.0%}\n({b['k']}/{b['n']})",
+                    (bar.get_x() + bar.get_width() / 2, min(top, 22.0)),
+                    xytext=(0, 3),
+                    textcoords="offset points",
+                    ha="center",
+                    va="bottom",
+                    fontsize=6,
+                )
+        rate = np.array([b["rate"] for b in rows])
+        lo = np.array([b["ci"][0] for b in rows])
+        hi = np.array([b["ci"][1] for b in rows])
+        ax2.errorbar(
+            x + (j - (len(names) - 1) / 2) * 0.06,
+            100 * rate,
+            yerr=100 * np.clip(np.nan_to_num(np.array([rate - lo, hi - rate])), 0.0, None),
+            marker="o",
+            capsize=3,
+            color=bars.patches[0].get_facecolor() if len(bars.patches) else None,
+            label=name,
+        )
+    labels = [_stage_name(*s) for s in stages]
+    ax.set(
+        xticks=x,
+        xticklabels=labels,
+        xlabel="samples collected before the trial",
+        ylabel="distance walked per trial [m] (mean ± 95 % CI)",
+        title=f"{title}: walked distance, 20 m success above",
+    )
+    ax.axhline(20.0, color="0.6", lw=0.8, ls="--")
+    ax.set_ylim(0, 25)
+    ax.legend(fontsize=7, loc="upper left")
+    ax2.set(
+        xticks=x,
+        xticklabels=labels,
+        xlabel="samples collected before the trial",
+        ylabel="pooled 20 m success [%] (Wilson 95 %)",
+        title=f"{title}: success vs sample time",
+        ylim=(-3, 103),
+    )
+    ax2.axhline(90.0, color="0.6", lw=0.8, ls=":")
+    ax2.legend(fontsize=7, loc="upper left")
+    for a in (ax, ax2):
+        a.tick_params(axis="x", labelsize=7)
+    return save_figure(fig, path)
+
+
+def draw(result: dict, out_dir: Path, title: str = "Figs. 4.7 / 4.9") -> list[Path]:
+    """The figure of a claims result (``claims.analyse``) into ``out_dir``."""
+    if not result["methods"]:
+        return []
+    return [success_bars(result["methods"], Path(out_dir) / "success_bars.png", title)]
+
+
+__all__ = ["draw", "success_bars"]
