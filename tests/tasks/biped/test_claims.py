@@ -106,3 +106,15 @@ def test_the_bars_figure_keeps_only_stages_with_trials(tmp_path):
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     bins = result["methods"]["ours"]["bins"]
     assert bins[2]["n"] == 2 and bins[2]["distance_mean"] == 20.0 and bins[2]["distance_sem"] == 0.0
+
+
+def test_ours_against_no_pmpc_is_paired_by_seed(tmp_path):
+    dirs = []
+    for seed in range(4):
+        dirs.append(_run(tmp_path, "ours", seed, [0] * 4 + [1, 1, 1, seed % 2]))
+        dirs.append(_run(tmp_path, "none", seed, [0] * 4 + [1, 0, 0, 0], space="none"))
+    c = C.analyse(C.collect(dirs))["claims"]["holds=fixed, start=rest"]["ours_beats_no_pmpc"]
+    assert c["seeds"] == [0, 1, 2, 3]
+    np.testing.assert_allclose(c["a"], [0.75, 1.0, 0.75, 1.0])
+    np.testing.assert_allclose(c["b"], [0.25] * 4)
+    assert c["p"] == pytest.approx(stats.wilcoxon([0.5, 0.75, 0.5, 0.75], alternative="greater").pvalue)

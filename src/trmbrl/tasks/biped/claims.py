@@ -18,6 +18,8 @@ Claims (issue 12):
 - **Standard pMPC learns more slowly**: per seed, the success rate of the trials started
   in [120, 240) s and in [240, 480) s; ours against the box paired by seed, one-sided
   Wilcoxon signed-rank test (ours higher), with the mean paired difference.
+- *Ours beats No pMPC* (not a thesis claim, but the question once No pMPC walks): the
+  same paired test on the trials started after 120 s.
 - **Fig. 4.7**: the energy state against TDE2 and the standard state, same paired test on
   the trials started after 120 s (two-sided: "at least as well" is not a one-sided claim
   we can prove, so we report the direction and p).
@@ -225,6 +227,8 @@ def _claims_in(groups: dict[Method, list[Run]], ctx: Method) -> dict:
         c["no_pmpc_fails"] = {**_rate(k, sum(len(r.trials) for r in none)), "holds": k == 0}
     if ours:
         c["ours_after_120s"] = pooled([t for r in ours for t in r.trials])["after_120s"]
+    if ours and none:  # not a thesis claim: the question once No pMPC walks (walking holds)
+        c["ours_beats_no_pmpc"] = paired_rates(ours, none, CLAIM_AFTER_S, np.inf, "greater")
     if ours and box:
         c["box_slower"] = [paired_rates(ours, box, lo, hi, "greater") for lo, hi in WINDOWS]
     for state in ("tde2", "standard"):
@@ -272,6 +276,12 @@ def _claim_lines(c: dict) -> list[str]:
             f"- **Standard pMPC learns more slowly** (trials started in {lo:g}–{hi:g} s): "
             f"{len(r['seeds'])} seed pairs, mean success ours − box = {r['mean_diff']:+.2f}, "
             f"one-sided Wilcoxon p = {r['p']:.3g}."
+        )
+    if "ours_beats_no_pmpc" in c and c["ours_beats_no_pmpc"]["seeds"]:
+        r = c["ours_beats_no_pmpc"]
+        lines.append(
+            f"- *Ours beats No pMPC* (not a thesis claim; trials after 120 s): {len(r['seeds'])} seed pairs, "
+            f"mean success ours − No pMPC = {r['mean_diff']:+.2f}, one-sided Wilcoxon p = {r['p']:.3g}."
         )
     for key, r in c.items():
         if key.startswith("energy_vs_"):
