@@ -102,7 +102,7 @@ def test_the_bars_figure_keeps_only_stages_with_trials(tmp_path):
     dirs = [_run(tmp_path, "ours", 0, [0, 0, 1, 1]), _run(tmp_path, "none", 0, [0, 0], space="none")]
     result = C.analyse(C.collect(dirs))
     assert figures._stages(result["methods"]) == [(0.0, 30.0), (30.0, 60.0), (60.0, 120.0)]
-    (path,) = figures.draw(result, tmp_path / "fig")
+    (path,) = figures.draw(result, tmp_path / "fig")  # one context: one figure
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     bins = result["methods"]["ours"]["bins"]
     assert bins[2]["n"] == 2 and bins[2]["distance_mean"] == 20.0 and bins[2]["distance_sem"] == 0.0

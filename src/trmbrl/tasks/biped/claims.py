@@ -203,7 +203,13 @@ def paired_rates(a: list[Run], b: list[Run], lo: float, hi: float, alternative: 
 def analyse(groups: dict[Method, list[Run]]) -> dict:
     """Pooled curves per method and, per (holds, start), each claim its methods allow."""
     methods = {
-        m.label: {"seeds": [r.seed for r in v], **pooled([t for r in v for t in r.trials])}
+        m.label: {
+            "seeds": [r.seed for r in v],
+            "holds": m.holds,
+            "start": m.start,
+            "space": m.space,
+            **pooled([t for r in v for t in r.trials]),
+        }
         for m, v in groups.items()
     }
     claims = {}

@@ -15,6 +15,9 @@ import numpy as np
 
 from trmbrl.lab.plots import new_figure, save_figure
 
+#: Fig. 4.9's order of the methods: No pMPC, standard pMPC, ours.
+ORDER = {"none": 0, "box": 1, "energy": 2}
+
 
 def _stages(methods: dict) -> list[tuple[float, float]]:
     """The sample-time bins that hold a trial of some method."""
@@ -30,7 +33,7 @@ def _stage_name(lo: float, hi: float) -> str:
 def success_bars(methods: dict, path: Path, title: str) -> Path:
     """Distance bars with success labels (left) and pooled success per stage (right)."""
     stages = _stages(methods)
-    names = list(methods)
+    names = sorted(methods, key=lambda k: (ORDER.get(methods[k].get("space"), 3), k))  # the thesis' order
     fig, (ax, ax2) = new_figure(2, width=6.5, height=4.2)
     width = 0.8 / max(1, len(names))
     x = np.arange(len(stages))
@@ -52,7 +55,7 @@ def success_bars(methods: dict, path: Path, title: str) -> Path:
             if b["n"]:
                 ax.annotate(
                     f"{b['rate']:.0%}\n({b['k']}/{b['n']})",
-                    (bar.get_x() + bar.get_width() / 2, min(top, 22.0)),
+                    (bar.get_x() + bar.get_width() / 2, min(top, 26.0)),
                     xytext=(0, 3),
                     textcoords="offset points",
                     ha="center",
@@ -77,17 +80,17 @@ def success_bars(methods: dict, path: Path, title: str) -> Path:
         xticklabels=labels,
         xlabel="samples collected before the trial",
         ylabel="distance walked per trial [m] (mean ± 95 % CI)",
-        title=f"{title}: walked distance, 20 m success above",
+        title=f"{title}\nwalked distance, 20 m success above",
     )
     ax.axhline(20.0, color="0.6", lw=0.8, ls="--")
-    ax.set_ylim(0, 25)
+    ax.set_ylim(0, 30)
     ax.legend(fontsize=7, loc="upper left")
     ax2.set(
         xticks=x,
         xticklabels=labels,
         xlabel="samples collected before the trial",
         ylabel="pooled 20 m success [%] (Wilson 95 %)",
-        title=f"{title}: success vs sample time",
+        title=f"{title}\npooled success vs sample time",
         ylim=(-3, 103),
     )
     ax2.axhline(90.0, color="0.6", lw=0.8, ls=":")
@@ -97,11 +100,17 @@ def success_bars(methods: dict, path: Path, title: str) -> Path:
     return save_figure(fig, path)
 
 
-def draw(result: dict, out_dir: Path, title: str = "Figs. 4.7 / 4.9") -> list[Path]:
-    """The figure of a claims result (``claims.analyse``) into ``out_dir``."""
-    if not result["methods"]:
-        return []
-    return [success_bars(result["methods"], Path(out_dir) / "success_bars.png", title)]
+def draw(result: dict, out_dir: Path, title: str = "Fig. 4.9") -> list[Path]:
+    """One figure per (holds, start) context of a claims result (``claims.analyse``), so
+    that only methods run under the same holds and start share a figure."""
+    contexts: dict[tuple[str, str], dict] = {}
+    for label, m in result["methods"].items():
+        contexts.setdefault((m.get("holds", "fixed"), m.get("start", "rest")), {})[label] = m
+    paths = []
+    for (holds, start), methods in sorted(contexts.items()):
+        name = f"success_bars_holds-{holds}_start-{start}.png"
+        paths.append(success_bars(methods, Path(out_dir) / name, f"{title}, holds={holds}, start={start}"))
+    return paths
 
 
 __all__ = ["draw", "success_bars"]
