@@ -142,11 +142,18 @@ def main(argv=None) -> None:
         its = np.asarray(log.plan_iterations, dtype=np.float64)
         its = its[np.isfinite(its) & (its > 0)]
         dist = np.asarray(log.extras["distance"], dtype=np.float64)
+        misses = np.flatnonzero(np.asarray(rt.fallback, dtype=bool))
+        phases = np.asarray(log.phases)
+        switches = np.flatnonzero(np.diff(phases) != 0) + 1  # first tick of each new phase
+        since = [int(t - switches[switches <= t].max()) if (switches <= t).any() else int(t) for t in misses]
         row = {
             "seed": seed,
             **s,
             "distance_m": float(dist[-1]),
             "reached_20m": bool(dist[-1] >= 20.0),
+            "miss_ticks": misses.tolist(),
+            "miss_ticks_since_phase_start": since,
+            "misses_in_first_200_ticks": int((misses < 200).sum()),
             "iterations_p5": float(np.percentile(its, 5)) if its.size else float("nan"),
             "iterations_p50": float(np.median(its)) if its.size else float("nan"),
             "pacing": "none" if args.no_pace else f"reserve {args.reserve_ms} ms",
