@@ -4,7 +4,7 @@ The thesis' "97.1 % success after two minutes of samples" (line 1055) is not k/3
 k, so it is a rate pooled over trials. Every trial is binned by the sample time collected
 *before* it started; each bin reports successes / trials with a 95 % Wilson interval.
 
-Runs are grouped by method, whatever sweep they came from (:func:`method_label`): "No
+Runs are grouped by method, whatever sweep they came from (:class:`Method`): "No
 pMPC", "standard pMPC" (the ±6 box) and "ours" (the energy-aware space), with the state
 ("TDE2", "TDE2-elastic", "standard-16") appended when it is not the 9-dim energy state, an
 explicit iteration count ("43 it") when one was set, and the PD holds and the start when
@@ -103,11 +103,6 @@ class Run:
     trials: list[dict]
     path: Path
     budget_s: float
-
-
-def method_label(config: dict) -> str:
-    """A readable method name for a biped run's config dict (module docstring)."""
-    return Method.of(config).label
 
 
 def collect(run_dirs) -> dict[Method, list[Run]]:
@@ -360,7 +355,6 @@ __all__ = [
     "analyse",
     "collect",
     "markdown",
-    "method_label",
     "paired_rates",
     "pooled",
     "report_section",

@@ -76,27 +76,21 @@ def success_bars(methods: dict, path: Path, title: str) -> Path:
         )
     labels = [_stage_name(*s) for s in stages]
     ax.set(
-        xticks=x,
-        xticklabels=labels,
-        xlabel="samples collected before the trial",
         ylabel="distance walked per trial [m] (mean ± 95 % CI)",
         title=f"{title}\nwalked distance, 20 m success above",
+        ylim=(0, 30),
     )
     ax.axhline(20.0, color="0.6", lw=0.8, ls="--")
-    ax.set_ylim(0, 30)
-    ax.legend(fontsize=7, loc="upper left")
     ax2.set(
-        xticks=x,
-        xticklabels=labels,
-        xlabel="samples collected before the trial",
         ylabel="pooled 20 m success [%] (Wilson 95 %)",
         title=f"{title}\npooled success vs sample time",
         ylim=(-3, 103),
     )
     ax2.axhline(90.0, color="0.6", lw=0.8, ls=":")
-    ax2.legend(fontsize=7, loc="upper left")
     for a in (ax, ax2):
+        a.set(xticks=x, xticklabels=labels, xlabel="samples collected before the trial")
         a.tick_params(axis="x", labelsize=7)
+        a.legend(fontsize=7, loc="upper left")
     return save_figure(fig, path)
 
 
