@@ -158,8 +158,12 @@ def main(argv=None) -> None:
             "iterations_p50": float(np.median(its)) if its.size else float("nan"),
             "pacing": "none" if args.no_pace else f"reserve {args.reserve_ms} ms",
             "pacers": {
-                str(k): {"overhead_ms": p.overhead_s * 1e3, "per_iteration_ms": p.per_iteration_s * 1e3}
-                for k, p in runner.pacers.items()
+                f"{kind} {k}": {
+                    "overhead_ms": p.overhead_s * 1e3,
+                    "per_iteration_ms": p.per_iteration_s * 1e3,
+                }
+                for kind, pacers in (("step", runner.pacers), ("start", runner.start_pacers))
+                for k, p in pacers.items()
             },
         }
         rows.append(row)

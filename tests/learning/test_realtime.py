@@ -248,3 +248,41 @@ def test_paced_plans_run_the_count_their_pacer_chose(monkeypatch):
 def test_reserve_must_fit_in_a_tick():
     with pytest.raises(ConfigError, match="0.05"):
         RealTimeRunner(point_task(WallClockEnv()), rate_hz=40.0, reserve_s=0.05)
+
+
+def test_a_phase_switch_job_is_paced_by_its_own_start_pacer(monkeypatch):
+    """A job after a phase switch also runs Alg. 1's initial loop. It measured 2.1-2.3x a step
+    job on the biped, so halving its time made it late: it gets the whole time to its tick,
+    with a pacer calibrated on start jobs."""
+    import dataclasses
+    import itertools
+
+    from trmbrl.planning.pacing import IterationPacer
+
+    toy = make_toy(iterations=5, dt=0.05)
+    explored = learn(toy, LoopConfig(trials=1, max_steps=30, seed=3), fit=lstsq_fit)
+    model = lstsq_fit(explored.dataset.inputs, explored.dataset.targets, None)
+    calls = itertools.count()
+    task = dataclasses.replace(
+        toy,
+        phases={"a": toy.phases["main"], "b": toy.phases["main"]},
+        phase_of=lambda x, info: "ab"[(next(calls) // 5) % 2],
+    )
+    asked = []
+    choose = IterationPacer.iterations_for
+    monkeypatch.setattr(
+        IterationPacer, "iterations_for", lambda self, s: (asked.append((id(self), s)), choose(self, s))[1]
+    )
+    runner = RealTimeRunner(task, rate_hz=20.0)
+    log, _ = runner.run_trial({"a": model, "b": model}, ticks=30, seed=0)
+    assert len(set(log.phases.tolist())) == 2
+    assert set(runner.start_pacers) == set(runner.pacers) == {"a", "b"}
+    assert all(p.calibrated for p in runner.start_pacers.values())
+    starts = {id(p) for p in runner.start_pacers.values()}
+    steps = {id(p) for p in runner.pacers.values()}
+    start_asks = [s for i, s in asked if i in starts]
+    step_asks = [s for i, s in asked if i in steps]
+    assert start_asks and step_asks and len(start_asks) + len(step_asks) == len(asked)
+    period = 1 / 20.0
+    # the whole time to the tick (50 ms less the 2 ms reserve and the tick's own work)
+    assert min(start_asks) > 0.6 * period

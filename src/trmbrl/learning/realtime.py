@@ -174,7 +174,8 @@ class RealTimeRunner:
             thread's previous policy is restored afterwards. None keeps the OS default.
         pace: choose each plan's iteration count so that it is ready ``reserve_s`` before
             its tick (:class:`~trmbrl.planning.pacing.IterationPacer`, calibrated per phase
-            before the clock starts; the planner's iteration budget is the cap). False
+            before the clock starts, in ``pacers``; a job that starts a phase after a switch
+            has its own, in ``start_pacers``; the planner's iteration budget is the cap). False
             runs the planner's own budget (its iterations, or its in-plan clock).
         reserve_s: time kept free before each plan's tick for the tick thread's own work.
     """
@@ -204,6 +205,7 @@ class RealTimeRunner:
         self._safe = {k: self._resolve(k, per_phase.get(k)) for k in self.task.labels}
         self.timing: list[RealTimeLog] = []
         self.pacers: dict[Hashable, IterationPacer] = {}
+        self.start_pacers: dict[Hashable, IterationPacer] = {}
 
     def _resolve(self, label, sc) -> Callable[[Observation], np.ndarray]:
         u_dim = self.task.phases[label].control_dim
@@ -262,7 +264,7 @@ class RealTimeRunner:
         ctl = ControlStep(task, models, spaces, key, rng, explore_in)
         planned_by_us = job is None
         period = 1.0 / self.rate_hz
-        self.pacers: dict[Hashable, IterationPacer] = {}
+        self.pacers, self.start_pacers = {}, {}
         clock = {"start": np.inf}
         job = job or self._job(ctl, clock, period)
         log = StepLog(task)
@@ -347,14 +349,14 @@ class RealTimeRunner:
         """The worker's job: ``plan_ahead``, paced to finish ``reserve_s`` before its tick."""
 
         def job(ob: Observation, pending: np.ndarray, t: int):
-            pacer = self.pacers.get(ob.phase)
+            # after a phase switch the job also runs Alg. 1's n initial plans: its own pacer
+            pacer = (self.start_pacers if ctl.starts(ob) else self.pacers).get(ob.phase)
             if pacer is None:
                 return ctl.plan_ahead(ob, t, pending)
             n = self.task.phases[ob.phase].planner.steps_ahead
             tic = time.perf_counter()
             left = clock["start"] + (t + n) * period - self.reserve_s - tic
-            # after a phase switch the job also runs Alg. 1's n initial plans
-            k = pacer.iterations_for(left / (1 + n) if ctl.starts(ob) else left)
+            k = pacer.iterations_for(left)
             out = ctl.plan_ahead(ob, t, pending, iterations=k)
             pacer.observe(k, time.perf_counter() - tic)
             return out
@@ -362,7 +364,9 @@ class RealTimeRunner:
         return job
 
     def _calibrate(self, ctl: ControlStep, probe: Observation, pending: np.ndarray) -> None:
-        """Time the phase's job at two iteration counts (before the clock) for its pacer."""
+        """Time the phase's step and start jobs at two iteration counts each (before the
+        clock) for its two pacers. A start job measured 2.1-2.3x a step job (biped, n = 1),
+        so budgeting it as (1 + n) step jobs made it late."""
         budget = getattr(
             getattr(self.task.phases[probe.phase].planner.pmpc, "optimizer", None), "budget", None
         )
@@ -371,10 +375,11 @@ class RealTimeRunner:
             return
         small, large = 1, min(cap, 16)
         # the first jobs after a compile run slow (measured: up to 2x), so time 8 pairs
-        times = ctl.warm_up(probe, pending, timed=(small, large) * 8)
-        pacer = IterationPacer(cap=cap)
-        pacer.calibrate(small, float(np.median(times[8::2])), large, float(np.median(times[9::2])))
-        self.pacers[probe.phase] = pacer
+        for pacers, starting in ((self.pacers, False), (self.start_pacers, True)):
+            times = ctl.warm_up(probe, pending, timed=(small, large) * 8, starting=starting)
+            pacer = IterationPacer(cap=cap)
+            pacer.calibrate(small, float(np.median(times[8::2])), large, float(np.median(times[9::2])))
+            pacers[probe.phase] = pacer
 
     def _initial_plans(self, ctl: ControlStep, ob: Observation) -> dict:
         """Alg. 1's initial loop before the clock: u_0..u_{n-1}; compiles every planner."""

@@ -158,13 +158,17 @@ class ControlStep:
         self._infos = collections.deque(infos)
         self._active = ob.phase
 
-    def warm_up(self, ob: Observation, pending: np.ndarray, timed: tuple[int, ...] = ()) -> list[float]:
+    def warm_up(
+        self, ob: Observation, pending: np.ndarray, timed: tuple[int, ...] = (), starting: bool = False
+    ) -> list[float]:
         """Run one :meth:`plan_ahead` job for ``ob.phase`` and forget it, so that the job's
         own small ops (slicing the plan and its bounds) compile before a clock starts.
 
         ``timed``: iteration counts to time afterwards, one job each (the counted-iteration
         variant is compiled first); returns their durations in s, for
-        :class:`~trmbrl.planning.pacing.IterationPacer`.
+        :class:`~trmbrl.planning.pacing.IterationPacer`. ``starting``: each timed job
+        starts the phase (Alg. 1's initial loop, as after a phase switch) instead of
+        stepping an already active planner.
 
         Afterwards the controller is as before: every attribute the job reassigns (the
         active planner, its pending plans, the planner-start count, the fallback count)
@@ -178,6 +182,8 @@ class ControlStep:
                 self.plan_ahead(ob, 0, pending, iterations=1)
             times = []
             for k in timed:
+                if starting:
+                    self._active = None
                 tic = time.perf_counter()
                 self.plan_ahead(ob, 0, pending, iterations=k)
                 times.append(time.perf_counter() - tic)
