@@ -92,6 +92,7 @@ def main(argv=None) -> None:
         default=0,
         help="with --offline: per plan (0: the state's 25 ms count)",
     )
+    ap.add_argument("--tail", type=float, default=None, help="pacer tail quantile (default: the mean)")
     ap.add_argument("--out", type=Path, default=None, help="default: <run_dir>/realtime")
     args = ap.parse_args(argv)
     if not 0 < args.budget_ms < 25.0:
@@ -127,7 +128,9 @@ def main(argv=None) -> None:
             f"{sum(r['reached_20m'] for r in rows)}/{len(rows)} walk 20 m"
         )
         return
-    runner = RealTimeRunner(task, rate_hz=40.0, pace=not args.no_pace, reserve_s=args.reserve_ms / 1e3)
+    runner = RealTimeRunner(
+        task, rate_hz=40.0, pace=not args.no_pace, reserve_s=args.reserve_ms / 1e3, tail=args.tail
+    )
     con = Console(width=180)
     how = f"in-plan clock {args.budget_ms} ms" if args.no_pace else f"paced, {args.reserve_ms} ms reserve"
     table = Table(title=f"40 Hz real time ({how}), models after trial {trial} of {args.run_dir}")
@@ -156,7 +159,8 @@ def main(argv=None) -> None:
             "misses_in_first_200_ticks": int((misses < 200).sum()),
             "iterations_p5": float(np.percentile(its, 5)) if its.size else float("nan"),
             "iterations_p50": float(np.median(its)) if its.size else float("nan"),
-            "pacing": "none" if args.no_pace else f"reserve {args.reserve_ms} ms",
+            "pacing": "none" if args.no_pace else f"reserve {args.reserve_ms} ms, tail {args.tail}",
+            "jobs": {k: v.tolist() for k, v in rt.jobs.items()},
             "pacers": {
                 f"{kind} {k}": {
                     "overhead_ms": p.overhead_s * 1e3,

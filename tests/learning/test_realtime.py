@@ -286,3 +286,8 @@ def test_a_phase_switch_job_is_paced_by_its_own_start_pacer(monkeypatch):
     period = 1 / 20.0
     # the whole time to the tick (50 ms less the 2 ms reserve and the tick's own work)
     assert min(start_asks) > 0.6 * period
+
+
+def test_the_tail_must_be_a_quantile():
+    with pytest.raises(ConfigError, match="1.5"):
+        RealTimeRunner(point_task(WallClockEnv()), tail=1.5)

@@ -54,6 +54,7 @@ _SWITCH_S = 0.0002
 
 # job(observation, pending (n, U), t) -> (u_{t+n} (U,), Plan); runs on the worker only.
 PlanJob = Callable[[Observation, np.ndarray, int], tuple[np.ndarray, Plan]]
+_JOB_FIELDS = ("tick", "starts", "budget_s", "predicted_s", "iterations", "seconds")
 
 
 @dataclasses.dataclass
@@ -68,6 +69,10 @@ class RealTimeLog:
         states: x_t at each tick, (T, D).
         plan_latency: seconds of each finished plan job, (J,).
         skipped_jobs: ticks whose job was not queued because the worker was still busy.
+        jobs: one row per paced job, in order (empty for a custom job or ``pace=False``):
+            ``tick`` (the tick it was asked at), ``starts`` (it started a phase),
+            ``budget_s`` (time left to its tick less the reserve, when it began),
+            ``predicted_s`` (its pacer's T(k)), ``iterations`` (k) and ``seconds`` (taken).
     """
 
     scheduled: np.ndarray
@@ -77,6 +82,7 @@ class RealTimeLog:
     states: np.ndarray
     plan_latency: np.ndarray
     skipped_jobs: int
+    jobs: dict[str, np.ndarray] = dataclasses.field(default_factory=dict)
 
     @property
     def jitter(self) -> np.ndarray:
@@ -178,6 +184,9 @@ class RealTimeRunner:
             has its own, in ``start_pacers``; the planner's iteration budget is the cap). False
             runs the planner's own budget (its iterations, or its in-plan clock).
         reserve_s: time kept free before each plan's tick for the tick thread's own work.
+        tail: the pacers' tail quantile (:class:`~trmbrl.planning.pacing.IterationPacer`):
+            budget each job for the q-quantile of its recent actual / predicted times
+            instead of the mean. None budgets for the mean.
     """
 
     task: Task
@@ -186,6 +195,7 @@ class RealTimeRunner:
     priority: int | None = None
     pace: bool = True
     reserve_s: float = 0.002
+    tail: float | None = None
 
     def __post_init__(self):
         if not self.rate_hz > 0:
@@ -200,6 +210,8 @@ class RealTimeRunner:
             raise ConfigError(
                 f"reserve_s must be in [0, one tick = {1.0 / self.rate_hz} s), got {self.reserve_s!r}"
             )
+        if self.tail is not None and not 0 < self.tail < 1:
+            raise ConfigError(f"tail must be None or in (0, 1), got {self.tail!r}")
         sc = self.safe_control
         per_phase = sc if isinstance(sc, Mapping) else {k: sc for k in self.task.labels}
         self._safe = {k: self._resolve(k, per_phase.get(k)) for k in self.task.labels}
@@ -265,7 +277,7 @@ class RealTimeRunner:
         planned_by_us = job is None
         period = 1.0 / self.rate_hz
         self.pacers, self.start_pacers = {}, {}
-        clock = {"start": np.inf}
+        clock = {"start": np.inf, "jobs": []}
         job = job or self._job(ctl, clock, period)
         log = StepLog(task)
         ob = ctl.observe(*env.reset(seed=seed))
@@ -341,6 +353,7 @@ class RealTimeRunner:
             trial_log.states,
             np.asarray(worker.latency),
             skipped_jobs=skipped,
+            jobs={k: np.asarray([row[k] for row in clock["jobs"]]) for k in _JOB_FIELDS},
         )
         self.timing.append(timing)
         return trial_log, timing
@@ -356,9 +369,13 @@ class RealTimeRunner:
             n = self.task.phases[ob.phase].planner.steps_ahead
             tic = time.perf_counter()
             left = clock["start"] + (t + n) * period - self.reserve_s - tic
-            k = pacer.iterations_for(left)
+            starts, k = ctl.starts(ob), pacer.iterations_for(left)
+            predicted = pacer.predicted_s(k)
             out = ctl.plan_ahead(ob, t, pending, iterations=k)
-            pacer.observe(k, time.perf_counter() - tic)
+            seconds = time.perf_counter() - tic
+            pacer.observe(k, seconds)
+            row = (t, starts, left, predicted, k, seconds)
+            clock["jobs"].append(dict(zip(_JOB_FIELDS, row, strict=True)))
             return out
 
         return job
@@ -377,7 +394,7 @@ class RealTimeRunner:
         # the first jobs after a compile run slow (measured: up to 2x), so time 8 pairs
         for pacers, starting in ((self.pacers, False), (self.start_pacers, True)):
             times = ctl.warm_up(probe, pending, timed=(small, large) * 8, starting=starting)
-            pacer = IterationPacer(cap=cap)
+            pacer = IterationPacer(cap=cap, tail=self.tail)
             pacer.calibrate(small, float(np.median(times[8::2])), large, float(np.median(times[9::2])))
             pacers[probe.phase] = pacer
 
