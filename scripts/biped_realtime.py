@@ -92,7 +92,12 @@ def main(argv=None) -> None:
         default=0,
         help="with --offline: per plan (0: the state's 25 ms count)",
     )
-    ap.add_argument("--tail", type=float, default=None, help="pacer tail quantile (default: the mean)")
+    ap.add_argument(
+        "--tail",
+        type=lambda v: None if v == "mean" else float(v),
+        default=0.98,
+        help="quantile of the job times the pacer budgets for, or 'mean'",
+    )
     ap.add_argument("--out", type=Path, default=None, help="default: <run_dir>/realtime")
     args = ap.parse_args(argv)
     if not 0 < args.budget_ms < 25.0:

@@ -181,12 +181,14 @@ class RealTimeRunner:
         pace: choose each plan's iteration count so that it is ready ``reserve_s`` before
             its tick (:class:`~trmbrl.planning.pacing.IterationPacer`, calibrated per phase
             before the clock starts, in ``pacers``; a job that starts a phase after a switch
-            has its own, in ``start_pacers``; the planner's iteration budget is the cap). False
+            has its own, in ``start_pacers``; both carry over to later trials, as the
+            job's shapes do not change; the planner's iteration budget is the cap). False
             runs the planner's own budget (its iterations, or its in-plan clock).
         reserve_s: time kept free before each plan's tick for the tick thread's own work.
         tail: the pacers' tail quantile (:class:`~trmbrl.planning.pacing.IterationPacer`):
             budget each job for the q-quantile of its recent actual / predicted times
-            instead of the mean. None budgets for the mean.
+            instead of the mean. None budgets for the mean. On the biped at 40 Hz the
+            default 0.98 cut deadline misses from 2.9 % to 0.4 % of ticks.
     """
 
     task: Task
@@ -195,7 +197,7 @@ class RealTimeRunner:
     priority: int | None = None
     pace: bool = True
     reserve_s: float = 0.002
-    tail: float | None = None
+    tail: float | None = 0.98
 
     def __post_init__(self):
         if not self.rate_hz > 0:
@@ -276,7 +278,6 @@ class RealTimeRunner:
         ctl = ControlStep(task, models, spaces, key, rng, explore_in)
         planned_by_us = job is None
         period = 1.0 / self.rate_hz
-        self.pacers, self.start_pacers = {}, {}
         clock = {"start": np.inf, "jobs": []}
         job = job or self._job(ctl, clock, period)
         log = StepLog(task)
@@ -380,20 +381,23 @@ class RealTimeRunner:
 
         return job
 
-    def _calibrate(self, ctl: ControlStep, probe: Observation, pending: np.ndarray) -> None:
+    def _calibrate(self, ctl: ControlStep, probe: Observation, pending: np.ndarray, other) -> None:
         """Time the phase's step and start jobs at two iteration counts each (before the
         clock) for its two pacers. A start job measured 2.1-2.3x a step job (biped, n = 1),
-        so budgeting it as (1 + n) step jobs made it late."""
+        so budgeting it as (1 + n) step jobs made it late; on the clock it also ran ~1.5x
+        its calibration when timed back to back, so each timed start job follows a job of
+        ``other`` (another phase's (probe, pending), or None)."""
         budget = getattr(
             getattr(self.task.phases[probe.phase].planner.pmpc, "optimizer", None), "budget", None
         )
         cap = getattr(budget, "iterations", None)
-        if not self.pace or cap is None or cap < 2:
-            return
+        if not self.pace or cap is None or cap < 2 or probe.phase in self.start_pacers:
+            return  # pacers carry over between trials: the tail quantile needs samples
         small, large = 1, min(cap, 16)
         # the first jobs after a compile run slow (measured: up to 2x), so time 8 pairs
         for pacers, starting in ((self.pacers, False), (self.start_pacers, True)):
-            times = ctl.warm_up(probe, pending, timed=(small, large) * 8, starting=starting)
+            switch_from = other if starting else None
+            times = ctl.warm_up(probe, pending, (small, large) * 8, starting, switch_from)
             pacer = IterationPacer(cap=cap, tail=self.tail)
             pacer.calibrate(small, float(np.median(times[8::2])), large, float(np.median(times[9::2])))
             pacers[probe.phase] = pacer
@@ -401,6 +405,7 @@ class RealTimeRunner:
     def _initial_plans(self, ctl: ControlStep, ob: Observation) -> dict:
         """Alg. 1's initial loop before the clock: u_0..u_{n-1}; compiles every planner."""
         planned: dict[int, tuple] = {}
+        probes = []
         for label, phase in self.task.phases.items():
             if ctl.explores(label):
                 continue
@@ -411,9 +416,10 @@ class RealTimeRunner:
             # the job's own small ops compile on first use, which made the first trial miss
             # deadlines: run one job per phase now
             probe = Observation(ob.observation, ob.info, ob.x, label)
-            pending = np.stack([self._safe[label](probe)] * planner.steps_ahead)
-            ctl.warm_up(probe, pending)
-            self._calibrate(ctl, probe, pending)
+            probes.append((probe, np.stack([self._safe[label](probe)] * planner.steps_ahead)))
+            ctl.warm_up(*probes[-1])
+        for i, (probe, pending) in enumerate(probes):
+            self._calibrate(ctl, probe, pending, probes[(i + 1) % len(probes)] if len(probes) > 1 else None)
         # a phase switch on the clock derives the new planner's key with fold_in
         jax.block_until_ready(jax.random.fold_in(ctl._key, 1))
         if not ctl.explores(ob.phase):

@@ -159,7 +159,12 @@ class ControlStep:
         self._active = ob.phase
 
     def warm_up(
-        self, ob: Observation, pending: np.ndarray, timed: tuple[int, ...] = (), starting: bool = False
+        self,
+        ob: Observation,
+        pending: np.ndarray,
+        timed: tuple[int, ...] = (),
+        starting: bool = False,
+        switch_from: tuple[Observation, np.ndarray] | None = None,
     ) -> list[float]:
         """Run one :meth:`plan_ahead` job for ``ob.phase`` and forget it, so that the job's
         own small ops (slicing the plan and its bounds) compile before a clock starts.
@@ -168,7 +173,9 @@ class ControlStep:
         variant is compiled first); returns their durations in s, for
         :class:`~trmbrl.planning.pacing.IterationPacer`. ``starting``: each timed job
         starts the phase (Alg. 1's initial loop, as after a phase switch) instead of
-        stepping an already active planner.
+        stepping an already active planner. ``switch_from``: (observation, pending) of
+        another phase, whose job runs untimed before each timed start job, so that the
+        start job follows another phase's work, as on the clock.
 
         Afterwards the controller is as before: every attribute the job reassigns (the
         active planner, its pending plans, the planner-start count, the fallback count)
@@ -182,6 +189,8 @@ class ControlStep:
                 self.plan_ahead(ob, 0, pending, iterations=1)
             times = []
             for k in timed:
+                if starting and switch_from is not None:
+                    self.plan_ahead(switch_from[0], 0, switch_from[1])
                 if starting:
                     self._active = None
                 tic = time.perf_counter()
