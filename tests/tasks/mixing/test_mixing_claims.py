@@ -172,3 +172,8 @@ def test_runs_of_two_scenes_are_analysed_apart_never_pooled(tmp_path):
         < both["scenes"]["@bowl+per_trial"]["force_ours66_vs_fixed"]["diff_mean"]
     )
     assert any(line.startswith("### Runs @bowl+per_trial") for line in C.markdown(both))
+    assert "### Runs on the default scene (tall cylinder)" in C.markdown(both)
+    # a bowl-only sweep: no empty default-scene table before the bowl's
+    bowl_only = C.markdown(alone_bowl)
+    assert sum(line.startswith("| method | seeds |") for line in bowl_only) == 1
+    assert not any("default scene" in line for line in bowl_only)

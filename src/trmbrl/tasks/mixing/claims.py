@@ -241,8 +241,12 @@ def _analyse_scene(groups: dict[str, list[Run]]) -> dict:
 
 def markdown(result: dict) -> list[str]:
     """The report section for :func:`analyse`'s result (one part per scene)."""
-    lines = ["## Thesis claims (§3.3.3)", ""] + _markdown_scene(result)
-    for sfx, r in result.get("scenes", {}).items():
+    lines = ["## Thesis claims (§3.3.3)", ""]
+    scenes = result.get("scenes", {})
+    if result["learning"]:  # a sweep of another scene only has no default-scene table
+        title = ["### Runs on the default scene (tall cylinder)", ""] if scenes else []
+        lines += title + _markdown_scene(result)
+    for sfx, r in scenes.items():
         lines += [f"### Runs {sfx}", ""] + _markdown_scene(r)
     return lines
 
