@@ -159,6 +159,23 @@ def test_learns_against_the_wall_clock_with_the_simulated_loops_step():
     np.testing.assert_array_equal(res.dataset.inputs[30:, 6:], log.controls)
 
 
+def two_phase_toy():
+    """The toy arm as two identical phases that switch every 5 observations, and a model."""
+    import dataclasses
+    import itertools
+
+    toy = make_toy(iterations=5, dt=0.05)
+    explored = learn(toy, LoopConfig(trials=1, max_steps=30, seed=3), fit=lstsq_fit)
+    model = lstsq_fit(explored.dataset.inputs, explored.dataset.targets, None)
+    calls = itertools.count()
+    task = dataclasses.replace(
+        toy,
+        phases={"a": toy.phases["main"], "b": toy.phases["main"]},
+        phase_of=lambda x, info: "ab"[(next(calls) // 5) % 2],
+    )
+    return task, model
+
+
 def test_nothing_compiles_while_the_clock_runs(monkeypatch):
     """Every XLA compile of a trial happens before its first tick (the job's small ops too)."""
     import jax
@@ -188,20 +205,9 @@ def test_nothing_compiles_while_the_clock_runs(monkeypatch):
 
 def test_nothing_compiles_on_the_clock_at_a_phase_switch(monkeypatch):
     """Two phases switching every 5 ticks: a switch starts a planner on the clock too."""
-    import dataclasses
-    import itertools
-
     import jax
 
-    toy = make_toy(iterations=5, dt=0.05)
-    explored = learn(toy, LoopConfig(trials=1, max_steps=30, seed=3), fit=lstsq_fit)
-    model = lstsq_fit(explored.dataset.inputs, explored.dataset.targets, None)
-    calls = itertools.count()
-    task = dataclasses.replace(
-        toy,
-        phases={"a": toy.phases["main"], "b": toy.phases["main"]},
-        phase_of=lambda x, info: "ab"[(next(calls) // 5) % 2],
-    )
+    task, model = two_phase_toy()
     jax.clear_caches()
     compiles, steps = [], []
 
@@ -254,20 +260,9 @@ def test_a_phase_switch_job_is_paced_by_its_own_start_pacer(monkeypatch):
     """A job after a phase switch also runs Alg. 1's initial loop. It measured 2.1-2.3x a step
     job on the biped, so halving its time made it late: it gets the whole time to its tick,
     with a pacer calibrated on start jobs."""
-    import dataclasses
-    import itertools
-
     from trmbrl.planning.pacing import IterationPacer
 
-    toy = make_toy(iterations=5, dt=0.05)
-    explored = learn(toy, LoopConfig(trials=1, max_steps=30, seed=3), fit=lstsq_fit)
-    model = lstsq_fit(explored.dataset.inputs, explored.dataset.targets, None)
-    calls = itertools.count()
-    task = dataclasses.replace(
-        toy,
-        phases={"a": toy.phases["main"], "b": toy.phases["main"]},
-        phase_of=lambda x, info: "ab"[(next(calls) // 5) % 2],
-    )
+    task, model = two_phase_toy()
     asked = []
     choose = IterationPacer.iterations_for
     monkeypatch.setattr(
