@@ -162,8 +162,21 @@ def test_energy_state_aware_stays_inside_u_for_any_theoretical_control(bounds_, 
     assert_inside(b, lo, hi)
     # (u* + δ) - (u* - δ) = 2δ up to rounding at the scale of the operands (u*, U's bounds)
     eps = np.finfo(np.asarray(b.hi).dtype).eps
-    scale = np.maximum.reduce([np.abs(u_star), np.abs(lo), np.abs(hi), delta])
+    # a non-finite u* is replaced by the middle of U (bounded by U's scale): a NaN scale
+    # made the check fail for a correct space
+    finite_u_star = np.where(np.isfinite(u_star), np.abs(u_star), 0.0)
+    scale = np.maximum.reduce([finite_u_star, np.abs(lo), np.abs(hi), delta])
     assert np.all(np.asarray(b.hi) - np.asarray(b.lo) <= 2 * delta + 4 * eps * scale)
+
+
+def test_energy_state_aware_without_a_finite_u_star_centres_on_the_middle_of_u():
+    """The case Hypothesis found in a fresh clone: u* = NaN in U = [0, 1 mm], δ = 1 mm."""
+    lo, hi, delta = np.array([0.0, -2.0]), np.array([1e-3, 2.0]), np.array([1e-3, 0.5])
+    u_star = np.array([np.nan, np.inf])
+    space = EnergyStateAware.create(lo, hi, delta=delta, theoretical=lambda s: jnp.asarray(u_star))
+    b = space.bounds(jnp.zeros(4))
+    np.testing.assert_allclose(np.asarray(b.lo), [0.0, -0.5])
+    np.testing.assert_allclose(np.asarray(b.hi), [1e-3, 0.5])
 
 
 BAD_NUMBERS = st.sampled_from([math.nan, math.inf, -math.inf, -1.0])
