@@ -177,3 +177,43 @@ def test_runs_of_two_scenes_are_analysed_apart_never_pooled(tmp_path):
     bowl_only = C.markdown(alone_bowl)
     assert sum(line.startswith("| method | seeds |") for line in bowl_only) == 1
     assert not any("default scene" in line for line in bowl_only)
+
+
+def test_roles_average_over_seeds_and_pair_with_fixed(tmp_path):
+    """Fig. 3.8's numbers over several seeds: the means, SDs and the paired comparison with
+    fixed, against values computed by hand from the synthetic steps."""
+    from scipy import stats
+
+    configs = {
+        "fixed": {"space": "fixed", "ln_alpha_s": 6.0, "ln_alpha_t": 6.0},
+        "ours(-,6)": {"space": "uncertainty", "ln_alpha_s": None, "ln_alpha_t": 6.0},
+    }
+    trials = {"tracking_error": np.full(12, 0.01), "force_top5": np.full(12, 5.0)}
+    speeds = {"fixed": [0.30, 0.40, 0.50, 0.60], "ours(-,6)": [0.20, 0.41, 0.30, 0.35]}
+    forces = {"fixed": [20.0, 30.0, 25.0, 40.0], "ours(-,6)": [10.0, 31.0, 20.0, 30.0]}
+    dirs = []
+    for label, cfg in configs.items():
+        for seed in range(4):
+            steps = {  # two steps in two new cells: entry speeds v and 0.1
+                "tip_0": np.array([0.0, 0.05]),
+                "tip_1": np.array([0.0, 0.0]),
+                "tip_speed": np.array([speeds[label][seed], 0.1]),
+                "stick_force": np.array([1.0, forces[label][seed]]),
+            }
+            name = {"fixed": "fixed", "ours(-,6)": "ours_none_6"}[label]
+            dirs.append(_write_run(tmp_path, name, cfg, seed, trials, steps))
+    result = C.analyse(C.collect(dirs))
+    ours = result["roles"]["ours(-,6)"]
+    entry = (np.array(speeds["ours(-,6)"]) + 0.1) / 2
+    assert ours["seeds"] == 4 and ours["novel_cells"] == 2
+    assert ours["entry_speed_mean"] == pytest.approx(entry.mean())
+    assert ours["entry_speed_mean_sd"] == pytest.approx(entry.std(ddof=1))
+    assert ours["force_max"] == pytest.approx(np.mean(forces["ours(-,6)"]))
+    vs = result["roles_vs_fixed"]["ours(-,6)"]
+    d_force = np.array(forces["ours(-,6)"]) - np.array(forces["fixed"])
+    assert vs["pairs"] == 4
+    assert vs["force_max_diff"] == pytest.approx(d_force.mean())
+    assert vs["force_max_lower_share"] == 0.75
+    assert vs["force_max_wilcoxon_p"] == pytest.approx(stats.wilcoxon(d_force).pvalue)
+    assert "fixed" not in result["roles_vs_fixed"]
+    assert any(line.startswith("| ours(-,6) | 4 |") for line in C.markdown(result))

@@ -192,22 +192,60 @@ def novel_entry_speeds(tip_xy: np.ndarray, speed: np.ndarray, cell: float = NOVE
     return np.asarray(out)
 
 
-def roles(runs: list[Run]) -> dict:
-    """Fig. 3.8 numbers of the method's lowest-seed run."""
-    steps = R.load_steps(runs[0].path)
+_ROLE_KEYS = ("novel_cells", "entry_speed_mean", "entry_speed_p90", "force_max", "force_top1")
+
+
+def _run_roles(run: Run) -> dict | None:
+    """Fig. 3.8 numbers of one run over all its trials, or None without step data."""
+    steps = R.load_steps(run.path)
     if not {"tip_0", "tip_1", "tip_speed", "stick_force"} <= set(steps):
-        return {}
+        return None
     entry = novel_entry_speeds(np.column_stack([steps["tip_0"], steps["tip_1"]]), steps["tip_speed"])
     force = np.asarray(steps["stick_force"], dtype=np.float64)
     top1 = np.sort(force)[-max(1, len(force) // 100) :]
     return {
-        "seed": runs[0].seed,
+        "seed": run.seed,
         "novel_cells": int(len(entry)),
         "entry_speed_mean": float(entry.mean()),
         "entry_speed_p90": float(np.percentile(entry, 90)),
         "force_max": float(force.max()),
         "force_top1": float(top1.mean()),
     }
+
+
+def roles(runs: list[Run]) -> dict:
+    """Fig. 3.8 numbers, each the mean over the method's runs with step data (``seeds`` of
+    them, ``per_seed`` listing each), with the across-seed SD as ``<key>_sd``."""
+    per_seed = [r for r in map(_run_roles, runs) if r is not None]
+    if not per_seed:
+        return {}
+    out: dict = {"seeds": len(per_seed), "per_seed": per_seed}
+    for k in _ROLE_KEYS:
+        v = np.array([r[k] for r in per_seed], dtype=np.float64)
+        out[k] = float(v.mean())
+        out[f"{k}_sd"] = float(v.std(ddof=1)) if len(v) > 1 else 0.0
+    return out
+
+
+def roles_vs_fixed(roles_by_method: dict) -> dict:
+    """Per method, its per-seed entry speed and max force minus fixed's (same seeds): the mean
+    difference and a two-sided Wilcoxon p (Fig. 3.8's roles over several seeds)."""
+    from scipy import stats
+
+    fixed = {r["seed"]: r for r in roles_by_method.get("fixed", {}).get("per_seed", [])}
+    out = {}
+    for method, r in roles_by_method.items():
+        pairs = [(s, fixed[s["seed"]]) for s in r["per_seed"] if s["seed"] in fixed]
+        if method == "fixed" or len(pairs) < 2:
+            continue
+        row: dict = {"pairs": len(pairs)}
+        for k in ("entry_speed_mean", "force_max"):
+            d = np.array([a[k] - b[k] for a, b in pairs])
+            row[f"{k}_diff"] = float(d.mean())
+            row[f"{k}_lower_share"] = float(np.mean(d < 0))
+            row[f"{k}_wilcoxon_p"] = float(stats.wilcoxon(d).pvalue) if np.any(d != 0) else 1.0
+        out[method] = row
+    return out
 
 
 def split_scenes(groups: dict) -> dict[str, dict]:
@@ -236,6 +274,9 @@ def _analyse_scene(groups: dict[str, list[Run]]) -> dict:
     if "ours(6,6)" in groups and "linear(6,6)" in groups:
         out["spread_ours66_vs_linear66"] = spread_comparison(groups["ours(6,6)"], groups["linear(6,6)"])
     out["roles"] = {k: r for k, r in ((k, roles(v)) for k, v in groups.items()) if r}
+    vs = roles_vs_fixed(out["roles"])
+    if vs:
+        out["roles_vs_fixed"] = vs
     return out
 
 
@@ -297,16 +338,35 @@ def _markdown_scene(result: dict) -> list[str]:
     if result["roles"]:
         lines += [
             "",
-            "Fig. 3.8 roles (one seed per method, all trials):",
+            "Fig. 3.8 roles (all trials of each run; mean ± SD over the seeds with step data):",
             "",
-            "| method | novel cells | entry speed mean [m/s] | entry speed p90 | max force [N] "
+            "| method | seeds | novel cells | entry speed mean [m/s] | entry speed p90 | max force [N] "
             "| top-1 % force [N] |",
-            "|---|---|---|---|---|---|",
+            "|---|---|---|---|---|---|---|",
         ]
         for k, r in result["roles"].items():
             lines.append(
-                f"| {k} | {r['novel_cells']} | {r['entry_speed_mean']:.3f} | "
-                f"{r['entry_speed_p90']:.3f} | {r['force_max']:.1f} | {r['force_top1']:.1f} |"
+                f"| {k} | {r['seeds']} | {r['novel_cells']:.0f} | {r['entry_speed_mean']:.3f} ± "
+                f"{r['entry_speed_mean_sd']:.3f} | {r['entry_speed_p90']:.3f} | {r['force_max']:.1f} ± "
+                f"{r['force_max_sd']:.1f} | {r['force_top1']:.1f} |"
+            )
+    vs = result.get("roles_vs_fixed")
+    if vs:
+        lines += [
+            "",
+            "Against fixed, paired by seed (difference of the per-seed values; share of seeds "
+            "below fixed; two-sided Wilcoxon p):",
+            "",
+            "| method | pairs | entry speed diff [m/s] | below fixed | p "
+            "| max force diff [N] | below fixed | p |",
+            "|---|---|---|---|---|---|---|---|",
+        ]
+        for k, r in vs.items():
+            lines.append(
+                f"| {k} | {r['pairs']} | {r['entry_speed_mean_diff']:+.4f} | "
+                f"{100 * r['entry_speed_mean_lower_share']:.0f} % | {r['entry_speed_mean_wilcoxon_p']:.3g} | "
+                f"{r['force_max_diff']:+.2f} | {100 * r['force_max_lower_share']:.0f} % | "
+                f"{r['force_max_wilcoxon_p']:.3g} |"
             )
     return lines + [""]
 
