@@ -217,3 +217,26 @@ def test_roles_average_over_seeds_and_pair_with_fixed(tmp_path):
     assert vs["force_max_wilcoxon_p"] == pytest.approx(stats.wilcoxon(d_force).pvalue)
     assert "fixed" not in result["roles_vs_fixed"]
     assert any(line.startswith("| ours(-,6) | 4 |") for line in C.markdown(result))
+
+
+def test_roles_leave_out_the_shared_exploration_trial(tmp_path):
+    """Trial 1 (index 0) explores with the seed's random controls in every setting: its
+    cells count as visited, but its entry speeds and forces are not the setting's."""
+    steps = {
+        "trial": np.array([0, 0, 1, 1]),
+        "tip_0": np.array([0.0, 0.05, 0.0, 0.10]),  # trial 1 revisits cell 0, then a new one
+        "tip_1": np.zeros(4),
+        "tip_speed": np.array([0.9, 0.8, 0.5, 0.2]),
+        "stick_force": np.array([100.0, 90.0, 10.0, 12.0]),
+    }
+    run = _write_run(
+        tmp_path,
+        "fixed",
+        {"space": "fixed"},
+        0,
+        {"tracking_error": np.full(12, 0.01), "force_top5": np.full(12, 5.0)},
+        steps,
+    )
+    r = C.analyse(C.collect([run]))["roles"]["fixed"]
+    assert r["novel_cells"] == 1 and r["entry_speed_mean"] == pytest.approx(0.2)
+    assert r["force_max"] == 12.0

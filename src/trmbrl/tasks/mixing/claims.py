@@ -181,14 +181,21 @@ def spread_comparison(ours: list[Run], linear: list[Run], metric: str = "force_t
     }
 
 
-def novel_entry_speeds(tip_xy: np.ndarray, speed: np.ndarray, cell: float = NOVEL_CELL_M) -> np.ndarray:
-    """Tip speeds at the steps that enter a workspace cell for the first time (in order)."""
+def novel_entry_speeds(
+    tip_xy: np.ndarray, speed: np.ndarray, cell: float = NOVEL_CELL_M, counted: np.ndarray | None = None
+) -> np.ndarray:
+    """Tip speeds at the steps that enter a workspace cell for the first time (in order).
+    ``counted`` (bool per step): only those steps' entries are returned; the others still
+    mark their cells as visited (trial 1's exploration, which every setting of a seed shares)."""
     cells = np.floor(np.asarray(tip_xy, dtype=np.float64) / cell).astype(np.int64)
+    speed = np.asarray(speed, dtype=np.float64)
+    counted = np.ones(len(speed), bool) if counted is None else np.asarray(counted, bool)
     seen, out = set(), []
-    for c, s in zip(map(tuple, cells), np.asarray(speed, dtype=np.float64)):
+    for c, s, keep in zip(map(tuple, cells), speed, counted):
         if c not in seen:
             seen.add(c)
-            out.append(s)
+            if keep:
+                out.append(s)
     return np.asarray(out)
 
 
@@ -196,18 +203,25 @@ _ROLE_KEYS = ("novel_cells", "entry_speed_mean", "entry_speed_p90", "force_max",
 
 
 def _run_roles(run: Run) -> dict | None:
-    """Fig. 3.8 numbers of one run over all its trials, or None without step data."""
+    """Fig. 3.8 numbers of one run's learnt trials (2-12), or None without step data."""
     steps = R.load_steps(run.path)
     if not {"tip_0", "tip_1", "tip_speed", "stick_force"} <= set(steps):
         return None
-    entry = novel_entry_speeds(np.column_stack([steps["tip_0"], steps["tip_1"]]), steps["tip_speed"])
-    force = np.asarray(steps["stick_force"], dtype=np.float64)
+    # trial 1 (index 0) explores at random with the seed's controls in every setting: its
+    # cells count as visited, its entries and forces are not the setting's
+    learnt = np.asarray(steps["trial"]) >= 1 if "trial" in steps else np.ones(len(steps["tip_speed"]), bool)
+    if not learnt.any():
+        return None
+    tip = np.column_stack([steps["tip_0"], steps["tip_1"]])
+    entry = novel_entry_speeds(tip, steps["tip_speed"], counted=learnt)
+    force = np.asarray(steps["stick_force"], dtype=np.float64)[learnt]
     top1 = np.sort(force)[-max(1, len(force) // 100) :]
     return {
         "seed": run.seed,
         "novel_cells": int(len(entry)),
-        "entry_speed_mean": float(entry.mean()),
-        "entry_speed_p90": float(np.percentile(entry, 90)),
+        # NaN when the learnt trials entered no new cell
+        "entry_speed_mean": float(entry.mean()) if entry.size else math.nan,
+        "entry_speed_p90": float(np.percentile(entry, 90)) if entry.size else math.nan,
         "force_max": float(force.max()),
         "force_top1": float(top1.mean()),
     }
@@ -222,8 +236,9 @@ def roles(runs: list[Run]) -> dict:
     out: dict = {"seeds": len(per_seed), "per_seed": per_seed}
     for k in _ROLE_KEYS:
         v = np.array([r[k] for r in per_seed], dtype=np.float64)
-        out[k] = float(v.mean())
-        out[f"{k}_sd"] = float(v.std(ddof=1)) if len(v) > 1 else 0.0
+        v = v[np.isfinite(v)]
+        out[k] = float(v.mean()) if v.size else math.nan
+        out[f"{k}_sd"] = float(v.std(ddof=1)) if v.size > 1 else 0.0
     return out
 
 
@@ -241,6 +256,7 @@ def roles_vs_fixed(roles_by_method: dict) -> dict:
         row: dict = {"pairs": len(pairs)}
         for k in ("entry_speed_mean", "force_max"):
             d = np.array([a[k] - b[k] for a, b in pairs])
+            d = d[np.isfinite(d)]
             row[f"{k}_diff"] = float(d.mean())
             row[f"{k}_lower_share"] = float(np.mean(d < 0))
             row[f"{k}_wilcoxon_p"] = float(stats.wilcoxon(d).pvalue) if np.any(d != 0) else 1.0
@@ -338,7 +354,9 @@ def _markdown_scene(result: dict) -> list[str]:
     if result["roles"]:
         lines += [
             "",
-            "Fig. 3.8 roles (all trials of each run; mean ± SD over the seeds with step data):",
+            "Fig. 3.8 roles (learnt trials 2-12; trial 1's exploration is the same in every "
+            "setting of a seed, so its cells count as visited; mean ± SD over the seeds with "
+            "step data):",
             "",
             "| method | seeds | novel cells | entry speed mean [m/s] | entry speed p90 | max force [N] "
             "| top-1 % force [N] |",
