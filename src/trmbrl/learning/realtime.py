@@ -384,9 +384,9 @@ class RealTimeRunner:
     def _calibrate(self, ctl: ControlStep, probe: Observation, pending: np.ndarray, other) -> None:
         """Time the phase's step and start jobs at two iteration counts each (before the
         clock) for its two pacers. A start job measured 2.1-2.3x a step job (biped, n = 1),
-        so budgeting it as (1 + n) step jobs made it late; on the clock it also ran ~1.5x
-        its calibration when timed back to back, so each timed start job follows a job of
-        ``other`` (another phase's (probe, pending), or None)."""
+        so budgeting it as (1 + n) step jobs made it late; on the clock it also ran
+        1.15-1.25x (median) its calibration when timed back to back, so each timed start
+        job follows a job of ``other`` (another phase's (probe, pending), or None)."""
         budget = getattr(
             getattr(self.task.phases[probe.phase].planner.pmpc, "optimizer", None), "budget", None
         )
