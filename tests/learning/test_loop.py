@@ -115,3 +115,29 @@ def test_exploration_samples_the_standard_space_unless_asked_otherwise(explore_i
 def test_unknown_config_keys_are_rejected():
     with pytest.raises(ConfigError, match="tirals"):
         LoopConfig.from_dict({"tirals": 3})
+
+
+def test_a_phase_with_one_sample_is_not_fitted_and_keeps_exploring():
+    """The biped's box run, seed 4, from a moving start reached DS once in its exploration
+    trial. Fitting that phase on N = 1 failed the whole run; now it keeps exploring."""
+    import itertools
+
+    toy = make_toy(iterations=3, dt=0.05)
+    calls = itertools.count()
+    task = dataclasses.replace(
+        toy,
+        phases={"a": toy.phases["main"], "b": toy.phases["main"]},
+        phase_of=lambda x, info: "b" if next(calls) == 0 else "a",
+    )
+    seen = []
+
+    def fit(X, Y, key):  # like LGMFF.fit, which cannot normalise one sample
+        if len(X) < 2:
+            raise ValueError(f"N = {len(X)}")
+        seen.append(len(X))
+        return lstsq_fit(X, Y, key)
+
+    res = learn(task, LoopConfig(trials=2, max_steps=10, seed=0), fit=fit)
+    assert len(res.datasets["b"]) == 1 and "b" not in res.models
+    assert "a" in res.models and seen == [9]
+    assert not res.trials[1].exploration

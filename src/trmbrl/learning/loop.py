@@ -248,6 +248,8 @@ def learn(
         key, k_fit, k_plan = jax.random.split(key, 3)
         if trial >= config.exploration_trials:
             for i, (label, data) in enumerate(sorted(datasets.items(), key=_order(task))):
+                if len(data) < MIN_FIT_SAMPLES:  # the phase keeps exploring
+                    continue
                 k = k_fit if len(task.phases) == 1 else jax.random.fold_in(k_fit, i)
                 models[label] = fits[label](data.inputs, data.targets, k)
         spaces = {
@@ -264,6 +266,11 @@ def learn(
         if stop is not None and stop(trial, log):
             break
     return LearningResult(logs, models, datasets)
+
+
+# A fit normalises its data, which needs two samples. A phase reached only once in the
+# exploration trials (the biped's DS after a moving start, fig4_9 box seed 4) has fewer.
+MIN_FIT_SAMPLES = 2
 
 
 def _planning_models(models: dict[Hashable, Any], config: LoopConfig) -> dict[Hashable, Any]:
