@@ -364,13 +364,14 @@ class RealTimeRunner:
 
         def job(ob: Observation, pending: np.ndarray, t: int):
             # after a phase switch the job also runs Alg. 1's n initial plans: its own pacer
-            pacer = (self.start_pacers if ctl.starts(ob) else self.pacers).get(ob.phase)
+            starts = ctl.starts(ob)
+            pacer = (self.start_pacers if starts else self.pacers).get(ob.phase)
             if pacer is None:
                 return ctl.plan_ahead(ob, t, pending)
             n = self.task.phases[ob.phase].planner.steps_ahead
             tic = time.perf_counter()
             left = clock["start"] + (t + n) * period - self.reserve_s - tic
-            starts, k = ctl.starts(ob), pacer.iterations_for(left)
+            k = pacer.iterations_for(left)
             predicted = pacer.predicted_s(k)
             out = ctl.plan_ahead(ob, t, pending, iterations=k)
             seconds = time.perf_counter() - tic

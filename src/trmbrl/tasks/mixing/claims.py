@@ -245,7 +245,7 @@ def roles(runs: list[Run]) -> dict:
 def roles_vs_fixed(roles_by_method: dict) -> dict:
     """Per method, its per-seed entry speed and max force minus fixed's (same seeds): the mean
     difference and a two-sided Wilcoxon p (Fig. 3.8's roles over several seeds)."""
-    from scipy import stats
+    from scipy import stats as st
 
     fixed = {r["seed"]: r for r in roles_by_method.get("fixed", {}).get("per_seed", [])}
     out = {}
@@ -257,9 +257,12 @@ def roles_vs_fixed(roles_by_method: dict) -> dict:
         for k in ("entry_speed_mean", "force_max"):
             d = np.array([a[k] - b[k] for a, b in pairs])
             d = d[np.isfinite(d)]
+            if d.size == 0:  # no seed of either entered a new cell
+                row.update({f"{k}_diff": math.nan, f"{k}_lower_share": math.nan, f"{k}_wilcoxon_p": math.nan})
+                continue
             row[f"{k}_diff"] = float(d.mean())
             row[f"{k}_lower_share"] = float(np.mean(d < 0))
-            row[f"{k}_wilcoxon_p"] = float(stats.wilcoxon(d).pvalue) if np.any(d != 0) else 1.0
+            row[f"{k}_wilcoxon_p"] = float(st.wilcoxon(d).pvalue) if np.any(d != 0) else 1.0
         out[method] = row
     return out
 
