@@ -108,6 +108,29 @@ def test_the_bars_figure_keeps_only_stages_with_trials(tmp_path):
     assert bins[2]["n"] == 2 and bins[2]["distance_mean"] == 20.0 and bins[2]["distance_sem"] == 0.0
 
 
+def test_fig4_7_and_fig4_9_are_drawn_apart_with_their_own_methods(tmp_path):
+    from trmbrl.tasks.biped import figures
+
+    dirs = [
+        _run(tmp_path, "ours", 0, [0, 1]),
+        _run(tmp_path, "box", 0, [0, 0], space="box"),
+        _run(tmp_path, "none", 0, [1, 0], space="none"),
+        _run(tmp_path, "tde2", 0, [0, 0], state="tde2"),
+        _run(tmp_path, "std43", 0, [0, 1], state="standard", iterations=43),
+    ]
+    result = C.analyse(C.collect(dirs))
+    shown = figures.split_figures(result["methods"])
+    assert sorted(shown["Fig. 4.9"]) == ["No pMPC", "ours", "standard pMPC"]
+    assert sorted(shown["Fig. 4.7"]) == ["ours", "ours (TDE2)", "ours (standard-16, 43 it)"]
+    paths = figures.draw(result, tmp_path / "fig")
+    assert [p.name for p in paths] == [
+        "success_bars_holds-fixed_start-rest.png",
+        "fig4_7_success_bars_holds-fixed_start-rest.png",
+    ]
+    # Fig. 4.9 alone (no second state): no Fig. 4.7
+    assert list(figures.split_figures({k: result["methods"][k] for k in shown["Fig. 4.9"]})) == ["Fig. 4.9"]
+
+
 def test_ours_against_no_pmpc_is_paired_by_seed(tmp_path):
     dirs = []
     for seed in range(4):

@@ -203,6 +203,8 @@ def analyse(groups: dict[Method, list[Run]]) -> dict:
             "holds": m.holds,
             "start": m.start,
             "space": m.space,
+            "state": m.state,
+            "iterations": m.iterations,
             **pooled([t for r in v for t in r.trials]),
         }
         for m, v in groups.items()

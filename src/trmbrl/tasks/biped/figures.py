@@ -17,6 +17,8 @@ from trmbrl.lab.plots import new_figure, save_figure
 
 #: Fig. 4.9's order of the methods: No pMPC, standard pMPC, ours.
 ORDER = {"none": 0, "box": 1, "energy": 2}
+#: Fig. 4.7's order of the states: energy, TDE2 (both readings), standard.
+STATE_ORDER = {"energy": 0, "tde2": 1, "tde2-elastic": 2, "standard": 3}
 
 
 def _stages(methods: dict) -> list[tuple[float, float]]:
@@ -30,10 +32,18 @@ def _stage_name(lo: float, hi: float) -> str:
     return f"≥ {lo:g} s" if not np.isfinite(hi) else f"{lo:g}–{hi:g} s"
 
 
+def _thesis_order(m: dict) -> tuple:
+    return (
+        ORDER.get(m.get("space"), 3),
+        STATE_ORDER.get(m.get("state", "energy"), 4),
+        m.get("iterations", 0),
+    )
+
+
 def success_bars(methods: dict, path: Path, title: str) -> Path:
     """Distance bars with success labels (left) and pooled success per stage (right)."""
     stages = _stages(methods)
-    names = sorted(methods, key=lambda k: (ORDER.get(methods[k].get("space"), 3), k))  # the thesis' order
+    names = sorted(methods, key=lambda k: (_thesis_order(methods[k]), k))
     fig, (ax, ax2) = new_figure(2, width=6.5, height=4.2)
     width = 0.8 / max(1, len(names))
     x = np.arange(len(stages))
@@ -94,17 +104,32 @@ def success_bars(methods: dict, path: Path, title: str) -> Path:
     return save_figure(fig, path)
 
 
-def draw(result: dict, out_dir: Path, title: str = "Fig. 4.9") -> list[Path]:
-    """One figure per (holds, start) context of a claims result (``claims.analyse``), so
-    that only methods run under the same holds and start share a figure."""
+def split_figures(methods: dict) -> dict[str, dict]:
+    """Fig. 4.9 compares the spaces on the energy state at its own iterations; Fig. 4.7
+    compares the states within the energy-aware space (with the equal-iterations control).
+    Fig. 4.7 is drawn only where a second state was run."""
+    own_budget = {k: m for k, m in methods.items() if not m.get("iterations")}
+    fig4_9 = {k: m for k, m in own_budget.items() if m.get("state", "energy") == "energy"}
+    fig4_7 = {k: m for k, m in methods.items() if m.get("space") == "energy"}
+    out = {"Fig. 4.9": fig4_9} if fig4_9 else {}
+    if len({m.get("state", "energy") for m in fig4_7.values()}) > 1:
+        out["Fig. 4.7"] = fig4_7
+    return out
+
+
+def draw(result: dict, out_dir: Path) -> list[Path]:
+    """Figs. 4.9 and 4.7 per (holds, start) context of a claims result (``claims.analyse``),
+    so that only methods run under the same holds and start share a figure."""
     contexts: dict[tuple[str, str], dict] = {}
     for label, m in result["methods"].items():
         contexts.setdefault((m.get("holds", "fixed"), m.get("start", "rest")), {})[label] = m
     paths = []
     for (holds, start), methods in sorted(contexts.items()):
-        name = f"success_bars_holds-{holds}_start-{start}.png"
-        paths.append(success_bars(methods, Path(out_dir) / name, f"{title}, holds={holds}, start={start}"))
+        for title, shown in split_figures(methods).items():
+            prefix = "success_bars" if title == "Fig. 4.9" else "fig4_7_success_bars"
+            path = Path(out_dir) / f"{prefix}_holds-{holds}_start-{start}.png"
+            paths.append(success_bars(shown, path, f"{title}, holds={holds}, start={start}"))
     return paths
 
 
-__all__ = ["draw", "success_bars"]
+__all__ = ["draw", "split_figures", "success_bars"]
