@@ -121,7 +121,7 @@ def test_fig4_7_and_fig4_9_are_drawn_apart_with_their_own_methods(tmp_path):
     result = C.analyse(C.collect(dirs))
     shown = figures.split_figures(result["methods"])
     assert sorted(shown["Fig. 4.9"]) == ["No pMPC", "ours", "standard pMPC"]
-    assert sorted(shown["Fig. 4.7"]) == ["ours", "ours (TDE2)", "ours (standard-16, 43 it)"]
+    assert sorted(shown["Fig. 4.7"]) == ["ours (TDE2)", "ours (energy-9)", "ours (standard-16, 43 it)"]
     paths = figures.draw(result, tmp_path / "fig")
     assert [p.name for p in paths] == [
         "success_bars_holds-fixed_start-rest.png",
@@ -129,6 +129,9 @@ def test_fig4_7_and_fig4_9_are_drawn_apart_with_their_own_methods(tmp_path):
     ]
     # Fig. 4.9 alone (no second state): no Fig. 4.7
     assert list(figures.split_figures({k: result["methods"][k] for k in shown["Fig. 4.9"]})) == ["Fig. 4.9"]
+    # the states alone (a Fig. 4.7 sweep): no Fig. 4.9 of ours alone
+    states = {k: m for k, m in result["methods"].items() if m["space"] == "energy"}
+    assert list(figures.split_figures(states)) == ["Fig. 4.7"]
 
 
 def test_ours_against_no_pmpc_is_paired_by_seed(tmp_path):

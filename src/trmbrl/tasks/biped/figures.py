@@ -107,13 +107,16 @@ def success_bars(methods: dict, path: Path, title: str) -> Path:
 def split_figures(methods: dict) -> dict[str, dict]:
     """Fig. 4.9 compares the spaces on the energy state at its own iterations; Fig. 4.7
     compares the states within the energy-aware space (with the equal-iterations control).
-    Fig. 4.7 is drawn only where a second state was run."""
+    Fig. 4.7 is drawn only where a second state was run, Fig. 4.9 where a second space was
+    (or where there is nothing else to draw)."""
     own_budget = {k: m for k, m in methods.items() if not m.get("iterations")}
     fig4_9 = {k: m for k, m in own_budget.items() if m.get("state", "energy") == "energy"}
     fig4_7 = {k: m for k, m in methods.items() if m.get("space") == "energy"}
-    out = {"Fig. 4.9": fig4_9} if fig4_9 else {}
+    out = {}
     if len({m.get("state", "energy") for m in fig4_7.values()}) > 1:
-        out["Fig. 4.7"] = fig4_7
+        out["Fig. 4.7"] = {("ours (energy-9)" if k == "ours" else k): m for k, m in fig4_7.items()}
+    if fig4_9 and (len({m.get("space") for m in fig4_9.values()}) > 1 or not out):
+        out = {"Fig. 4.9": fig4_9, **out}
     return out
 
 
