@@ -144,3 +144,13 @@ def test_ours_against_no_pmpc_is_paired_by_seed(tmp_path):
     np.testing.assert_allclose(c["a"], [0.75, 1.0, 0.75, 1.0])
     np.testing.assert_allclose(c["b"], [0.25] * 4)
     assert c["p"] == pytest.approx(stats.wilcoxon([0.5, 0.75, 0.5, 0.75], alternative="greater").pvalue)
+
+
+def test_a_single_seed_pair_is_reported_as_no_test_not_nan(tmp_path):
+    ours = _run(tmp_path, "ours", 0, [0] * 4 + [1, 1])
+    dirs = [ours, _run(tmp_path, "tde2", 0, [0] * 4 + [1, 0], state="tde2")]
+    result, lines = C.check(dirs)
+    r = result["claims"]["holds=fixed, start=rest"]["energy_vs_tde2"]
+    assert r["seeds"] == [0] and r["mean_diff"] == pytest.approx(0.5)
+    (line,) = [x for x in lines if "energy vs tde2" in x]
+    assert "no test" in line and "nan" not in line

@@ -249,6 +249,13 @@ def _fmt_rate(r: dict) -> str:
     return f"{r['k']}/{r['n']} = {r['rate']:.1%} [{r['ci'][0]:.1%}, {r['ci'][1]:.1%}]"
 
 
+def _fmt_p(r: dict) -> str:
+    side = "one-sided" if r["alternative"] == "greater" else "two-sided"
+    if not np.isfinite(r["p"]):
+        return f"{side} Wilcoxon: no test (fewer than 2 pairs, or no pair differs)"
+    return f"{side} Wilcoxon p = {r['p']:.3g}"
+
+
 def _claim_lines(c: dict) -> list[str]:
     lines = []
     if "no_pmpc_fails" in c:
@@ -278,19 +285,19 @@ def _claim_lines(c: dict) -> list[str]:
         lines.append(
             f"- **Standard pMPC learns more slowly** (trials started in {lo:g}–{hi:g} s): "
             f"{len(r['seeds'])} seed pairs, mean success ours − box = {r['mean_diff']:+.2f}, "
-            f"one-sided Wilcoxon p = {r['p']:.3g}."
+            f"{_fmt_p(r)}."
         )
     if "ours_beats_no_pmpc" in c and c["ours_beats_no_pmpc"]["seeds"]:
         r = c["ours_beats_no_pmpc"]
         lines.append(
             f"- *Ours beats No pMPC* (not a thesis claim; trials after 120 s): {len(r['seeds'])} seed pairs, "
-            f"mean success ours − No pMPC = {r['mean_diff']:+.2f}, one-sided Wilcoxon p = {r['p']:.3g}."
+            f"mean success ours − No pMPC = {r['mean_diff']:+.2f}, {_fmt_p(r)}."
         )
     for key, r in c.items():
         if key.startswith("energy_vs_"):
             lines.append(
                 f"- **Fig. 4.7, energy vs {key[10:]}** (trials after 120 s): {len(r['seeds'])} seed pairs, "
-                f"mean success difference {r['mean_diff']:+.2f}, two-sided Wilcoxon p = {r['p']:.3g}."
+                f"mean success difference {r['mean_diff']:+.2f}, {_fmt_p(r)}."
             )
     return lines
 
