@@ -19,7 +19,7 @@ _EXPORTS = {
     "default_fit": "loop",
     "learn": "loop",
     "run_trial": "loop",
-    "RealTimeLog": "realtime",
+    "RealTimeLog": "realtime_log",
     "RealTimeRunner": "realtime",
     "ControlStep": "step",
     "Observation": "step",

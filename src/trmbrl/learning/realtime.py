@@ -32,7 +32,6 @@ from __future__ import annotations
 import dataclasses
 import os
 import sys
-import threading
 import time
 from collections.abc import Callable, Hashable, Mapping
 from typing import Any
@@ -44,6 +43,8 @@ from trmbrl.errors import ConfigError
 from trmbrl.learning.config import LoopConfig
 from trmbrl.learning.dataset import Dataset
 from trmbrl.learning.loop import LearningResult, TrialLog, learn
+from trmbrl.learning.plan_worker import PlanJob, PlanWorker
+from trmbrl.learning.realtime_log import JOB_FIELDS, RealTimeLog
 from trmbrl.learning.step import ControlStep, Observation, Plan, StepLog
 from trmbrl.learning.task import Task
 from trmbrl.planning.pacing import IterationPacer
@@ -51,108 +52,6 @@ from trmbrl.planning.pacing import IterationPacer
 # Sleep until this close to a tick, then spin: time.sleep overshoots by ~0.1-1 ms.
 _SPIN_S = 0.0005
 _SWITCH_S = 0.0002
-
-# job(observation, pending (n, U), t) -> (u_{t+n} (U,), Plan); runs on the worker only.
-PlanJob = Callable[[Observation, np.ndarray, int], tuple[np.ndarray, Plan]]
-_JOB_FIELDS = ("tick", "starts", "budget_s", "predicted_s", "iterations", "seconds")
-
-
-@dataclasses.dataclass
-class RealTimeLog:
-    """Per-tick timing of a real-time trial; T ticks.
-
-    Attributes:
-        scheduled: scheduled tick times, s since the start, (T,).
-        actual: when each tick actually ran, s since the start, (T,).
-        controls: applied pMPC controls, (T, U) (NaN-padded to the widest phase).
-        fallback: whether tick t applied the safe control (a deadline miss), (T,).
-        states: x_t at each tick, (T, D).
-        plan_latency: seconds of each finished plan job, (J,).
-        skipped_jobs: ticks whose job was not queued because the worker was still busy.
-        jobs: one row per paced job, in order (empty for a custom job or ``pace=False``):
-            ``tick`` (the tick it was asked at), ``starts`` (it started a phase),
-            ``budget_s`` (time left to its tick less the reserve, when it began),
-            ``predicted_s`` (its pacer's T(k)), ``iterations`` (k) and ``seconds`` (taken).
-    """
-
-    scheduled: np.ndarray
-    actual: np.ndarray
-    controls: np.ndarray
-    fallback: np.ndarray
-    states: np.ndarray
-    plan_latency: np.ndarray
-    skipped_jobs: int
-    jobs: dict[str, np.ndarray] = dataclasses.field(default_factory=dict)
-
-    @property
-    def jitter(self) -> np.ndarray:
-        """actual - scheduled tick time, s, (T,)."""
-        return self.actual - self.scheduled
-
-    @property
-    def deadline_misses(self) -> int:
-        """Ticks whose planned control was not ready (the initial n ticks excluded)."""
-        return int(self.fallback.sum())
-
-    def summary(self) -> dict[str, float]:
-        """Misses, jitter (mean/p99/max, ms) and plan latency (p50/p99/max, ms)."""
-        j = np.abs(self.jitter) * 1e3
-        lat = self.plan_latency * 1e3 if self.plan_latency.size else np.zeros(1)
-        return {
-            "ticks": int(self.scheduled.size),
-            "deadline_misses": self.deadline_misses,
-            "skipped_jobs": int(self.skipped_jobs),
-            "jitter_mean_ms": float(j.mean()),
-            "jitter_p99_ms": float(np.percentile(j, 99)),
-            "jitter_max_ms": float(j.max()),
-            "plan_p50_ms": float(np.percentile(lat, 50)),
-            "plan_p99_ms": float(np.percentile(lat, 99)),
-            "plan_max_ms": float(lat.max()),
-        }
-
-
-class _Worker(threading.Thread):
-    """Runs one plan job at a time; results are keyed by the tick they are for."""
-
-    def __init__(self, job: PlanJob):
-        super().__init__(daemon=True)
-        self.job = job
-        self.cv = threading.Condition()
-        self.request = None
-        self.results: dict[int, tuple[Hashable, np.ndarray, Plan]] = {}
-        self.latency: list[float] = []
-        self.busy = False
-        self.stop = False
-        self.error: BaseException | None = None
-
-    def submit(self, ob: Observation, pending: np.ndarray, t: int, target: int) -> bool:
-        with self.cv:
-            if self.busy or self.request is not None:
-                return False
-            self.request = (ob, pending, t, target)
-            self.cv.notify()
-            return True
-
-    def run(self):
-        while True:
-            with self.cv:
-                while self.request is None and not self.stop:
-                    self.cv.wait()
-                if self.stop:
-                    return
-                ob, pending, t, target = self.request
-                self.request, self.busy = None, True
-            tic = time.perf_counter()
-            try:
-                out = self.job(ob, pending, t)
-            except BaseException as e:  # surfaced by the runner, never swallowed
-                self.error = e
-                out = None
-            with self.cv:
-                self.latency.append(time.perf_counter() - tic)
-                if out is not None:
-                    self.results[target] = (ob.phase, *out)
-                self.busy = False
 
 
 def _fallback_plan(u: np.ndarray, d: int) -> Plan:
@@ -284,7 +183,7 @@ class RealTimeRunner:
         ob = ctl.observe(*env.reset(seed=seed))
         planned = self._initial_plans(ctl, ob) if planned_by_us else {}
         phase_start, phase_now = 0, ob.phase
-        worker = _Worker(job)
+        worker = PlanWorker(job)
         worker.start()
         sched, actual, fallback = [], [], []
         expected = set(planned)
@@ -354,7 +253,7 @@ class RealTimeRunner:
             trial_log.states,
             np.asarray(worker.latency),
             skipped_jobs=skipped,
-            jobs={k: np.asarray([row[k] for row in clock["jobs"]]) for k in _JOB_FIELDS},
+            jobs={k: np.asarray([row[k] for row in clock["jobs"]]) for k in JOB_FIELDS},
         )
         self.timing.append(timing)
         return trial_log, timing
@@ -377,7 +276,7 @@ class RealTimeRunner:
             seconds = time.perf_counter() - tic
             pacer.observe(k, seconds)
             row = (t, starts, left, predicted, k, seconds)
-            clock["jobs"].append(dict(zip(_JOB_FIELDS, row, strict=True)))
+            clock["jobs"].append(dict(zip(JOB_FIELDS, row, strict=True)))
             return out
 
         return job
