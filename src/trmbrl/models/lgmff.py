@@ -29,17 +29,15 @@ import jax.numpy as jnp
 import numpy as np
 
 from trmbrl.errors import (
-    ConfigError,
-    InsufficientDataError,
     NonFiniteError,
     ShapeError,
     check_finite,
-    check_ndim,
 )
 from trmbrl.models import moments, persistence
 from trmbrl.models.evidence import features_normalised
 from trmbrl.models.features import affine_frequencies, draw_base_frequencies, feature_map
 from trmbrl.models.hyperfit import FitOptions, fit_hyperparameters, padded
+from trmbrl.models.lgmff_inputs import as_key, check_belief, check_parameters, validate_data
 
 _STD_FLOOR = 1e-9  # below this an input/output is constant and is left unscaled
 
@@ -110,8 +108,8 @@ class LGMFF:
             init: a previous model of the same sizes whose hyperparameters seed the search
                 (warm start between MBRL trials); None searches from scratch.
         """
-        X, Y = _validate_data(X, Y, num_frequencies)
-        key = _as_key(key)
+        X, Y = validate_data(X, Y, num_frequencies)
+        key = as_key(key)
         warm = None
         if init is not None:
             g = 1 if shared_features else Y.shape[1]
@@ -158,8 +156,8 @@ class LGMFF:
         lengthscales (Din,) or (G, Din), noise σ_n (D,) or scalar, signal s_f (D,) or
         scalar. The same ``key`` as :meth:`fit` gives the same base draws Ω.
         """
-        X, Y = _validate_data(X, Y, num_frequencies)
-        k_omega, _ = jax.random.split(_as_key(key))
+        X, Y = validate_data(X, Y, num_frequencies)
+        k_omega, _ = jax.random.split(as_key(key))
         prep = _prepare(X, Y, num_frequencies, k_omega, shared_features, delta_targets)
         g, d = prep["omega"].shape[0], Y.shape[1]
         ls = np.broadcast_to(np.asarray(lengthscales, np.float64), (g, X.shape[1])).copy()
@@ -215,7 +213,7 @@ class LGMFF:
 
     def _with_posterior(self) -> LGMFF:
         """Recompute the posterior (A_i⁻¹, w_i) from the sufficient statistics, float64."""
-        _check_parameters(self)
+        check_parameters(self)
         d, m = self.phi_y.shape
         noise_var = np.asarray(self.noise, np.float64) ** 2
         jitter = noise_var / np.asarray(self.signal, np.float64) ** 2  # σ²λ
@@ -272,8 +270,8 @@ class LGMFF:
         Returns:
             A new model equal to a posterior refit on all samples seen so far.
         """
-        X, Y = _validate_data(X, Y, None, expect=(self.input_dim, self.state_dim))
-        _check_parameters(self)
+        X, Y = validate_data(X, Y, None, expect=(self.input_dim, self.state_dim))
+        check_parameters(self)
         xn, yn = self._normalise(X, Y)
         gram, phi_y = _statistics(xn, yn, np.asarray(self.omega), np.asarray(self.lengthscales), self.shared)
         gram = np.asarray(self.gram, np.float64) + gram
@@ -289,8 +287,8 @@ class LGMFF:
 
     def refit_posterior(self, X, Y) -> LGMFF:
         """Posterior on exactly (X, Y), keeping hyperparameters and normalisation."""
-        X, Y = _validate_data(X, Y, None, expect=(self.input_dim, self.state_dim))
-        _check_parameters(self)
+        X, Y = validate_data(X, Y, None, expect=(self.input_dim, self.state_dim))
+        check_parameters(self)
         xn, yn = self._normalise(X, Y)
         fields = ("omega", "lengthscales", "noise", "signal", "x_mean", "x_std", "y_mean", "y_std")
         return LGMFF._from_hyperparameters(
@@ -338,7 +336,7 @@ class LGMFF:
             (mean', var'), each (D,). Pure and jit/vmap/grad-able; see
             :mod:`trmbrl.models.moments`.
         """
-        _check_belief(mean, var, u, self.state_dim, self.control_dim)
+        check_belief(mean, var, u, self.state_dim, self.control_dim)
         return _propagate(self.predictive, mean, var, u, include_noise)
 
     # ------------------------------------------------------------------ sizes, I/O
@@ -406,19 +404,6 @@ def _statistics_padded(xn, yn, mask, omega, lengthscales, shared):
     return gram, b[g, :, g]  # output i's own features and targets
 
 
-def _check_parameters(model: LGMFF) -> None:
-    """Hyperparameters and scales must be finite and > 0, the statistics finite."""
-    for name in ("lengthscales", "noise", "signal", "x_std", "y_std"):
-        a = np.asarray(getattr(model, name), np.float64)
-        if not np.all(np.isfinite(a) & (a > 0)):
-            i = tuple(int(k) for k in np.argwhere(~(np.isfinite(a) & (a > 0)))[0])
-            raise ConfigError(f"{name}{list(i)} = {float(a[i])}: must be finite and > 0")
-    for name in ("omega", "x_mean", "y_mean", "gram", "phi_y", "yty"):
-        check_finite(name, np.asarray(getattr(model, name)))
-    if not float(model.count) >= 1:
-        raise ConfigError(f"count = {float(model.count)}: a posterior needs at least one sample")
-
-
 def _prepare(X, Y, num_frequencies, key, shared, delta) -> dict:
     """Base draws and normalisation shared by :meth:`LGMFF.fit` and friends."""
     d = Y.shape[1]
@@ -442,77 +427,3 @@ def _moments_of(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     mean = A.mean(axis=0)
     std = A.std(axis=0)
     return mean, np.where(std > _STD_FLOOR * np.maximum(1.0, np.abs(mean)), std, 1.0)
-
-
-def _as_key(key) -> jax.Array:
-    """A PRNG key from None (key(0)), an int seed or a JAX key; anything else is a ConfigError."""
-    if key is None:
-        return jax.random.key(0)
-    if isinstance(key, (int, np.integer)) and not isinstance(key, bool):
-        if not 0 <= int(key) < 2**63:
-            raise ConfigError(f"key must be a jax.random.key or an int seed in [0, 2**63), got {key}")
-        return jax.random.key(int(key))
-    if isinstance(key, jax.Array) and (
-        jnp.issubdtype(key.dtype, jax.dtypes.prng_key) or (key.dtype == jnp.uint32 and key.shape == (2,))
-    ):
-        return key
-    raise ConfigError(f"key must be a jax.random.key(...) or an int seed, got {key!r}")
-
-
-def _real_matrix(name: str, A) -> np.ndarray:
-    """A finite real (N, K) float64 matrix, or an error naming ``name`` and the offence."""
-    A = check_ndim(name, A, 2)
-    if A.dtype.kind not in "fiu":
-        raise ConfigError(f"{name} must hold real numbers, got dtype {A.dtype}")
-    A = check_finite(name, A).astype(np.float64)
-    with np.errstate(over="ignore", invalid="ignore"):
-        spread = A.std(axis=0) if len(A) else np.zeros(A.shape[1])
-    if not np.all(np.isfinite(spread)):
-        j = int(np.argmax(~np.isfinite(spread)))
-        raise NonFiniteError(
-            f"{name}[:, {j}] overflows float64 when normalised (values up to "
-            f"{float(np.max(np.abs(A[:, j]))):.3g}); rescale it"
-        )
-    return A
-
-
-def _validate_data(X, Y, num_frequencies, expect=None):
-    X = _real_matrix("X", X)
-    Y = _real_matrix("Y", Y)
-    if X.shape[0] != Y.shape[0]:
-        raise ShapeError(f"X and Y must have the same number of rows, got X {X.shape} and Y {Y.shape}")
-    if X.shape[1] < Y.shape[1]:
-        raise ShapeError(
-            f"X must hold [state, control] with at least Y's {Y.shape[1]} state columns, got X {X.shape}"
-        )
-    if expect is not None and (X.shape[1], Y.shape[1]) != expect:
-        raise ShapeError(
-            f"expected X (N, {expect[0]}) and Y (N, {expect[1]}), got X {X.shape} and Y {Y.shape}"
-        )
-    if num_frequencies is not None:
-        if isinstance(num_frequencies, bool) or not isinstance(num_frequencies, (int, np.integer)):
-            raise ConfigError(f"num_frequencies must be an int, got {num_frequencies!r}")
-        if int(num_frequencies) < 1:
-            raise ShapeError(f"num_frequencies must be ≥ 1, got {num_frequencies}")
-        if X.shape[0] < 2:
-            raise InsufficientDataError(
-                f"fitting needs at least 2 samples to normalise, got N = {X.shape[0]}"
-            )
-    elif X.shape[0] < 1:
-        raise InsufficientDataError("update needs at least 1 sample, got N = 0")
-    return X, Y
-
-
-def _check_belief(mean, var, u, d, nu):
-    for name, arr, size in (("mean", mean, d), ("var", var, d), ("u", u, nu)):
-        if jnp.shape(arr) != (size,):
-            raise ShapeError(f"{name} must have shape ({size},), got {jnp.shape(arr)}")
-    if not isinstance(var, jax.core.Tracer) and not isinstance(mean, jax.core.Tracer):
-        from trmbrl.errors import InvalidBeliefError
-
-        v = np.asarray(var)
-        if not np.all(np.isfinite(v)) or np.any(v < 0):
-            i = int(np.argmax(~np.isfinite(v) | (v < 0)))
-            raise InvalidBeliefError(f"var[{i}] = {float(v[i])}: belief variances must be finite and ≥ 0")
-        check_finite("mean", mean)
-        check_finite("u", u)
