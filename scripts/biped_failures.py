@@ -6,7 +6,7 @@ pool), this counts the failed trials by the distance they reached (< 1 m, 1–2 
 5–10 m, 10–20 m) and, where a run saved its trial arrays (the learners do, No pMPC does
 not), by the end reason of §4.3.4 read from the last step: "fall" (hip P_z ≤ 0.35 m),
 "backward" (Ṗ_x ≤ −0.75 m/s), otherwise "stall" (our 10 s rule) or the step cap. A start
-failure (within 2 m, the first strides from rest) and a failure in mid-walk point to
+failure (within 1 m, the first strides from rest) and a failure in mid-walk point to
 different causes: the thesis does not say how a trial starts.
 
 Usage::
@@ -31,6 +31,7 @@ from trmbrl.tasks.biped import claims as C
 from trmbrl.tasks.biped.config import SpringBipedConfig
 
 EDGES = (0.0, 1.0, 2.0, 5.0, 10.0, 20.0)
+BINS = tuple(zip(EDGES[:-1], EDGES[1:]))
 REASONS = ("fall", "backward", "stall or cap", "unknown")
 
 
@@ -60,8 +61,7 @@ def method_failures(runs: list[C.Run], after_s: float) -> dict:
             path = run.path / "arrays" / f"{R.trial_name(int(t['trial']))}.npz"
             reasons.append(end_reason(dict(np.load(path)), cfg) if path.exists() else "unknown")
     dist_a = np.asarray(dist)
-    bins = zip(EDGES[:-1], EDGES[1:])
-    by_distance = {f"{lo:g}-{hi:g} m": int(((dist_a >= lo) & (dist_a < hi)).sum()) for lo, hi in bins}
+    by_distance = {f"{lo:g}-{hi:g} m": int(((dist_a >= lo) & (dist_a < hi)).sum()) for lo, hi in BINS}
     return {
         "seeds": [r.seed for r in runs],
         "trials": n,
@@ -81,8 +81,8 @@ def main(argv=None) -> dict:
     runs = [p for d in args.dirs for p in R.find_runs(d) if R.run_status(p) == "done"]  # not running ones
     result = {m.label: method_failures(v, args.after) for m, v in C.collect(runs).items()}
     table = Table(title=f"Failed trials started after {args.after:g} s of samples")
-    bins = [f"ended {lo:g}-{hi:g} m" for lo, hi in zip(EDGES[:-1], EDGES[1:])]
-    for col in ("method", "seeds", "trials", "failed", *bins, *REASONS):
+    ended = [f"ended {lo:g}-{hi:g} m" for lo, hi in BINS]
+    for col in ("method", "seeds", "trials", "failed", *ended, *REASONS):
         table.add_column(col)
     for label, r in result.items():
         table.add_row(
