@@ -1,19 +1,16 @@
 """scripts/light_copy.py keeps finished runs' tables, which the claims and plots read."""
 
-import importlib.util
 import json
 from pathlib import Path
 
+from support import SCRIPTS, load_module
 from trmbrl.lab import results as R
 
-SCRIPT = Path(__file__).parents[2] / "scripts" / "light_copy.py"
+SCRIPT = SCRIPTS / "light_copy.py"
 
 
 def _load():
-    spec = importlib.util.spec_from_file_location("light_copy", SCRIPT)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_module(SCRIPT)
 
 
 def _run(root: Path, name: str, status: str) -> Path:

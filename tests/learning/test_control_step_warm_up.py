@@ -1,22 +1,16 @@
 """``ControlStep.warm_up`` runs one ahead job and forgets it: the controller afterwards
 plans exactly as one that never ran it, and is restored even when the job fails."""
 
-import importlib.util
-import pathlib
-
 import jax
 import numpy as np
 import pytest
 
+from support import TESTS, load_module
 from trmbrl.learning import Phase, Task
 from trmbrl.learning.step import ControlStep
 from trmbrl.planning import Box, Budget, GradientOptimizer, QuadraticLoss
 
-_spec = importlib.util.spec_from_file_location(
-    "linear_gaussian", pathlib.Path(__file__).parents[1] / "planning" / "linear_gaussian.py"
-)
-_lg = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(_lg)
+_lg = load_module(TESTS / "planning" / "linear_gaussian.py")
 
 
 def _controller():

@@ -1,22 +1,17 @@
 """Algorithm 1 on the toy arm with a fast least-squares stand-in model (no LGM-FF needed)."""
 
 import dataclasses
-import importlib.util
-import pathlib
 
 import numpy as np
 import pytest
 
+from support import TESTS, load_module
 from trmbrl.errors import ConfigError
 from trmbrl.learning import LoopConfig, learn
 from trmbrl.planning import LinearChanging
 from trmbrl.tasks.toy.task import make_toy
 
-_spec = importlib.util.spec_from_file_location(
-    "linear_gaussian", pathlib.Path(__file__).parents[1] / "planning" / "linear_gaussian.py"
-)
-_lg = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(_lg)
+_lg = load_module(TESTS / "planning" / "linear_gaussian.py")
 
 
 def lstsq_fit(X, Y, key):

@@ -1,21 +1,15 @@
 """An observation-dependent loss (``Phase.loss_of``): a traced planner argument that plans
 exactly as a planner built with that loss, and never recompiles when its arrays change."""
 
-import importlib.util
-import pathlib
-
 import jax
 import numpy as np
 
+from support import TESTS, load_module
 from trmbrl.learning import Phase, Task
 from trmbrl.learning.step import ControlStep
 from trmbrl.planning import PMPC, Belief, Box, Budget, GradientOptimizer, QuadraticLoss
 
-_spec = importlib.util.spec_from_file_location(
-    "linear_gaussian", pathlib.Path(__file__).parents[1] / "planning" / "linear_gaussian.py"
-)
-_lg = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(_lg)
+_lg = load_module(TESTS / "planning" / "linear_gaussian.py")
 
 DT = 0.1
 Q, R = np.diag([1.0, 0.01]), 1e-3 * np.eye(1)

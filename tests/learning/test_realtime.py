@@ -1,23 +1,18 @@
 """The real-time runner against an env that advances in wall-clock time."""
 
-import importlib.util
-import pathlib
 import time
 
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from support import TESTS, load_module
 from trmbrl.errors import ConfigError
 from trmbrl.learning import LoopConfig, Phase, Plan, RealTimeRunner, Task, learn
 from trmbrl.planning import Box
 from trmbrl.tasks.toy.task import make_toy
 
-_spec = importlib.util.spec_from_file_location(
-    "linear_gaussian", pathlib.Path(__file__).parents[1] / "planning" / "linear_gaussian.py"
-)
-_lg = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(_lg)
+_lg = load_module(TESTS / "planning" / "linear_gaussian.py")
 
 
 class WallClockEnv:

@@ -3,20 +3,17 @@
 from __future__ import annotations
 
 import dataclasses
-import importlib.util
-import pathlib
 
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from support import TESTS, load_module
 from trmbrl.errors import ConfigError
 from trmbrl.learning import LoopConfig, Phase, learn
 from trmbrl.tasks.toy.task import make_toy
 
-_spec = importlib.util.spec_from_file_location("test_loop", pathlib.Path(__file__).with_name("test_loop.py"))
-_loop_tests = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(_loop_tests)
+_loop_tests = load_module(TESTS / "learning" / "test_loop.py")
 lstsq_fit = _loop_tests.lstsq_fit
 
 NAN_FROM, NAN_TO = 10.0, 14.0  # the loss is NaN at time indices in [10, 14)

@@ -1,21 +1,15 @@
 """Hyperparameter fits that do not settle in a bad optimum, and fits that do not recompile
 for every sample count (issue 11)."""
 
-import importlib.util
-import pathlib
-
 import jax
 import jax.monitoring
 import numpy as np
 
+from support import TESTS, load_module
 from trmbrl.models import LGMFF
 from trmbrl.models.hyperfit import capacity
 
-_spec = importlib.util.spec_from_file_location(
-    "arm_problem", pathlib.Path(__file__).with_name("arm_problem.py")
-)
-arm = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(arm)
+arm = load_module(TESTS / "models" / "arm_problem.py")
 
 
 def _train_rmse(model, X, Y):

@@ -1,14 +1,13 @@
 """LGM-FF (Eq. 2.5-2.9): fit quality, exact-GP limit, updates, persistence, bad input."""
 
-import importlib.util
 import json
-import pathlib
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from support import TESTS, load_module
 from trmbrl.errors import (
     InsufficientDataError,
     InvalidBeliefError,
@@ -19,11 +18,7 @@ from trmbrl.errors import (
 )
 from trmbrl.models import LGMFF, FitOptions
 
-_spec = importlib.util.spec_from_file_location(
-    "model_helpers", pathlib.Path(__file__).with_name("helpers.py")
-)
-helpers = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(helpers)
+helpers = load_module(TESTS / "models" / "helpers.py")
 
 FAST = FitOptions(restarts=2, max_steps=60)
 

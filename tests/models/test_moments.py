@@ -1,22 +1,16 @@
 """Exact moment matching (Eq. 2.10-2.14, A.1-A.7) against Monte Carlo and the literal
 NumPy transcription of Appendix A.1 in trmbrl.models.reference."""
 
-import importlib.util
-import pathlib
-
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from support import TESTS, load_module
 from trmbrl.models import propagate, rollout
 from trmbrl.models.reference import propagate_reference
 
-_helpers = importlib.util.spec_from_file_location(
-    "model_helpers", pathlib.Path(__file__).with_name("helpers.py")
-)
-helpers = importlib.util.module_from_spec(_helpers)
-_helpers.loader.exec_module(helpers)
+helpers = load_module(TESTS / "models" / "helpers.py")
 
 NUM_MC = 100_000
 

@@ -1,20 +1,14 @@
 """Small predictive variances survive float32 (issue 11): Eq. (2.7) and moment matching
 against independent float64 NumPy computations, on concentrated and on spread arm data."""
 
-import importlib.util
-import pathlib
-
 import jax
 import numpy as np
 import pytest
 
+from support import TESTS, load_module
 from trmbrl.models import LGMFF, rollout
 
-_spec = importlib.util.spec_from_file_location(
-    "arm_problem", pathlib.Path(__file__).with_name("arm_problem.py")
-)
-arm = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(arm)
+arm = load_module(TESTS / "models" / "arm_problem.py")
 periodic_path, uniform_data = arm.periodic_path, arm.uniform_data
 predictive_var64, rollout64 = arm.predictive_var64, arm.rollout64
 

@@ -1,12 +1,10 @@
 """Ahead pMPC (§2.3.2, Alg. 1): u_{t+n} is planned from the prediction x̂_{t+n}."""
 
-import importlib.util
-import pathlib
-
 import jax
 import jax.numpy as jnp
 import numpy as np
 
+from support import TESTS, load_module
 from trmbrl.planning import (
     PMPC,
     AheadPMPC,
@@ -18,11 +16,7 @@ from trmbrl.planning import (
     predict_ahead,
 )
 
-_spec = importlib.util.spec_from_file_location(
-    "linear_gaussian", pathlib.Path(__file__).with_name("linear_gaussian.py")
-)
-_lg = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(_lg)
+_lg = load_module(TESTS / "planning" / "linear_gaussian.py")
 
 DT = 0.1
 

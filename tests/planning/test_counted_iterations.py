@@ -1,19 +1,15 @@
 """A traced iteration count: the same plan as a static budget of that count, no recompiles."""
 
-import importlib.util
-import pathlib
-
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from support import TESTS, load_module
 from trmbrl.errors import ConfigError
 from trmbrl.planning import PMPC, AheadPMPC, Belief, Budget, CEMOptimizer, GradientOptimizer
 
-_spec = importlib.util.spec_from_file_location("test_pmpc", pathlib.Path(__file__).with_name("test_pmpc.py"))
-_pm = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(_pm)
+_pm = load_module(TESTS / "planning" / "test_pmpc.py")
 
 OPTIMIZERS = {
     "gradient": lambda n: GradientOptimizer(Budget(iterations=n), learning_rate=0.05),

@@ -5,24 +5,18 @@ Before ``PlanInfo.finite``, a NaN belief or a NaN loss gave u = 0 and no sign of
 
 from __future__ import annotations
 
-import importlib.util
-import pathlib
-
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from support import TESTS, load_module
 from trmbrl.errors import ConfigError, ShapeError
 from trmbrl.planning import PMPC, Belief, Box
 from trmbrl.planning.budget import Budget
 from trmbrl.planning.gradient import GradientOptimizer
 from trmbrl.planning.sampling import CEMOptimizer
 
-_spec = importlib.util.spec_from_file_location(
-    "linear_gaussian", pathlib.Path(__file__).with_name("linear_gaussian.py")
-)
-_lg = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(_lg)
+_lg = load_module(TESTS / "planning" / "linear_gaussian.py")
 
 MODEL = _lg.LinearGaussian.create(np.eye(2), np.array([[0.0], [0.1]]), np.zeros(2), np.full(2, 1e-3))
 SPACE = Box.create(-1.0, 1.0, 1)

@@ -8,25 +8,19 @@ cost is the horizon loss recomputed from the returned controls (an independent r
 
 from __future__ import annotations
 
-import importlib.util
-import pathlib
-
 import jax
 import jax.numpy as jnp
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from support import TESTS, load_module
 from trmbrl.errors import TrmbrlError
 from trmbrl.planning import PMPC, Belief, Box, UncertaintyAware
 from trmbrl.planning.budget import Budget
 from trmbrl.planning.gradient import GradientOptimizer
 
-_spec = importlib.util.spec_from_file_location(
-    "linear_gaussian", pathlib.Path(__file__).with_name("linear_gaussian.py")
-)
-_lg = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(_lg)
+_lg = load_module(TESTS / "planning" / "linear_gaussian.py")
 
 PROPERTY = settings(max_examples=20, deadline=None, derandomize=True)
 D = 2

@@ -1,13 +1,11 @@
 """pMPC against finite-horizon LQR, bounds at every step, determinism and no recompilation."""
 
-import importlib.util
-import pathlib
-
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from support import TESTS, load_module
 from trmbrl.errors import ConfigError
 from trmbrl.planning import (
     PMPC,
@@ -20,11 +18,7 @@ from trmbrl.planning import (
     UncertaintyAware,
 )
 
-_spec = importlib.util.spec_from_file_location(
-    "linear_gaussian", pathlib.Path(__file__).with_name("linear_gaussian.py")
-)
-_lg = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(_lg)
+_lg = load_module(TESTS / "planning" / "linear_gaussian.py")
 LinearGaussian = _lg.LinearGaussian
 
 DT = 0.1

@@ -1,14 +1,12 @@
 """The two-phase biped Task end to end: scripted phase controllers, random per-phase
 exploration, per-phase models (Eq. 4.13) and targets that keep the roles of time t."""
 
-import importlib.util
-import pathlib
-
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from support import TESTS, load_module
 from trmbrl.learning import ControlStep, LoopConfig, learn
 from trmbrl.tasks.biped import gait
 from trmbrl.tasks.biped.control import LITERAL
@@ -18,11 +16,7 @@ from trmbrl.tasks.biped.scripted import scripted_action, scripted_control
 from trmbrl.tasks.biped.states import EnergyState
 from trmbrl.tasks.biped.task import make_biped
 
-_spec = importlib.util.spec_from_file_location(
-    "linear_gaussian", pathlib.Path(__file__).parents[2] / "planning" / "linear_gaussian.py"
-)
-_lg = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(_lg)
+_lg = load_module(TESTS / "planning" / "linear_gaussian.py")
 
 # the literal holds are the scripted No-pMPC controller's own PD holds
 TASK = make_biped(iterations=3, holds=LITERAL)

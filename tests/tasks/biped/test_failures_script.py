@@ -1,6 +1,5 @@
 """scripts/biped_failures.py: late failures by end distance and by §4.3.4's end reason."""
 
-import importlib.util
 import json
 from pathlib import Path
 
@@ -8,16 +7,14 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from support import SCRIPTS, load_module
 from trmbrl.lab import results as R
 
-SCRIPT = Path(__file__).parents[3] / "scripts" / "biped_failures.py"
+SCRIPT = SCRIPTS / "biped_failures.py"
 
 
 def _load():
-    spec = importlib.util.spec_from_file_location("biped_failures", SCRIPT)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_module(SCRIPT)
 
 
 def _end(z: float, vx: float) -> dict:

@@ -1,26 +1,21 @@
 """The depleted-pile replay script restores a recorded pile before it replays: an emptied
 source container gives the expert nothing to scoop, a fresh one what a fresh pile gives."""
 
-import importlib.util
-from pathlib import Path
-
 import numpy as np
 import pytest
 
+from support import SCRIPTS, load_module
 from trmbrl.errors import ConfigError
 from trmbrl.lab import results as R
 from trmbrl.tasks.scooping.env import ScoopingEnv
 from trmbrl.tasks.scooping.model import set_particle_centres
 
-SCRIPT = Path(__file__).parents[3] / "scripts" / "scooping_depleted_replay.py"
+SCRIPT = SCRIPTS / "scooping_depleted_replay.py"
 
 
 @pytest.fixture(scope="module")
 def script():
-    spec = importlib.util.spec_from_file_location("scooping_depleted_replay", SCRIPT)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_module(SCRIPT)
 
 
 def _fresh_qpos(seed=0):
