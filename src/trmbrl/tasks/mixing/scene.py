@@ -224,6 +224,33 @@ def initial_particle_positions(config: MixingConfig, keep_out_xy) -> np.ndarray:
     return pos
 
 
+def add_particle(world, i: int, config, rgba, free_at=(0.0, 0.0, 0.0)) -> None:
+    """Add particle ``i``: a sphere of ``config.particle_diameter`` on a free joint (6 dofs),
+    or on three slide joints at the origin, so that a slide qpos is the absolute centre.
+
+    ``config`` is a :class:`MixingConfig` or any config with its particle fields (scooping's).
+    A free body starts at ``free_at``; a sliding one at the origin, placed by its qpos.
+    """
+    if config.particle_dofs == 6:
+        body = world.add_body(name=f"particle{i}", pos=list(map(float, free_at)))
+        body.add_freejoint()
+    else:
+        body = world.add_body(name=f"particle{i}", pos=[0, 0, 0])
+        for axis in np.eye(3):
+            body.add_joint(type=mujoco.mjtJoint.mjJNT_SLIDE, axis=axis.tolist())
+    body.add_geom(
+        name=f"particle{i}",
+        type=mujoco.mjtGeom.mjGEOM_SPHERE,
+        size=[0.5 * config.particle_diameter, 0, 0],
+        mass=config.particle_mass,
+        contype=1,
+        conaffinity=1,
+        condim=config.particle_condim,
+        friction=[config.friction, 0.005, 1e-4],
+        rgba=rgba,
+    )
+
+
 def build_model(config: MixingConfig, keep_out_xy=(0.45, 0.20)) -> tuple[mujoco.MjModel, np.ndarray]:
     """Compile the mixing model.
 
@@ -291,28 +318,8 @@ def build_model(config: MixingConfig, keep_out_xy=(0.45, 0.20)) -> tuple[mujoco.
             **{**wall_geom, "rgba": [0.75, 0.75, 0.8, 0.0]},
         )
     pos = initial_particle_positions(config, keep_out_xy)
-    r = 0.5 * config.particle_diameter
     for i, p in enumerate(pos):
-        if config.particle_dofs == 6:
-            body = spec.worldbody.add_body(name=f"particle{i}", pos=p.tolist())
-            body.add_freejoint()
-        else:  # at the origin, so a slide joint's qpos is the absolute coordinate; the
-            # model's qpos0 is then 0 and settled_state places the particles at ``pos``
-            body = spec.worldbody.add_body(name=f"particle{i}", pos=[0, 0, 0])
-            for axis in np.eye(3):
-                body.add_joint(type=mujoco.mjtJoint.mjJNT_SLIDE, axis=axis.tolist())
-        body.add_geom(
-            name=f"particle{i}",
-            type=mujoco.mjtGeom.mjGEOM_SPHERE,
-            size=[r, 0, 0],
-            mass=config.particle_mass,
-            contype=1,
-            conaffinity=1,
-            condim=config.particle_condim,
-            friction=[config.friction, 0.005, 1e-4],
-            priority=0,
-            rgba=[0.85, 0.65, 0.3, 1],
-        )
+        add_particle(spec.worldbody, i, config, rgba=[0.85, 0.65, 0.3, 1], free_at=p)
     if config.arm == "series_elastic":
         for act in spec.actuators:  # force = k·act - k·q - b·q̇, act integrates the command
             act.dyntype = mujoco.mjtDyn.mjDYN_INTEGRATOR

@@ -47,7 +47,7 @@ import numpy as np  # noqa: E402
 
 from trmbrl.errors import ConfigError
 from trmbrl.tasks.mixing.scene import BOTTOM_Z as _MIXING_BOTTOM_Z
-from trmbrl.tasks.mixing.scene import MixingConfig, initial_particle_positions
+from trmbrl.tasks.mixing.scene import MixingConfig, add_particle, initial_particle_positions
 
 ASSET = pathlib.Path(__file__).with_name("scene.xml")
 NUM_ARM_JOINTS = 4
@@ -189,25 +189,8 @@ def build_model(config: ScoopingConfig) -> mujoco.MjModel:
     world = spec.worldbody
     _add_container(world, "source", SOURCE_CENTER, config, [0.45, 0.45, 0.5, 0.6])
     _add_container(world, "target", TARGET_CENTER, config, [0.75, 0.75, 0.8, 0.6])
-    r = 0.5 * config.particle_diameter
     for i in range(config.num_particles):
-        body = world.add_body(name=f"particle{i}", pos=[0, 0, 0])
-        if config.particle_dofs == 6:
-            body.add_freejoint()
-        else:
-            for axis in np.eye(3):
-                body.add_joint(type=mujoco.mjtJoint.mjJNT_SLIDE, axis=axis.tolist())
-        body.add_geom(
-            name=f"particle{i}",
-            type=mujoco.mjtGeom.mjGEOM_SPHERE,
-            size=[r, 0, 0],
-            mass=config.particle_mass,
-            contype=1,
-            conaffinity=1,
-            condim=config.particle_condim,
-            friction=[config.friction, 0.005, 1e-4],
-            rgba=[0.95, 0.75, 0.25, 1],
-        )
+        add_particle(world, i, config, rgba=[0.95, 0.75, 0.25, 1])
     return spec.compile()
 
 
