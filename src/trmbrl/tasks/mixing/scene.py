@@ -224,6 +224,19 @@ def initial_particle_positions(config: MixingConfig, keep_out_xy) -> np.ndarray:
     return pos
 
 
+def set_solver_options(spec: mujoco.MjSpec, config) -> None:
+    """The granular scenes' solver: CG with ``config.iterations``, a pyramidal cone, and
+    MuJoCo's sleeping of resting bodies when ``config.sleep`` (mixing's and scooping's)."""
+    opt = spec.option
+    opt.timestep = config.timestep
+    opt.solver = mujoco.mjtSolver.mjSOL_CG
+    opt.iterations = config.iterations
+    opt.ls_iterations = 10
+    opt.cone = mujoco.mjtCone.mjCONE_PYRAMIDAL
+    if config.sleep:
+        opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_SLEEP)
+
+
 def add_particle(world, i: int, config, rgba, free_at=(0.0, 0.0, 0.0)) -> None:
     """Add particle ``i``: a sphere of ``config.particle_diameter`` on a free joint (6 dofs),
     or on three slide joints at the origin, so that a slide qpos is the absolute centre.
@@ -265,14 +278,7 @@ def build_model(config: MixingConfig, keep_out_xy=(0.45, 0.20)) -> tuple[mujoco.
         origin keeps qpos bit-identical to the centre, which keeps runs reproducible.
     """
     spec = mujoco.MjSpec.from_file(str(ASSET))
-    opt = spec.option
-    opt.timestep = config.timestep
-    opt.solver = mujoco.mjtSolver.mjSOL_CG
-    opt.iterations = config.iterations
-    opt.ls_iterations = 10
-    opt.cone = mujoco.mjtCone.mjCONE_PYRAMIDAL
-    if config.sleep:
-        opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_SLEEP)
+    set_solver_options(spec, config)
     world = spec.worldbody
     cx, cy = config.bowl_center
     r_in = 0.5 * config.bowl_diameter

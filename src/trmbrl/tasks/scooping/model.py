@@ -47,7 +47,12 @@ import numpy as np  # noqa: E402
 
 from trmbrl.errors import ConfigError
 from trmbrl.tasks.mixing.scene import BOTTOM_Z as _MIXING_BOTTOM_Z
-from trmbrl.tasks.mixing.scene import MixingConfig, add_particle, initial_particle_positions
+from trmbrl.tasks.mixing.scene import (
+    MixingConfig,
+    add_particle,
+    initial_particle_positions,
+    set_solver_options,
+)
 
 ASSET = pathlib.Path(__file__).with_name("scene.xml")
 NUM_ARM_JOINTS = 4
@@ -178,14 +183,7 @@ def build_model(config: ScoopingConfig) -> mujoco.MjModel:
     centre (:func:`settled_state` places them).
     """
     spec = mujoco.MjSpec.from_file(str(ASSET))
-    opt = spec.option
-    opt.timestep = config.timestep
-    opt.solver = mujoco.mjtSolver.mjSOL_CG
-    opt.iterations = config.iterations
-    opt.ls_iterations = 10
-    opt.cone = mujoco.mjtCone.mjCONE_PYRAMIDAL
-    if config.sleep:
-        opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_SLEEP)
+    set_solver_options(spec, config)
     world = spec.worldbody
     _add_container(world, "source", SOURCE_CENTER, config, [0.45, 0.45, 0.5, 0.6])
     _add_container(world, "target", TARGET_CENTER, config, [0.75, 0.75, 0.8, 0.6])
