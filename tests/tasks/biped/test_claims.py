@@ -152,5 +152,45 @@ def test_a_single_seed_pair_is_reported_as_no_test_not_nan(tmp_path):
     result, lines = C.check(dirs)
     r = result["claims"]["holds=fixed, start=rest"]["energy_vs_tde2"]
     assert r["seeds"] == [0] and r["mean_diff"] == pytest.approx(0.5)
-    (line,) = [x for x in lines if "energy vs tde2" in x]
+    (line,) = [x for x in lines if "energy vs TDE2" in x]
     assert "no test" in line and "nan" not in line
+
+
+def test_the_equal_iterations_control_pairs_every_state_at_the_same_count(tmp_path):
+    """At 25 iterations (the standard state's own budget) the control pairs energy@25 with
+    the standard state's default runs and with TDE2@25; the default comparison stays."""
+    from trmbrl.tasks.biped import figures
+
+    dirs = []
+    for seed in range(3):
+        dirs += [
+            _run(tmp_path, "ours", seed, [0] * 4 + [1, 1, 1, 1]),
+            _run(tmp_path, "ours25", seed, [0] * 4 + [1, 0, 0, seed % 2], iterations=25),
+            _run(tmp_path, "std", seed, [0] * 4 + [1, 1, 0, 0], state="standard"),
+            _run(tmp_path, "tde2", seed, [0] * 4 + [1, 1, 1, 0], state="tde2"),
+            _run(tmp_path, "tde2_25", seed, [0] * 4 + [0, 0, 0, 0], state="tde2", iterations=25),
+        ]
+    result = C.analyse(C.collect(dirs))
+    c = result["claims"]["holds=fixed, start=rest"]
+    assert sorted(k for k in c if k.startswith("energy_vs_")) == [
+        "energy_vs_standard",
+        "energy_vs_standard_25it",
+        "energy_vs_tde2",
+        "energy_vs_tde2_25it",
+    ]
+    # energy@25 (rates 0.25, 0.25, 0.5) against the standard state's default runs (0.5 each)
+    np.testing.assert_allclose(c["energy_vs_standard_25it"]["a"], [0.25, 0.5, 0.25])
+    np.testing.assert_allclose(c["energy_vs_standard_25it"]["b"], [0.5, 0.5, 0.5])
+    np.testing.assert_allclose(c["energy_vs_tde2_25it"]["b"], [0.0, 0.0, 0.0])
+    np.testing.assert_allclose(c["energy_vs_standard"]["a"], [1.0, 1.0, 1.0])
+    text = "\n".join(C.markdown(result))
+    assert "energy vs standard-16, both at 25 iterations" in text
+    assert "energy vs TDE2, both at 25 iterations" in text
+    shown = figures.split_figures(result["methods"])
+    assert sorted(shown["Fig. 4.7"]) == [
+        "ours (TDE2)",
+        "ours (TDE2, 25 it)",
+        "ours (energy-9)",
+        "ours (energy-9, 25 it)",
+        "ours (standard-16)",
+    ]

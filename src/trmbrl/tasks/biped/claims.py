@@ -22,7 +22,9 @@ Claims (issue 12):
   same paired test on the trials started after 120 s.
 - **Fig. 4.7**: the energy state against TDE2 and the standard state, same paired test on
   the trials started after 120 s (two-sided: "at least as well" is not a one-sided claim
-  we can prove, so we report the direction and p).
+  we can prove, so we report the direction and p). The equal-iterations control compares
+  them again with every state at K iterations, for each K that energy-space runs set
+  explicitly; a state whose own budget is K contributes its default runs.
 
 ``python -m trmbrl.tasks.biped.claims DIR [DIR ...] --out OUT`` merges the runs under the
 given directories and writes ``claims.md`` and ``claims.json``; ``trmbrl plot`` adds the
@@ -235,12 +237,33 @@ def _claims_in(groups: dict[Method, list[Run]], ctx: Method) -> dict:
     if ours and box:
         c["box_slower"] = [paired_rates(ours, box, lo, hi, "greater") for lo, hi in WINDOWS]
     for state in ("tde2", "standard"):
-        for it in (0, 43):  # 43: the equal-iterations control of Fig. 4.7
-            other = runs(state=state, iterations=it)
-            if ours and other:
-                name = f"energy_vs_{state}" + (f"_{it}it" if it else "")
-                c[name] = paired_rates(ours, other, CLAIM_AFTER_S, np.inf, "two-sided")
+        other = runs(state=state)
+        if ours and other:
+            c[f"energy_vs_{state}"] = _fig4_7(ours, other, state, 0)
+    for k in _control_iterations(groups, ctx):
+        for state in ("tde2", "standard"):
+            a, b = _at(runs, "energy", k), _at(runs, state, k)
+            if a and b:
+                c[f"energy_vs_{state}_{k}it"] = _fig4_7(a, b, state, k)
     return c
+
+
+def _control_iterations(groups: dict[Method, list[Run]], ctx: Method) -> list[int]:
+    """The iteration counts of Fig. 4.7's equal-iterations control run in this context."""
+    counts = {m.iterations for m in groups if m.context == ctx.context and m.space == "energy"}
+    return sorted(counts - {0})
+
+
+def _at(runs, state: str, k: int) -> list[Run]:
+    """The runs of ``state`` at ``k`` iterations: its default runs where ``k`` is its own
+    25 ms budget (43 / 30 / 25), so the default runs serve as one arm of the control."""
+    from trmbrl.tasks.biped.task import ITERATIONS
+
+    return runs(state=state, iterations=0 if ITERATIONS.get(state) == k else k)
+
+
+def _fig4_7(a: list[Run], b: list[Run], state: str, k: int) -> dict:
+    return {**paired_rates(a, b, CLAIM_AFTER_S, np.inf, "two-sided"), "state": state, "iterations": k}
 
 
 def _fmt_rate(r: dict) -> str:
@@ -295,8 +318,10 @@ def _claim_lines(c: dict) -> list[str]:
         )
     for key, r in c.items():
         if key.startswith("energy_vs_"):
+            state, k = r.get("state", key[10:]), r.get("iterations", 0)
+            which = f"energy vs {STATE_NAMES.get(state, state)}" + (f", both at {k} iterations" if k else "")
             lines.append(
-                f"- **Fig. 4.7, energy vs {key[10:]}** (trials after 120 s): {len(r['seeds'])} seed pairs, "
+                f"- **Fig. 4.7, {which}** (trials after 120 s): {len(r['seeds'])} seed pairs, "
                 f"mean success difference {r['mean_diff']:+.2f}, {_fmt_p(r)}."
             )
     return lines

@@ -104,6 +104,14 @@ def success_bars(methods: dict, path: Path, title: str) -> Path:
     return save_figure(fig, path)
 
 
+def _state_label(label: str, method: dict) -> str:
+    """Fig. 4.7 names every state: ours on the 9-dim state is "ours (energy-9[, K it])"."""
+    if method.get("state", "energy") != "energy":
+        return label
+    k = method.get("iterations")
+    return f"ours (energy-9{f', {k} it' if k else ''})"
+
+
 def split_figures(methods: dict) -> dict[str, dict]:
     """Fig. 4.9 compares the spaces on the energy state at its own iterations; Fig. 4.7
     compares the states within the energy-aware space (with the equal-iterations control).
@@ -114,7 +122,7 @@ def split_figures(methods: dict) -> dict[str, dict]:
     fig4_7 = {k: m for k, m in methods.items() if m.get("space") == "energy"}
     out = {}
     if len({m.get("state", "energy") for m in fig4_7.values()}) > 1:
-        out["Fig. 4.7"] = {("ours (energy-9)" if k == "ours" else k): m for k, m in fig4_7.items()}
+        out["Fig. 4.7"] = {_state_label(k, m): m for k, m in fig4_7.items()}
     if fig4_9 and (len({m.get("space") for m in fig4_9.values()}) > 1 or not out):
         out = {"Fig. 4.9": fig4_9, **out}
     return out
