@@ -33,6 +33,7 @@ def light_copy(sweep: Path, out: Path) -> list[Path]:
             shutil.copy2(run / name, dest / name)
         copied.append(dest)
     if (sweep / R.SWEEP).exists():
+        out.mkdir(parents=True, exist_ok=True)  # no finished run may have made it
         shutil.copy2(sweep / R.SWEEP, out / R.SWEEP)
     return copied
 

@@ -34,3 +34,12 @@ def test_only_finished_runs_are_copied_without_their_arrays(tmp_path):
     assert kept == sorted([R.CONFIG, R.META, R.TRIALS])
     assert (copied[0] / R.TRIALS).read_bytes() == b"table"
     assert (out / R.SWEEP).exists() and not (out / "runs" / "a=2").exists()
+
+
+def test_a_sweep_with_no_finished_run_copies_its_sweep_file(tmp_path):
+    """A sweep whose first run is still going (out/ not yet made) was a FileNotFoundError."""
+    sweep, out = tmp_path / "sweep", tmp_path / "new" / "out"
+    _run(sweep, "a=1", "running")
+    (sweep / R.SWEEP).write_text("{}")
+    assert _load().light_copy(sweep, out) == []
+    assert (out / R.SWEEP).read_text() == "{}"
