@@ -3,8 +3,10 @@ exactly as a planner built with that loss, and never recompiles when its arrays 
 
 import jax
 import numpy as np
+import pytest
 
 from support import TESTS, load_module
+from trmbrl.errors import ConfigError
 from trmbrl.learning import Phase, Task
 from trmbrl.learning.step import ControlStep
 from trmbrl.planning import PMPC, Belief, Box, Budget, GradientOptimizer, QuadraticLoss
@@ -58,3 +60,35 @@ def test_control_step_reads_the_loss_from_each_observation():
     assert signs == [1.0, -1.0]  # each push heads to its own observation's target
     assert phase.planner.jitted_step._cache_size() == 1
     assert Phase.create(_loss(0.0), space).loss_for(None, {}) is None  # default: the phase's loss
+
+
+def test_control_step_reads_the_space_from_each_observation():
+    """``Phase.space_of``: the bounds a step plans and explores in follow the reading."""
+    model = _model()
+    narrow, wide = Box.create(-0.1, 0.1), Box.create(-1.0, 1.0)
+    phase = Phase.create(
+        _loss(0.0),
+        wide,
+        horizon=4,
+        steps_ahead=1,
+        optimizer=GradientOptimizer(Budget(iterations=15)),
+        loss_of=lambda obs, info: _loss(info["target"]),
+        space_of=lambda obs, info, space: narrow if info["narrow"] else space,
+    )
+    task = Task.single(lambda: None, lambda obs, info: np.asarray(obs, float), phase)
+    pushes = {}
+    for is_narrow in (False, True):
+        ctl = ControlStep(task, {"main": model}, {"main": wide}, jax.random.key(0), np.random.default_rng(0))
+        ob = ctl.observe(np.zeros(2), {"target": 5.0, "narrow": is_narrow})
+        plan = ctl.plan(ob, 0)
+        assert (plan.lo[0], plan.hi[0]) == ((-0.1, 0.1) if is_narrow else (-1.0, 1.0))
+        pushes[is_narrow] = float(np.asarray(ctl._ahead.pending)[-1, 0])
+        rng = np.random.default_rng(1)
+        explorer = ControlStep(task, {}, {"main": wide}, jax.random.key(0), rng, "control_space")
+        assert abs(explorer.plan(ob, 0).u[0]) <= (0.1 if is_narrow else 1.0)
+    # a far target saturates each space's bound
+    assert abs(pushes[True] - 0.1) < 1e-6
+    assert pushes[False] > 0.5
+    bad = Phase.create(_loss(0.0), wide, space_of=lambda obs, info, space: Box.create([-1, -1], [1, 1]))
+    with pytest.raises(ConfigError, match="control_dim 1"):
+        bad.space_for(None, {}, wide)

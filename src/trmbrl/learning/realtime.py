@@ -309,13 +309,13 @@ class RealTimeRunner:
         for label, phase in self.task.phases.items():
             if ctl.explores(label):
                 continue
-            planner, model, space = phase.planner, ctl.models[label], ctl.spaces[label]
+            probe = Observation(ob.observation, ob.info, ob.x, label)
+            planner, model, space = phase.planner, ctl.models[label], ctl.space(probe)
             loss = phase.loss_for(ob.observation, ob.info)
             state, _ = planner.start(jax.random.key(0), ob.x, model, space, 0, loss)
             jax.block_until_ready(planner.step(state, ob.x, model, space, 0, loss))  # compile
             # the job's own small ops compile on first use, which made the first trial miss
             # deadlines: run one job per phase now
-            probe = Observation(ob.observation, ob.info, ob.x, label)
             probes.append((probe, np.stack([self._safe[label](probe)] * planner.steps_ahead)))
             ctl.warm_up(*probes[-1])
         for i, (probe, pending) in enumerate(probes):

@@ -109,6 +109,10 @@ class ControlStep:
         x, info = self.task.observe(observation, info)
         return Observation(observation, info, x, self.task.phase(x, info))
 
+    def space(self, ob: Observation):
+        """The control space of ``ob``'s phase for this reading (``Phase.space_of``)."""
+        return self.task.phases[ob.phase].space_for(ob.observation, ob.info, self.spaces[ob.phase])
+
     def explores(self, phase: Hashable) -> bool:
         """Whether ``phase`` has no model yet (its controls are random)."""
         return self.models.get(phase) is None
@@ -127,7 +131,7 @@ class ControlStep:
             lo, hi = self._box[ob.phase]
         else:
             s0 = jnp.asarray(np.concatenate([ob.x, np.zeros(d)]))
-            b = _bounds(self.spaces[ob.phase], s0)
+            b = _bounds(self.space(ob), s0)
             lo, hi = np.asarray(b.lo), np.asarray(b.hi)
         u = self.rng.uniform(lo, hi)
         nan_d = np.full(d, np.nan)
@@ -153,7 +157,7 @@ class ControlStep:
         """Alg. 1's initial loop for the phase of ``ob`` (trial start or phase switch)."""
         phase, model = self.task.phases[ob.phase], self.models[ob.phase]
         loss = phase.loss_for(ob.observation, ob.info)
-        space = self.spaces[ob.phase]
+        space = self.space(ob)
         self._ahead, infos = phase.planner.start(self._planner_key(), ob.x, model, space, t, loss, iterations)
         self._infos = collections.deque(infos)
         self._active = ob.phase
@@ -215,7 +219,7 @@ class ControlStep:
         from trmbrl.planning.ahead import AheadState
 
         tic = time.perf_counter()
-        phase, model, space = (self.task.phases[ob.phase], self.models[ob.phase], self.spaces[ob.phase])
+        phase, model, space = (self.task.phases[ob.phase], self.models[ob.phase], self.space(ob))
         if self._active != ob.phase:
             self._start(ob, t, iterations)
         state = AheadState(self._ahead.planner, jnp.asarray(pending))
@@ -263,7 +267,7 @@ class ControlStep:
         if self.explores(ob.phase):
             return self.explore(ob)
         phase = self.task.phases[ob.phase]
-        space = self.spaces[ob.phase]
+        space = self.space(ob)
         tic = time.perf_counter()
         model, planner = self.models[ob.phase], phase.planner
         if self._active != ob.phase:  # trial start or phase switch: Alg. 1's initial loop

@@ -57,6 +57,10 @@ class Phase:
         loss_of: ``(obs, info) -> loss`` giving the stage loss for this reading, a pytree
             with ``loss``'s structure and new array leaves (e.g. the episode's target);
             None plans with ``loss`` itself.
+        space_of: ``(obs, info, space) -> space`` giving the control space for this
+            reading from the trial's (``space.for_trial(N)``), e.g. a target speed that
+            changes within a trial (Fig. 4.13); None plans in the trial's space. A space
+            whose static parts differ compiles the planner once per distinct variant.
     """
 
     loss: StageLoss
@@ -65,6 +69,7 @@ class Phase:
     act: ActFn | None = None
     safe_control: Any = None
     loss_of: Callable[[Any, dict], StageLoss] | None = None
+    space_of: Callable[[Any, dict, ControlSpace], ControlSpace] | None = None
 
     def __post_init__(self):
         if not isinstance(self.space, ControlSpace):
@@ -100,11 +105,12 @@ class Phase:
         act: ActFn | None = None,
         safe_control: Any = None,
         loss_of: Callable[[Any, dict], StageLoss] | None = None,
+        space_of: Callable[[Any, dict, ControlSpace], ControlSpace] | None = None,
     ) -> Phase:
         """A phase with an ahead pMPC (default: gradient optimiser, 20 iterations, lr 0.1)."""
         opt = GradientOptimizer(Budget(iterations=20), learning_rate=0.1) if optimizer is None else optimizer
         pmpc = PMPC(loss, horizon=horizon, control_dim=space.control_dim, optimizer=opt)
-        return cls(loss, space, AheadPMPC(pmpc, steps_ahead), act, safe_control, loss_of)
+        return cls(loss, space, AheadPMPC(pmpc, steps_ahead), act, safe_control, loss_of, space_of)
 
     @property
     def control_dim(self) -> int:
@@ -126,6 +132,18 @@ class Phase:
     def loss_for(self, observation: Any, info: dict) -> StageLoss | None:
         """The planner's loss for this reading (``loss_of``); None: the phase's own ``loss``."""
         return None if self.loss_of is None else self.loss_of(observation, info)
+
+    def space_for(self, observation: Any, info: dict, space: ControlSpace) -> ControlSpace:
+        """The control space for this reading (``space_of``); the trial's ``space`` without one."""
+        if self.space_of is None:
+            return space
+        got = self.space_of(observation, info, space)
+        if not isinstance(got, ControlSpace) or got.control_dim != self.control_dim:
+            raise ConfigError(
+                f"space_of returned {type(got).__name__}; need a ControlSpace with "
+                f"control_dim {self.control_dim}"
+            )
+        return got
 
     def action(self, u: np.ndarray, observation: Any, info: dict) -> np.ndarray:
         """The env action for pMPC control u."""

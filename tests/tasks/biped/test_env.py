@@ -153,6 +153,33 @@ def test_uneven_terrain_is_seeded_and_matches_the_height_field():
     np.testing.assert_array_equal(e.terrain_heights, h2)
 
 
+def test_every_reset_draws_new_ground_when_asked_and_the_physics_walks_on_it():
+    """Fig. 4.12: a new height field per trial, reproducible from the reset seed; the
+    collision geometry follows it, and foot_clearance is measured over it."""
+    e = SpringBipedEnv(terrain={"kind": "uneven", "max_height": 0.015}, new_terrain_each_reset=True)
+    _, i1 = e.reset(seed=3)
+    h1 = e.terrain_heights.copy()
+    _, i2 = e.reset()
+    assert i1["terrain_seed"] != i2["terrain_seed"] and not np.array_equal(h1, e.terrain_heights)
+    np.testing.assert_array_equal(e.terrain_heights, ter.heights(e.config.terrain, i2["terrain_seed"]))
+    e2 = SpringBipedEnv(terrain={"kind": "uneven", "max_height": 0.015}, new_terrain_each_reset=True)
+    assert e2.reset(seed=3)[1]["terrain_seed"] == i1["terrain_seed"]
+    geom = np.zeros(1, np.int32)
+    for xq in np.linspace(0.5, 19.5, 20):
+        dist = mujoco.mj_ray(
+            e.model, e.data, np.array([xq, 0.0, 1.0]), np.array([0, 0, -1.0]), None, 1, -1, geom
+        )
+        assert 1.0 - dist == pytest.approx(float(e.ground_height(xq)), abs=1e-5)
+    # clearance: the foot site's height above the ray-cast ground under it
+    for foot, clear in zip(i2["foot_pos"], i2["foot_clearance"]):
+        dist = mujoco.mj_ray(
+            e.model, e.data, np.array([foot[0], 0.0, 1.0]), np.array([0, 0, -1.0]), None, 1, -1, geom
+        )
+        assert clear == pytest.approx(foot[1] - (1.0 - dist), abs=1e-5)
+    flat = SpringBipedEnv(new_terrain_each_reset=True)  # flat ground: nothing to draw
+    assert flat.reset(seed=1)[1]["terrain_seed"] == flat.reset(seed=2)[1]["terrain_seed"] == 0
+
+
 @pytest.mark.parametrize("kind", ["flat", "uneven"])
 def test_drop_from_5cm_is_stable_without_deep_penetration(kind):
     e = SpringBipedEnv(terrain={"kind": kind, "max_height": 0.010})

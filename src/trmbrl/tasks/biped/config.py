@@ -22,6 +22,9 @@ class SpringBipedConfig:
         model: Physical and numerical MJCF parameters.
         terrain: Flat or uneven ground.
         terrain_seed: Seed of the uneven height field.
+        new_terrain_each_reset: Draw a new uneven height field at every reset, from the
+            env's seeded generator, so that every trial walks on ground it has not seen
+            (Fig. 4.12); the seed in use is ``info["terrain_seed"]``.
         gait: Gait parameters (used for the initial pose and the phase-role conventions).
         thresholds: Phase-detector force thresholds.
         goal_distance: Success when the hip passes this x [m] (20 m, §4.3.4).
@@ -44,6 +47,7 @@ class SpringBipedConfig:
     model: BipedModelConfig = field(default_factory=BipedModelConfig)
     terrain: TerrainConfig = field(default_factory=TerrainConfig)
     terrain_seed: int = 0
+    new_terrain_each_reset: bool = False
     gait: GaitParams = field(default_factory=GaitParams)
     thresholds: PhaseThresholds = field(default_factory=PhaseThresholds)
     goal_distance: float = 20.0

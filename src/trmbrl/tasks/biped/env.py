@@ -177,10 +177,16 @@ class SpringBipedEnv(gym.Env):
         return self._observe()
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
-        """Reset to the DS stance pose; ``options={"terrain_seed": s}`` regenerates the terrain."""
+        """Reset to the DS stance pose; ``options={"terrain_seed": s}`` regenerates the terrain
+        (as does every reset with ``config.new_terrain_each_reset``)."""
         super().reset(seed=seed)
         if options and "terrain_seed" in options:
             self._set_terrain(options["terrain_seed"])
+        elif self.config.new_terrain_each_reset and self.model.nhfield:
+            self._set_terrain(int(self.np_random.integers(2**31)))
+            if self._renderer is not None:  # the renderer keeps its own copy of the height field
+                self._renderer.close()
+                self._renderer = None
         mujoco.mj_resetData(self.model, self.data)
         noise = None
         if self.config.reset_noise > 0:
@@ -338,7 +344,10 @@ class SpringBipedEnv(gym.Env):
             "com_pos": hip,
             "com_vel": hip_vel,
             "foot_pos": feet,
+            # height of each foot site over the ground below it (uneven terrain) [m]
+            "foot_clearance": feet[:, 1] - self.ground_height(feet[:, 0]),
             "foot_force": forces,
+            "terrain_seed": self.terrain_seed,
             "termination": reason,
             "success": reason == "goal",
             "distance": float(hip[0]),
