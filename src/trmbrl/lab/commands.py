@@ -9,6 +9,7 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import glob
+import inspect
 import io
 import json
 import os
@@ -230,7 +231,11 @@ def video(
     arrays = R.load_arrays(run_dir, trial)
     if "qpos" not in arrays:
         raise R.ResultsError(f"trial {trial} of {run_dir} saved no qpos; keys: {sorted(arrays)}")
-    model = exp.mujoco_model(config_from_dict(exp.config_cls, cfg["config"]), cfg["seed"])
+    config = config_from_dict(exp.config_cls, cfg["config"])
+    if "arrays" in inspect.signature(exp.mujoco_model).parameters:  # a scene per trial
+        model = exp.mujoco_model(config, cfg["seed"], arrays=arrays)
+    else:
+        model = exp.mujoco_model(config, cfg["seed"])
     fps = fps or (1.0 / float(arrays["dt"]) if "dt" in arrays else 30.0)
     path = Path(out or Path(run_dir) / "videos" / f"{R.trial_name(trial)}.mp4")
     render_states_to_mp4(

@@ -32,6 +32,7 @@ _MIXING = "trmbrl.tasks.mixing.experiments"
 _SCOOPING = "trmbrl.tasks.scooping.experiments"
 _GYM = "trmbrl.tasks.gymnasium"
 _BIPED = "trmbrl.tasks.biped.experiments"
+_ROBUST = "trmbrl.tasks.biped.robustness"
 #: name -> (module that registers it, description): the built-in experiments.
 EXPERIMENTS: dict[str, tuple[str, str]] = {
     "demo_quadratic": (
@@ -64,6 +65,9 @@ EXPERIMENTS: dict[str, tuple[str, str]] = {
     ),
     "fig4_9": (_BIPED, "Biped: No pMPC vs standard pMPC (box) vs energy-aware space (Fig. 4.9)."),
     "table4_3": (_BIPED, "Biped: time per pMPC iteration for 9/13/16-dim states (Table 4.3)."),
+    "fig4_12": (_ROBUST, "Biped: ours learning on unseen ground of 0-10 / 0-15 mm, 10 m walks (Fig. 4.12)."),
+    "fig4_13": (_ROBUST, "Biped: ours at v_p 0.3, 0.7 m/s, alternating every 5 m; 30 m walks (Fig. 4.13)."),
+    "cross": (_ROBUST, "Biped: fig4_13's frozen models learnt at one speed walk at the other (Fig. 4.13)."),
     "toy_tracking": (_TOY, "2-DoF MuJoCo arm learns to track a 0.1 m circle (LGM-FF + ahead pMPC, Alg. 1)."),
 }
 ENTRY_POINT_GROUP = "trmbrl.experiments"  # a public contract: kept across the move
@@ -124,7 +128,9 @@ class Experiment:
         env_id: Gymnasium id of the environment it runs on, if any.
         mujoco_model: ``mujoco_model(config, seed) -> mujoco.MjModel`` for ``trmbrl video``; the
             run must then save ``qpos`` (T, nq), optionally ``qvel`` (T, nv) and
-            ``mocap_pos`` (T, nmocap, 3), and ``dt`` [s] in each trial's arrays.
+            ``mocap_pos`` (T, nmocap, 3), and ``dt`` [s] in each trial's arrays. A
+            ``mujoco_model`` that takes an ``arrays`` keyword gets the trial's arrays, so
+            a scene that changes per trial (the biped's fresh terrain) is drawn as it was.
         plot: What ``trmbrl plot`` draws.
         wall_clock_keys: Glob patterns of recorded metrics/arrays that measure wall-clock
             time (e.g. ``plan_time*``): the only values a seed does not determine, so

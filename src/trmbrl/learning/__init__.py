@@ -2,7 +2,7 @@
 
 Public API::
 
-    from trmbrl.learning import Task, Phase, LoopConfig, learn, TrialLog, Dataset
+    from trmbrl.learning import Task, Phase, LoopConfig, learn, run_trial, TrialLog, Dataset
     from trmbrl.learning import RealTimeRunner, ControlStep
 
 Names are imported on first use, so ``trmbrl.learning.config`` (the plain settings
@@ -18,6 +18,7 @@ _EXPORTS = {
     "TrialLog": "loop",
     "default_fit": "loop",
     "learn": "loop",
+    "planning_models": "loop",
     "run_trial": "loop",
     "RealTimeLog": "realtime_log",
     "RealTimeRunner": "realtime",

@@ -258,7 +258,7 @@ def learn(
             else phase.space.for_trial(max(1, len(datasets[label])))
             for label, phase in task.phases.items()
         }
-        planning = _planning_models(models, config)
+        planning = planning_models(models, config)
         log = run(task, planning, spaces, datasets, trial=trial, config=config, key=k_plan, rng=rng)
         logs.append(log)
         if on_trial_end is not None:
@@ -273,7 +273,7 @@ def learn(
 MIN_FIT_SAMPLES = 2
 
 
-def _planning_models(models: dict[Hashable, Any], config: LoopConfig) -> dict[Hashable, Any]:
+def planning_models(models: dict[Hashable, Any], config: LoopConfig) -> dict[Hashable, Any]:
     """The models the planner propagates: with ε added under ``config.belief_noise``."""
     if not config.belief_noise:
         return models

@@ -14,9 +14,20 @@ from trmbrl.tasks.biped import claims as C
 
 
 def _run(
-    root, name, seed, successes, *, space="energy", state="energy", holds="fixed", iterations=0, budget=480.0
+    root,
+    name,
+    seed,
+    successes,
+    *,
+    space="energy",
+    state="energy",
+    holds="fixed",
+    iterations=0,
+    budget=480.0,
+    **extra,
 ):
-    """A run dir whose trials start every 30 s of samples with the given successes."""
+    """A run dir whose trials start every 30 s of samples with the given successes
+    (``extra``: more config keys, e.g. ``terrain_max_height``)."""
     d = root / name / f"seed_{seed:03d}"
     d.mkdir(parents=True)
     config = {
@@ -26,6 +37,7 @@ def _run(
         "iterations": iterations,
         "start": "rest",
         "sample_budget_s": budget,
+        **extra,
     }
     (d / "config.json").write_text(json.dumps({"config": config, "seed": seed, "experiment": "fig4_9"}))
     rows = [

@@ -62,6 +62,9 @@ class Method:
     space: str = "energy"
     state: str = "energy"
     iterations: int = 0  # 0: the state's 25 ms budget (43 / 30 / 25)
+    goal: float = 20.0  # success distance [m] (Figs. 4.12: 10, 4.13: 30)
+    terrain: float = 0.0  # largest ground height [m]; 0: flat
+    speed: str = "0.4"  # v_p [m/s], "alternating", or "0.3->0.7" for a cross walk
 
     @classmethod
     def of(cls, config: dict) -> Method:
@@ -70,13 +73,25 @@ class Method:
         state = config.get("state", "energy")
         it = int(config.get("iterations", 0))
         space = config.get("space", "energy")
+        speed = str(config.get("speed", "0.4"))
+        if "learnt_at" in config:  # a cross walk (robustness.CrossConfig)
+            a = config["learnt_at"]
+            speed = f"{a}->{'0.7' if a == '0.3' else '0.3'}"
         return cls(
             holds=config.get("holds", "fixed"),
             start=config.get("start", "rest"),
             space=space,
             state=state,
             iterations=0 if space == "none" or it == ITERATIONS.get(state) else it,
+            goal=float(config.get("goal_distance", 30.0 if "learnt_at" in config else 20.0)),
+            terrain=float(config.get("terrain_max_height", 0.0)),
+            speed=speed,
         )
+
+    @property
+    def flat_default(self) -> bool:
+        """Flat ground, v_p = 0.4 m/s and 20 m walks: Figs. 4.7 and 4.9's conditions."""
+        return self.goal == 20.0 and self.terrain == 0.0 and self.speed == "0.4"
 
     @property
     def context(self) -> tuple[str, str]:
@@ -88,6 +103,14 @@ class Method:
         extras = [STATE_NAMES.get(self.state, self.state) if self.space != "none" else ""]
         if self.iterations:
             extras.append(f"{self.iterations} it")
+        if self.terrain:
+            extras.append(f"terrain 0-{self.terrain * 1000:g} mm")
+        if "->" in self.speed:
+            extras.append("learnt at {} m/s, walks at {} m/s".format(*self.speed.split("->")))
+        elif self.speed != "0.4":
+            extras.append("alternating v_p" if self.speed == "alternating" else f"v_p {self.speed} m/s")
+        if self.goal != 20.0:
+            extras.append(f"{self.goal:g} m")
         if self.holds != "fixed":
             extras.append(f"holds={self.holds}")
         if self.start != "rest":
@@ -207,6 +230,9 @@ def analyse(groups: dict[Method, list[Run]]) -> dict:
             "space": m.space,
             "state": m.state,
             "iterations": m.iterations,
+            "goal": m.goal,
+            "terrain": m.terrain,
+            "speed": m.speed,
             **pooled([t for r in v for t in r.trials]),
         }
         for m, v in groups.items()
@@ -216,7 +242,9 @@ def analyse(groups: dict[Method, list[Run]]) -> dict:
         c = _claims_in(groups, Method(holds, start))
         if c:
             claims[f"holds={holds}, start={start}"] = c
-    return {"methods": methods, "claims": claims}
+    from trmbrl.tasks.biped import robustness_claims
+
+    return {"methods": methods, "claims": claims, "robustness": robustness_claims.claims(groups)}
 
 
 def _claims_in(groups: dict[Method, list[Run]], ctx: Method) -> dict:
@@ -330,7 +358,7 @@ def _claim_lines(c: dict) -> list[str]:
 def markdown(result: dict) -> list[str]:
     """The claims as markdown: the pooled table, then one line per claim."""
     lines = [
-        "## Pooled 20 m success vs collected sample time",
+        "## Pooled success (a 20 m walk, or the goal in the label) vs collected sample time",
         "",
         "| method | seeds | "
         + " | ".join(f"{b[0]:g}–{b[1]:g} s" for b in zip(BINS[:-1], BINS[1:]))
@@ -350,7 +378,9 @@ def markdown(result: dict) -> list[str]:
         lines.append("")
         lines += _claim_lines(c)
         lines.append("")
-    return lines + [""]
+    from trmbrl.tasks.biped import robustness_claims
+
+    return lines + robustness_claims.markdown(result.get("robustness", {})) + [""]
 
 
 def check(run_dirs: list[Path]) -> tuple[dict, list[str]]:

@@ -32,6 +32,7 @@ from trmbrl.lab.registry import PlotSpec, register
 from trmbrl.learning.config import LoopConfig
 from trmbrl.tasks.biped.claims import report_section
 from trmbrl.tasks.biped.control import named_holds
+from trmbrl.tasks.biped.speeds import SpeedSchedule
 from trmbrl.tasks.biped.task import BIPED_LOOP, SAMPLE_BUDGET_S
 
 ENV_ID = "trmbrl/SpringBiped-v0"
@@ -73,6 +74,14 @@ class BipedRunConfig:
     """PD holds: the oracle-validated ones (tasks/biped/control.py), the same with session
     8's DS hips (both ψ held at the stride), or the thesis text read literally (link-side
     length hold, P-only torso hold)."""
+    goal_distance: float = 20.0
+    """A trial succeeds, and ends, when the hip has walked this far [m] (§4.3.4: 20 m)."""
+    terrain_max_height: float = 0.0
+    """0: flat ground; else uneven ground of U(0, this) [m] patches, drawn anew for every
+    trial (Fig. 4.12: 0.010 and 0.015)."""
+    speed: str = "0.4"
+    """Peak CoM speed v_p [m/s] (Eq. 4.28; §4.3.3: 0.4), or "alternating": 0.3 and 0.7 m/s
+    in turn, switching at the first DS past each 5 m mark (Fig. 4.13)."""
 
     def __post_init__(self):
         if self.iterations < 0 or self.sample_budget_s <= 0:
@@ -80,13 +89,39 @@ class BipedRunConfig:
                 f"iterations >= 0 and sample_budget_s > 0 required, got "
                 f"{self.iterations}, {self.sample_budget_s}"
             )
+        if not self.goal_distance > 0 or not self.terrain_max_height >= 0:
+            raise ConfigError(
+                f"goal_distance > 0 and terrain_max_height >= 0 required, got "
+                f"{self.goal_distance!r}, {self.terrain_max_height!r}"
+            )
+        SpeedSchedule.parse(self.speed)  # a clear error for a bad speed
+
+    @property
+    def speeds(self) -> SpeedSchedule:
+        return SpeedSchedule.parse(self.speed)
+
+    def env_options(self) -> dict:
+        """The :class:`SpringBipedConfig` fields this run changes (goal, terrain)."""
+        if self.goal_distance == 20.0 and self.terrain_max_height == 0.0:
+            return {}
+        terrain = {"length": max(24.0, self.goal_distance + 4.0)}
+        if self.terrain_max_height > 0:
+            terrain.update(kind="uneven", max_height=self.terrain_max_height)
+        options = {"goal_distance": self.goal_distance, "terrain": terrain}
+        if self.terrain_max_height > 0:
+            options["new_terrain_each_reset"] = True
+        return options
 
 
-def mujoco_model(config: BipedRunConfig, seed: int = 0):
-    """The biped's MuJoCo model (for ``trmbrl video``)."""
+def mujoco_model(config: BipedRunConfig, seed: int = 0, arrays: dict | None = None):
+    """The biped's MuJoCo model (for ``trmbrl video``), on the ground of the trial whose
+    ``arrays`` are given (``info.terrain_seed``: uneven ground is new every trial)."""
     from trmbrl.tasks.biped.env import SpringBipedEnv
 
-    return SpringBipedEnv().model
+    env = SpringBipedEnv(**config.env_options())
+    if arrays is not None and "info.terrain_seed" in arrays:
+        env.reset(options={"terrain_seed": int(np.asarray(arrays["info.terrain_seed"]).ravel()[0])})
+    return env.model
 
 
 def _trial_metrics(log, n_before: int, view, config) -> tuple[dict, dict]:
@@ -106,7 +141,7 @@ def _trial_metrics(log, n_before: int, view, config) -> tuple[dict, dict]:
     n_after = n_before + log.steps
     metrics = {
         "distance": float(dist[-1]),
-        "success": bool(dist[-1] >= 20.0),
+        "success": bool(dist[-1] >= config.goal_distance),
         "steps": int(log.steps),
         "sample_time": n_after * CONTROL_DT,
         "sample_time_start": n_before * CONTROL_DT,
@@ -119,6 +154,10 @@ def _trial_metrics(log, n_before: int, view, config) -> tuple[dict, dict]:
         if np.isfinite(pred_total).any()
         else float("nan"),
     }
+    if config.terrain_max_height > 0:  # the trial's ground, to draw it again (videos)
+        metrics["terrain_seed"] = int(ex["terrain_seed"][0])
+    if "v_peak" in ex:
+        metrics["speed_segments"] = int(np.max(ex["speed_segment"])) + 1
     steps = {
         "t": np.asarray(ex["time"], dtype=np.float64),
         "distance": dist,
@@ -129,7 +168,10 @@ def _trial_metrics(log, n_before: int, view, config) -> tuple[dict, dict]:
         "u": np.asarray(log.controls),
         "lo": np.asarray(log.lo),
         "hi": np.asarray(log.hi),
+        "com_vx": np.asarray(ex["com_vel"], dtype=np.float64)[:, 0],
     }
+    if "v_peak" in ex:
+        steps["v_peak"] = np.asarray(ex["v_peak"], dtype=np.float64)
     return metrics, steps
 
 
@@ -149,6 +191,8 @@ def _run_learning(config: BipedRunConfig, seed: int, rec: Recorder) -> None:
         start=config.start,
         stall_s=config.stall_s,
         loop=loop,
+        speeds=config.speeds,
+        env_options=config.env_options(),
     )
     view = ob.EnergyView(config.state)
     budget = int(round(config.sample_budget_s / CONTROL_DT))
@@ -179,10 +223,17 @@ def _run_no_pmpc(config: BipedRunConfig, seed: int, rec: Recorder) -> None:
     from trmbrl.tasks.biped.control import phase_action
     from trmbrl.tasks.biped.env import SpringBipedEnv
     from trmbrl.tasks.biped.oracle import theoretical
+    from trmbrl.tasks.biped.speeds import SpeedScheduleWrapper
     from trmbrl.tasks.biped.task import StallRule
 
     holds = named_holds(config.holds)
-    env = SpringBipedEnv(reset_noise=config.reset_noise, start=config.start)
+    speeds, base = config.speeds, holds.scripted.gait
+    options = config.env_options()
+    if speeds != SpeedSchedule():
+        options["gait"] = dataclasses.asdict(speeds.gait(speeds.speed(0)))
+    env = SpringBipedEnv(reset_noise=config.reset_noise, start=config.start, **options)
+    if speeds.alternates:
+        env = SpeedScheduleWrapper(env, speeds)
     rng = np.random.default_rng(seed)
     stall = StallRule(config.stall_s)
     budget = int(round(config.sample_budget_s / CONTROL_DT))
@@ -191,7 +242,7 @@ def _run_no_pmpc(config: BipedRunConfig, seed: int, rec: Recorder) -> None:
         _, info = env.reset(seed=int(rng.integers(2**31)))
         rows = {k: [] for k in ("distance", "energy", "phase", "time")}
         for _ in range(config.loop.max_steps):
-            u = theoretical(info, info["phase"], holds.scripted.gait)
+            u = theoretical(info, info["phase"], speeds.gait(info.get("v_peak", speeds.speed(0)), base))
             _, _, term, trunc, info = env.step(phase_action(u, info, info["phase"], holds))
             for k in rows:
                 rows[k].append(np.asarray(info[k], dtype=np.float64))
@@ -201,7 +252,7 @@ def _run_no_pmpc(config: BipedRunConfig, seed: int, rec: Recorder) -> None:
         dist = np.array(rows["distance"])
         metrics = {
             "distance": float(dist[-1]),
-            "success": bool(dist[-1] >= 20.0),
+            "success": bool(dist[-1] >= config.goal_distance),
             "steps": k,
             "sample_time": (n + k) * CONTROL_DT,
             "sample_time_start": n * CONTROL_DT,

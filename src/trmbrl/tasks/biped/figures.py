@@ -44,6 +44,9 @@ def success_bars(methods: dict, path: Path, title: str) -> Path:
     """Distance bars with success labels (left) and pooled success per stage (right)."""
     stages = _stages(methods)
     names = sorted(methods, key=lambda k: (_thesis_order(methods[k]), k))
+    goals = sorted({float(m.get("goal", 20.0)) for m in methods.values()})
+    goal = goals[-1]  # the longest walk sets the axis; the labels say when goals differ
+    goal_name = f"{goal:g} m" if len(goals) == 1 else "goal"
     fig, (ax, ax2) = new_figure(2, width=6.5, height=4.2)
     width = 0.8 / max(1, len(names))
     x = np.arange(len(stages))
@@ -65,7 +68,7 @@ def success_bars(methods: dict, path: Path, title: str) -> Path:
             if b["n"]:
                 ax.annotate(
                     f"{b['rate']:.0%}\n({b['k']}/{b['n']})",
-                    (bar.get_x() + bar.get_width() / 2, min(top, 26.0)),
+                    (bar.get_x() + bar.get_width() / 2, min(top, 1.3 * goal)),
                     xytext=(0, 3),
                     textcoords="offset points",
                     ha="center",
@@ -87,12 +90,13 @@ def success_bars(methods: dict, path: Path, title: str) -> Path:
     labels = [_stage_name(*s) for s in stages]
     ax.set(
         ylabel="distance walked per trial [m] (mean ± 95 % CI)",
-        title=f"{title}\nwalked distance, 20 m success above",
-        ylim=(0, 30),
+        title=f"{title}\nwalked distance, {goal_name} success above",
+        ylim=(0, 1.5 * goal),
     )
-    ax.axhline(20.0, color="0.6", lw=0.8, ls="--")
+    for g in goals:
+        ax.axhline(g, color="0.6", lw=0.8, ls="--")
     ax2.set(
-        ylabel="pooled 20 m success [%] (Wilson 95 %)",
+        ylabel=f"pooled {goal_name} success [%] (Wilson 95 %)",
         title=f"{title}\npooled success vs sample time",
         ylim=(-3, 103),
     )
@@ -112,20 +116,40 @@ def _state_label(label: str, method: dict) -> str:
     return f"ours (energy-9{f', {k} it' if k else ''})"
 
 
+#: File name prefix of each figure's bars (Fig. 4.9's keeps its original name).
+PREFIXES = {
+    "Fig. 4.9": "success_bars",
+    "Fig. 4.7": "fig4_7_success_bars",
+    "Fig. 4.12": "fig4_12_success_bars",
+    "Fig. 4.13": "fig4_13_success_bars",
+}
+
+
 def split_figures(methods: dict) -> dict[str, dict]:
     """Fig. 4.9 compares the spaces on the energy state at its own iterations; Fig. 4.7
     compares the states within the energy-aware space (with the equal-iterations control).
     Fig. 4.7 is drawn only where a second state was run, Fig. 4.9 where a second space was
     (or where there is nothing else to draw)."""
-    own_budget = {k: m for k, m in methods.items() if not m.get("iterations")}
+    flat = {k: m for k, m in methods.items() if _flat_default(m)}
+    own_budget = {k: m for k, m in flat.items() if not m.get("iterations")}
     fig4_9 = {k: m for k, m in own_budget.items() if m.get("state", "energy") == "energy"}
-    fig4_7 = {k: m for k, m in methods.items() if m.get("space") == "energy"}
+    fig4_7 = {k: m for k, m in flat.items() if m.get("space") == "energy"}
     out = {}
     if len({m.get("state", "energy") for m in fig4_7.values()}) > 1:
         out["Fig. 4.7"] = {_state_label(k, m): m for k, m in fig4_7.items()}
     if fig4_9 and (len({m.get("space") for m in fig4_9.values()}) > 1 or not out):
         out = {"Fig. 4.9": fig4_9, **out}
+    terrain = {k: m for k, m in methods.items() if m.get("terrain", 0.0)}
+    speeds = {k: m for k, m in methods.items() if m.get("speed", "0.4") != "0.4" and k not in terrain}
+    if terrain:
+        out["Fig. 4.12"] = terrain
+    if speeds:
+        out["Fig. 4.13"] = speeds
     return out
+
+
+def _flat_default(m: dict) -> bool:
+    return m.get("goal", 20.0) == 20.0 and not m.get("terrain", 0.0) and m.get("speed", "0.4") == "0.4"
 
 
 def draw(result: dict, out_dir: Path) -> list[Path]:
@@ -137,7 +161,7 @@ def draw(result: dict, out_dir: Path) -> list[Path]:
     paths = []
     for (holds, start), methods in sorted(contexts.items()):
         for title, shown in split_figures(methods).items():
-            prefix = "success_bars" if title == "Fig. 4.9" else "fig4_7_success_bars"
+            prefix = PREFIXES[title]
             path = Path(out_dir) / f"{prefix}_holds-{holds}_start-{start}.png"
             paths.append(success_bars(shown, path, f"{title}, holds={holds}, start={start}"))
     return paths

@@ -34,6 +34,7 @@ space, SPEC §6).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import jax
 import jax.numpy as jnp
@@ -131,14 +132,23 @@ class EnergyView:
 
 @dataclass(frozen=True)
 class DSLoss:
-    """ℓ_DS = -E[exp(-|E* - 1ᵀE|)], Eq. (4.30), over the Gaussian belief."""
+    """ℓ_DS = -E[exp(-|E* - 1ᵀE|)], Eq. (4.30), over the Gaussian belief.
+
+    ``e_star``: None uses E* of ``view.gait`` (Eq. 4.28); a number is a target of its own,
+    a traced leaf when the loss is passed per reading (``Phase.loss_of``, Fig. 4.13).
+    """
 
     view: EnergyView = EnergyView()
+    e_star: Any = None
 
     def __call__(self, s, u, t):
         del u, t
         _, _, mean, var = self.view.moments(s)
-        return -expected_neg_abs_exp(gt.target_energy(self.view.gait) - mean, var)
+        e_star = gt.target_energy(self.view.gait) if self.e_star is None else self.e_star
+        return -expected_neg_abs_exp(e_star - mean, var)
+
+
+jax.tree_util.register_dataclass(DSLoss, data_fields=["e_star"], meta_fields=["view"])
 
 
 def _references(psi_w_sup, p: gt.GaitParams):

@@ -36,7 +36,9 @@ from trmbrl.planning import Budget, GradientOptimizer
 from trmbrl.planning.control_spaces import Box, EnergyStateAware
 from trmbrl.tasks.biped import objective as ob
 from trmbrl.tasks.biped.control import Holds, phase_action
+from trmbrl.tasks.biped.gait import GaitParams
 from trmbrl.tasks.biped.phases import DS, SS
+from trmbrl.tasks.biped.speeds import SpeedSchedule, SpeedScheduleWrapper
 from trmbrl.tasks.biped.states import EnergyState, StandardState, TDE2ElasticState, TDE2State
 
 #: Algorithm 1 settings: trials until the sample budget; 60 s per trial at most; M = 65.
@@ -51,7 +53,20 @@ STATES = {
     "tde2-elastic": TDE2ElasticState,
     "standard": StandardState,
 }
-LOG_KEYS = ("distance", "energy", "com_vel", "torso_pitch", "foot_force", "phase", "time", "qpos")
+LOG_KEYS = (
+    "distance",
+    "energy",
+    "com_vel",
+    "torso_pitch",
+    "foot_force",
+    "foot_clearance",
+    "phase",
+    "time",
+    "qpos",
+    "terrain_seed",
+)
+#: Logged in the alternating-speed mode (Fig. 4.13's speed against distance).
+SPEED_LOG_KEYS = ("v_peak", "speed_segment", "target_energy")
 LABELS = {DS: "DS", SS: "SS"}
 
 
@@ -119,23 +134,46 @@ def target_info(info_next: dict, info_t: dict) -> dict:
 
 
 def make_space(
-    phase: int, state: str = "energy", space: str = "energy", delta: float = 1.2, limit: float = 6.0
+    phase: int,
+    state: str = "energy",
+    space: str = "energy",
+    delta: float = 1.2,
+    limit: float = 6.0,
+    gait: GaitParams = GaitParams(),
 ):
-    """The control space of ``phase`` for ``state`` (module docstring)."""
+    """The control space of ``phase`` for ``state`` (module docstring); ``gait`` sets E*."""
     ob.check_state(state)
     dim = 1 if phase == DS else 2
     if space == "box":
         return Box.create(-limit, limit, dim)
     if space != "energy":
         raise ConfigError(f"unknown biped space {space!r}; valid: 'energy', 'box'")
-    theo = ob.DSTheoretical(ob.EnergyView(state)) if phase == DS else ob.SSTheoretical()
+    theo = ob.DSTheoretical(ob.EnergyView(state, gait)) if phase == DS else ob.SSTheoretical(gait)
     return EnergyStateAware.create(-limit, limit, delta=np.full(dim, delta), theoretical=theo)
 
 
-def make_loss(phase: int, state: str = "energy"):
+def make_loss(phase: int, state: str = "energy", gait: GaitParams = GaitParams()):
     """ℓ_DS (Eq. 4.30) or ℓ_SS (Eq. 4.31) for ``state``, expected over the belief."""
     dim = ob.check_state(state)
-    return ob.DSLoss(ob.EnergyView(state)) if phase == DS else ob.SSLoss(dim=dim)
+    return ob.DSLoss(ob.EnergyView(state, gait)) if phase == DS else ob.SSLoss(gait, dim=dim)
+
+
+def _speed_hooks(state: str, space: str, speeds: SpeedSchedule) -> dict:
+    """``loss_of`` / ``space_of`` of the DS phase when v_p alternates: E* per reading
+    (``info["v_peak"]`` from :class:`SpeedScheduleWrapper`). The loss takes E* as a traced
+    leaf; the energy-aware space compiles once per speed."""
+    if not speeds.alternates:
+        return {}
+    view = ob.EnergyView(state, speeds.gait(speeds.speed(0)))
+
+    def loss_of(observation, info):
+        return ob.DSLoss(view, np.float64(info["target_energy"]))
+
+    hooks = {"loss_of": loss_of}
+    if space == "energy":
+        spaces = {v: make_space(DS, state, space, gait=speeds.gait(v)) for v in set(speeds.speeds)}
+        hooks["space_of"] = lambda observation, info, trial_space: spaces[info["v_peak"]]
+    return hooks
 
 
 def make_biped(
@@ -151,6 +189,8 @@ def make_biped(
     steps_ahead: int = 1,
     learning_rate: float = 0.1,
     loop: LoopConfig = BIPED_LOOP,
+    speeds: SpeedSchedule = SpeedSchedule(),
+    env_options: dict | None = None,
 ) -> Task:
     """Build the biped task.
 
@@ -166,12 +206,17 @@ def make_biped(
         steps_ahead: n of the ahead pMPC (thesis: 1).
         learning_rate: Adam step of the gradient optimiser (normalised units).
         loop: loop settings.
+        speeds: the peak CoM speed v_p, fixed or alternating (Fig. 4.13, :mod:`.speeds`);
+            it sets E* (Eq. 4.28) of the DS loss, of u* and of a moving start.
+        env_options: further :class:`SpringBipedConfig` fields, e.g. ``terrain``,
+            ``new_terrain_each_reset`` and ``goal_distance`` (Fig. 4.12).
     """
     from trmbrl.tasks.biped.env import SpringBipedEnv
 
     ob.check_state(state)
     n_iter = iterations or ITERATIONS[state]
     budget = Budget(iterations=n_iter, time_s=wall_clock_s)
+    gait = speeds.gait(speeds.speed(0))
     phases = {}
     for phase in (DS, SS):
 
@@ -179,18 +224,23 @@ def make_biped(
             return phase_action(u, info, _phase, holds)
 
         phases[LABELS[phase]] = Phase.create(
-            make_loss(phase, state),
-            make_space(phase, state, space),
+            make_loss(phase, state, gait),
+            make_space(phase, state, space, gait=gait),
             horizon=3,
             steps_ahead=steps_ahead,
             act=act,
             optimizer=GradientOptimizer(budget, learning_rate=learning_rate),
+            **(_speed_hooks(state, space, speeds) if phase == DS else {}),
         )
+    options = dict(env_options or {})
+    if speeds != SpeedSchedule():
+        options["gait"] = dataclasses.asdict(gait)
 
     def env():
-        return SpringBipedEnv(
-            reset_noise=reset_noise, start=start, max_episode_time=loop.max_steps * 0.025 + 1.0
+        biped = SpringBipedEnv(
+            reset_noise=reset_noise, start=start, max_episode_time=loop.max_steps * 0.025 + 1.0, **options
         )
+        return SpeedScheduleWrapper(biped, speeds) if speeds.alternates else biped
 
     return Task(
         env,
@@ -198,7 +248,7 @@ def make_biped(
         phases,
         phase_of=lambda x, info: LABELS[info["phase"]],
         loop=loop,
-        log_keys=LOG_KEYS,
+        log_keys=LOG_KEYS + (SPEED_LOG_KEYS if speeds.alternates else ()),
         terminate=StallRule(stall_s),
         target_info=target_info,
     )

@@ -1,0 +1,101 @@
+"""The claims of Figs. 4.12-4.13 (issue 13), checked on recorded runs.
+
+| thesis (lines 1087-1100) | check |
+|---|---|
+| 0-10 mm terrain: > 95 % over 10 m | pooled success of the trials started after t₉₀ |
+| 0-15 mm terrain: > 80 % over 10 m | same |
+| v_p 0.3, 0.7 and alternating: > 90 % over 30 m | same |
+| cross-performing: > 75 % | over every frozen walk (30 models × 5 walks per direction) |
+
+t₉₀ is the sample time at which ours on flat ground reaches 90 %: the first bin edge of
+:data:`~trmbrl.tasks.biped.claims.BINS` after which its pooled 20 m success is ≥ 90 %.
+Where flat ground never gets there (or was not given), t₉₀ falls back to 120 s, the
+thesis' "two minutes", and the line says so. A claim is *shown* when the Wilson lower
+bound clears the thesis' rate, *consistent* when the rate does, else it *does not hold*.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from trmbrl.tasks.biped import claims as C
+
+#: (terrain [m] or speed) -> the thesis' success rate over the trials after t₉₀.
+TERRAIN_RATES = {0.010: 0.95, 0.015: 0.80}
+SPEED_RATE = 0.90
+CROSS_RATE = 0.75
+FLAT_RATE = 0.90
+
+
+def flat_threshold(groups: dict) -> tuple[float, str]:
+    """t₉₀ [s] and how it was found (module docstring)."""
+    flat = [t for m, runs in groups.items() if _is_ours(m) and m.flat_default for r in runs for t in r.trials]
+    if not flat:
+        return C.CLAIM_AFTER_S, "no flat-ground runs of ours given: t₉₀ = 120 s (the thesis' two minutes)"
+    start, ok, _ = C._columns(flat)
+    for edge in C.BINS[:-1]:
+        late = start >= edge
+        if late.sum() and ok[late].mean() >= FLAT_RATE:
+            return float(edge), f"flat ground (ours) reaches 90 % for trials started after {edge:g} s"
+    best = ok[start >= C.CLAIM_AFTER_S].mean() if (start >= C.CLAIM_AFTER_S).any() else float("nan")
+    return C.CLAIM_AFTER_S, (
+        f"flat ground (ours) never reaches 90 % ({best:.0%} after 120 s): "
+        "t₉₀ = 120 s, the thesis' two minutes"
+    )
+
+
+def _is_ours(m: C.Method) -> bool:
+    return m.space == "energy" and m.state == "energy" and not m.iterations
+
+
+def _verdict(r: dict, rate: float) -> str:
+    if not r["n"]:
+        return "not checked (no trials)"
+    if r["ci"][0] > rate:
+        return "shown"
+    return "consistent, not shown" if r["rate"] > rate else "does not hold"
+
+
+def _after(runs: list, after_s: float) -> dict:
+    trials = [t for r in runs for t in r.trials]
+    start, ok, dist = C._columns(trials)
+    late = start >= after_s
+    out = C._rate(int(ok[late].sum()), int(late.sum()))
+    out["distance_mean"] = float(np.nanmean(dist[late])) if late.any() else float("nan")
+    out["seeds"] = [r.seed for r in runs]
+    return out
+
+
+def claims(groups: dict) -> dict:
+    """Each robustness method's claim line data; empty when none was run."""
+    after_s, how = flat_threshold(groups)
+    out: dict = {}
+    for m, runs in groups.items():
+        if not _is_ours(m) or m.flat_default:
+            continue
+        if "->" in m.speed:  # frozen cross walks: every walk counts
+            r, rate, what = _after(runs, -np.inf), CROSS_RATE, "cross-performing"
+        else:
+            rate = TERRAIN_RATES.get(round(m.terrain, 6), np.nan) if m.terrain else SPEED_RATE
+            r, what = _after(runs, after_s), ("Fig. 4.12" if m.terrain else "Fig. 4.13")
+        out[m.label] = {**r, "thesis_rate": rate, "figure": what, "verdict": _verdict(r, rate)}
+    return {"after_s": after_s, "after_how": how, "methods": out} if out else {}
+
+
+def markdown(result: dict) -> list[str]:
+    """The claim lines (nothing when no robustness run was given)."""
+    if not result:
+        return []
+    lines = ["## Figs. 4.12-4.13: terrain, speeds, cross-performing", "", f"t₉₀: {result['after_how']}.", ""]
+    for label, r in result["methods"].items():
+        cross = r["figure"] == "cross-performing"
+        when = "over all frozen walks" if cross else f"after {result['after_s']:g} s"
+        lines.append(
+            f"- **{r['figure']}, {label}** (thesis > {r['thesis_rate']:.0%}): {when}, "
+            f"{C._fmt_rate(r)} over {len(r['seeds'])} seeds, mean distance {r['distance_mean']:.2f} m: "
+            f"{r['verdict']}."
+        )
+    return lines + [""]
+
+
+__all__ = ["CROSS_RATE", "SPEED_RATE", "TERRAIN_RATES", "claims", "flat_threshold", "markdown"]

@@ -1,0 +1,238 @@
+"""Figs. 4.12-4.13: unseen terrain per trial, the speed schedule, E* per reading, cross walks."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import gymnasium as gym
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from trmbrl.errors import ConfigError
+from trmbrl.learning import learn
+from trmbrl.tasks.biped import gait as gt
+from trmbrl.tasks.biped import oracle as orc
+from trmbrl.tasks.biped.env import SpringBipedEnv
+from trmbrl.tasks.biped.experiments import BipedRunConfig
+from trmbrl.tasks.biped.phases import DS, SS
+from trmbrl.tasks.biped.robustness import CrossConfig, SpeedRunConfig, TerrainRunConfig
+from trmbrl.tasks.biped.speeds import SpeedSchedule, SpeedScheduleWrapper
+from trmbrl.tasks.biped.states import EnergyState
+from trmbrl.tasks.biped.task import BIPED_LOOP, make_biped, make_loss, make_space
+
+P = gt.GaitParams()
+
+
+def _e_star(v):  # Eq. 4.28, written out: m|g|L_stan + ½ m v_p²
+    return P.mass * P.gravity * P.l_stance + 0.5 * P.mass * v * v
+
+
+def test_speeds_parse_and_set_e_star_by_eq_4_28():
+    assert SpeedSchedule.parse("0.7").speeds == (0.7,) and not SpeedSchedule.parse("0.7").alternates
+    alt = SpeedSchedule.parse("alternating")
+    assert alt.speeds == (0.3, 0.7) and alt.alternates
+    assert [alt.speed(k) for k in range(4)] == [0.3, 0.7, 0.3, 0.7]
+    for v in (0.3, 0.4, 0.7):
+        assert gt.target_energy(alt.gait(v)) == pytest.approx(_e_star(v), rel=1e-12)
+    with pytest.raises(ConfigError, match="'fast'"):
+        SpeedSchedule.parse("fast")
+    with pytest.raises(ConfigError, match="-0.3"):
+        SpeedSchedule((-0.3,))
+    with pytest.raises(ConfigError, match="'slow'"):
+        BipedRunConfig(speed="slow")
+
+
+class _Scripted(gym.Env):
+    """Replays (phase, distance) readings."""
+
+    observation_space = gym.spaces.Box(-1, 1, (1,))
+    action_space = gym.spaces.Box(-1, 1, (1,))
+
+    def __init__(self, readings):
+        self.readings, self.k = readings, 0
+
+    def reset(self, *, seed=None, options=None):
+        self.k = 0
+        phase, d = self.readings[0]
+        return np.zeros(1), {"phase": phase, "distance": d}
+
+    def step(self, action):
+        self.k += 1
+        phase, d = self.readings[self.k]
+        info = {"phase": phase, "distance": d}
+        if self.k == 3:
+            info["previous_roles"] = {"phase": phase, "distance": d}
+        return np.zeros(1), 0.0, False, False, info
+
+
+def test_the_target_switches_at_the_first_ds_that_begins_past_each_mark():
+    readings = [
+        (DS, 0.0),
+        (SS, 1.0),
+        (SS, 5.2),  # past 5 m in SS: no switch yet
+        (DS, 5.4),  # the first DS past 5 m: 0.7
+        (DS, 10.1),  # past 10 m within that DS: no switch
+        (SS, 10.3),
+        (DS, 10.6),  # the next DS: back to 0.3
+        (SS, 16.0),
+        (DS, 21.0),  # two marks at once (15, 20): segment 4 -> 0.3
+    ]
+    env = SpeedScheduleWrapper(_Scripted(readings), SpeedSchedule.parse("alternating"))
+    _, info = env.reset()
+    got = [info["v_peak"]]
+    for k in range(1, len(readings)):
+        _, _, _, _, info = env.step(np.zeros(1))
+        got.append(info["v_peak"])
+        if k == 3:
+            assert info["previous_roles"]["v_peak"] == 0.7
+        assert info["target_energy"] == pytest.approx(_e_star(info["v_peak"]), rel=1e-12)
+    assert got == [0.3, 0.3, 0.3, 0.7, 0.7, 0.7, 0.3, 0.3, 0.3]
+    assert info["speed_segment"] == 4
+    assert env.reset()[1]["v_peak"] == 0.3  # a new trial starts at the first speed
+
+
+@pytest.fixture(scope="module")
+def info():
+    env = SpringBipedEnv()
+    log, _ = orc.run_episode(env, policy=orc.theoretical_policy, seed=0, max_steps=10)
+    return log[3].info
+
+
+def test_the_ds_phase_reads_e_star_and_u_star_from_each_reading(info):
+    task = make_biped(speeds=SpeedSchedule.parse("alternating"), loop=BIPED_LOOP)
+    ds = task.phases["DS"]
+    x = EnergyState()(None, info)
+    s = jnp.asarray(np.concatenate([x, np.full_like(x, 1e-3)]))
+    for v in (0.3, 0.7):
+        reading = {**info, "v_peak": v, "target_energy": _e_star(v)}
+        gait = gt.GaitParams(v_peak=v)
+        loss = ds.loss_for(None, reading)
+        want = make_loss(DS, "energy", gait)(s, None, 0)
+        assert float(loss(s, None, 0)) == pytest.approx(float(want), rel=1e-9)
+        b = ds.space_for(None, reading, ds.space).bounds(s)
+        u_star, _ = gt.ds_kick_velocity(info["energy"], info["phi_sup"], gait)  # Eq. 4.33-4.34
+        centre = np.clip(float(u_star), -6, 6)
+        assert float(b.lo[0]) == pytest.approx(max(centre - 1.2, -6), abs=1e-4)
+        assert float(b.hi[0]) == pytest.approx(min(centre + 1.2, 6), abs=1e-4)
+    assert task.phases["SS"].loss_of is None and task.phases["SS"].space_of is None
+    # a fixed speed is a gait of its own: no per-reading hooks
+    fixed = make_biped(speeds=SpeedSchedule.parse("0.7")).phases["DS"]
+    assert fixed.loss_of is None and fixed.space_of is None
+    assert fixed.loss.view.gait.v_peak == 0.7
+    # the default task is unchanged: E* of the §4.3.3 gait, no hooks
+    default = make_biped().phases["DS"]
+    assert default.loss == make_loss(DS, "energy") and default.loss.e_star is None
+    assert make_space(SS, "energy", "energy", gait=gt.GaitParams(v_peak=0.7)).theoretical.gait.v_peak == 0.7
+
+
+def test_run_configs_set_the_goal_and_the_ground():
+    assert BipedRunConfig().env_options() == {}  # Figs. 4.7/4.9: the env as before
+    terrain = SpringBipedEnv(**TerrainRunConfig().env_options())
+    assert terrain.config.goal_distance == 10.0 and terrain.config.terrain.max_height == 0.010
+    seeds = {terrain.reset(seed=s)[1]["terrain_seed"] for s in range(3)}
+    assert len(seeds) == 3
+    speed = SpeedRunConfig()
+    env = SpringBipedEnv(**speed.env_options())
+    assert env.config.goal_distance == 30.0 and env.config.terrain.length > 30.0
+    assert env.config.terrain.kind == "flat" and speed.loop.max_steps == 4800
+    assert CrossConfig(learnt_at="0.3").walk_at == "0.7" and CrossConfig(learnt_at="0.7").walk_at == "0.3"
+    with pytest.raises(ConfigError, match="-1.0"):
+        BipedRunConfig(terrain_max_height=-1.0)
+
+
+def test_every_exploration_trial_walks_on_new_ground():
+    loop = dataclasses.replace(BIPED_LOOP, trials=2, max_steps=30, exploration_trials=2)
+    task = make_biped(env_options=TerrainRunConfig(terrain_max_height=0.015).env_options(), loop=loop)
+    trials = learn(task, loop).trials
+    seeds = [np.asarray(t.extras["terrain_seed"]) for t in trials]
+    assert all(np.all(s == s[0]) for s in seeds) and seeds[0][0] != seeds[1][0]
+    clearance = np.asarray(trials[0].extras["foot_clearance"])
+    assert clearance.shape == (trials[0].steps, 2) and np.all(clearance > -0.01)
+
+
+def test_cross_walks_frozen_models_at_the_other_speed(tmp_path):
+    """A fig4_13 source run (its config and per-phase models) walked at the other speed."""
+    from trmbrl.lab.recorder import NullRecorder
+    from trmbrl.models import LGMFF
+    from trmbrl.models.hyperfit import FitOptions
+    from trmbrl.tasks.biped.robustness import run_cross
+
+    loop = dataclasses.replace(BIPED_LOOP, trials=1, max_steps=40)
+    res = learn(make_biped(speeds=SpeedSchedule.parse("0.7"), loop=loop), loop)
+    run = tmp_path / "src" / "runs" / "speed=0.7" / "seed_002"
+    (run / "models").mkdir(parents=True)
+    cheap = FitOptions(restarts=1, candidates=1, max_steps=3, escape=False)
+    for label, data in res.datasets.items():
+        LGMFF.fit(data.inputs, data.targets, num_frequencies=8, options=cheap).save(
+            run / "models" / f"trial_004_{label}.npz"
+        )
+    short = dataclasses.replace(SpeedRunConfig().loop, max_steps=25)
+    cfg = dataclasses.asdict(SpeedRunConfig(speed="0.7", loop=short))
+    (run / "config.json").write_text(json.dumps({"config": cfg, "seed": 2}))
+    rec = NullRecorder()
+    out = run_cross(CrossConfig(source=str(tmp_path / "src"), learnt_at="0.7", walks=2), 2, rec)
+    assert out["walks"] == 2 and out["models_after_trial"] == 4
+    assert [t["steps"] <= 25 for t in rec.trials] == [True, True]
+    assert not any(t["exploration"] for t in rec.trials)  # planned with the frozen models
+    with pytest.raises(ConfigError, match="speed=0.3"):
+        run_cross(CrossConfig(source=str(tmp_path / "src"), learnt_at="0.3"), 2, rec)
+
+
+def test_robustness_claims_use_t90_of_flat_ground_and_never_pool_conditions(tmp_path):
+    """t₉₀ is where flat ground reaches 90 %; each condition is its own method; the Fig. 4.9
+    claims see only the flat 20 m runs; the verdict follows the Wilson interval."""
+    from support import TESTS, load_module
+    from trmbrl.tasks.biped import claims as C
+    from trmbrl.tasks.biped import figures
+
+    tc = load_module(TESTS / "tasks" / "biped" / "test_claims.py")
+    dirs = []
+    for seed in range(3):
+        # flat: after 30 s 9 / 11 succeed, after 60 s 9 / 10 -> t₉₀ = 60 s
+        dirs.append(tc._run(tmp_path, "flat", seed, [0, 0, 0] + [1] * 9))
+        dirs.append(tc._run(tmp_path, "box", seed, [0] * 12, space="box"))
+        # 10 mm: the trials after 60 s succeed but one -> 29 / 30
+        ok = [0, 0] + [1] * 10
+        ok[5] = int(seed != 0)
+        dirs.append(tc._run(tmp_path, "t10", seed, ok, terrain_max_height=0.01, goal_distance=10.0))
+        alt = [1, 1] + [0] * 10
+        dirs.append(tc._run(tmp_path, "alt", seed, alt, speed="alternating", goal_distance=30.0))
+        dirs.append(tc._run(tmp_path, "cross", seed, [1, 1, 1, 1, 0], learnt_at="0.3"))
+    result = C.analyse(C.collect(dirs))
+    rob = result["robustness"]
+    assert rob["after_s"] == 60.0 and "after 60 s" in rob["after_how"]
+    t10 = rob["methods"]["ours (terrain 0-10 mm, 10 m)"]
+    assert (t10["k"], t10["n"], t10["thesis_rate"]) == (29, 30, 0.95)
+    lo = C.wilson_interval(29, 30)[0]
+    assert t10["verdict"] == ("shown" if lo > 0.95 else "consistent, not shown")
+    alt = rob["methods"]["ours (alternating v_p, 30 m)"]
+    assert (alt["k"], alt["n"], alt["verdict"]) == (0, 30, "does not hold")
+    cross = rob["methods"]["ours (learnt at 0.3 m/s, walks at 0.7 m/s, 30 m)"]
+    assert (cross["k"], cross["n"], cross["thesis_rate"]) == (12, 15, 0.75)  # every walk counts
+    # Fig. 4.9's claims compare flat runs only: 3 seed pairs of ours vs the box
+    (box,) = result["claims"]["holds=fixed, start=rest"]["box_slower"][:1]
+    assert box["seeds"] == [0, 1, 2] and box["a"] == [1.0, 1.0, 1.0]
+    shown = figures.split_figures(result["methods"])
+    assert sorted(shown) == ["Fig. 4.12", "Fig. 4.13", "Fig. 4.9"]
+    assert sorted(shown["Fig. 4.9"]) == ["ours", "standard pMPC"]
+    text = "\n".join(C.markdown(result))
+    assert "Fig. 4.12, ours (terrain 0-10 mm, 10 m)** (thesis > 95%)" in text
+    names = [p.name for p in figures.draw(result, tmp_path / "fig")]
+    assert "fig4_12_success_bars_holds-fixed_start-rest.png" in names
+    # without flat runs t₉₀ falls back to 120 s, and says so
+    alone = C.analyse(C.collect([d for d in dirs if "t10" in str(d)]))["robustness"]
+    assert alone["after_s"] == 120.0 and "no flat-ground runs" in alone["after_how"]
+
+
+def test_videos_draw_each_trial_on_its_own_ground():
+    from trmbrl.tasks.biped import terrain as ter
+    from trmbrl.tasks.biped.experiments import mujoco_model
+
+    config = TerrainRunConfig(terrain_max_height=0.015)
+    cfg = SpringBipedEnv(**config.env_options()).config.terrain
+    for seed in (11, 12):
+        model = mujoco_model(config, 0, arrays={"info.terrain_seed": np.full(5, seed)})
+        np.testing.assert_array_equal(model.hfield_data, ter.hfield_data(cfg, seed))
+    assert mujoco_model(BipedRunConfig(), 0).nhfield == 0  # flat ground: a plane
