@@ -24,20 +24,11 @@ from trmbrl.errors import ConfigError
 from trmbrl.lab import results as R
 from trmbrl.lab.plots import new_figure, save_figure
 from trmbrl.tasks.biped import gait as gt
+from trmbrl.tasks.biped.figures import longest_learnt_trial
 
 #: Entries of E in the 9-dim energy state (Eq. 4.25: Θ 4, θ_T 1, then E 4).
 ENERGY = slice(5, 9)
 NAMES = ("E_g, gravitational", "E_R, radial kinetic", "sign(Ṗ_T) E_T, tangential kinetic", "E_S, elastic")
-
-
-def pick_trial(run_dir: Path) -> int:
-    """The longest walk among the trials planned with a model."""
-    t = R.load_trials(run_dir)
-    learnt = ~np.asarray(t["exploration"], bool)
-    if not learnt.any():
-        raise ConfigError(f"{run_dir} has no trial planned with a model yet")
-    dist = np.where(learnt, np.asarray(t["distance"], np.float64), -np.inf)
-    return int(np.asarray(t["trial"])[np.argmax(dist)])
 
 
 def main(argv=None) -> None:
@@ -50,7 +41,7 @@ def main(argv=None) -> None:
     cfg = R.read_json(args.run_dir / "config.json")["config"]
     if cfg.get("state") != "energy":
         raise ConfigError(f"the plot reads the 9-dim energy state; {args.run_dir} used {cfg.get('state')!r}")
-    trial = pick_trial(args.run_dir) if args.trial is None else args.trial
+    trial = longest_learnt_trial(args.run_dir) if args.trial is None else args.trial
     arrays = R.load_arrays(args.run_dir, trial)
     actual = np.asarray(arrays["next_states"])[:, ENERGY]
     predicted = np.asarray(arrays["predicted_mean"])[:, ENERGY]

@@ -236,3 +236,43 @@ def test_videos_draw_each_trial_on_its_own_ground():
         model = mujoco_model(config, 0, arrays={"info.terrain_seed": np.full(5, seed)})
         np.testing.assert_array_equal(model.hfield_data, ter.hfield_data(cfg, seed))
     assert mujoco_model(BipedRunConfig(), 0).nhfield == 0  # flat ground: a plane
+
+
+def _speed_arrays():
+    """Two strides: SS apexes (highest hip) at 0.31 m/s under v_p 0.3 and 0.74 under 0.7."""
+    phase = np.array([DS] * 3 + [SS] * 5 + [DS] * 3 + [SS] * 5)
+    z = np.array([0.5] * 3 + [0.6, 0.62, 0.65, 0.61, 0.6] + [0.5] * 3 + [0.6, 0.66, 0.62, 0.61, 0.6])
+    vx = np.full(16, 0.5)
+    vx[5], vx[12] = 0.31, 0.74
+    qpos = np.zeros((16, 11))
+    qpos[:, 1] = z
+    return {
+        "info.distance": np.linspace(4.0, 6.0, 16),
+        "info.com_vel": np.stack([vx, np.zeros(16)], axis=1),
+        "info.phase": phase,
+        "info.v_peak": np.array([0.3] * 11 + [0.7] * 5),
+        "qpos": qpos,
+    }
+
+
+def test_the_speed_plot_reads_the_apex_of_every_single_support(tmp_path):
+    from trmbrl.tasks.biped import speed_figure as sf
+
+    arrays = _speed_arrays()
+    np.testing.assert_array_equal(sf.apex_index(arrays["qpos"][:, 1], arrays["info.phase"]), [5, 12])
+    got = sf.tracking(arrays)
+    assert got["0.3"]["apexes"] == 1 and got["0.3"]["apex_speed_mean"] == pytest.approx(0.31)
+    assert got["0.7"]["apex_speed_rmse"] == pytest.approx(0.04)
+    path = sf.speed_profile(arrays, tmp_path / "speed.png", "synthetic")
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_an_alternating_run_logs_what_the_speed_plot_reads():
+    loop = dataclasses.replace(BIPED_LOOP, trials=1, max_steps=30)
+    log = learn(make_biped(speeds=SpeedSchedule.parse("alternating"), loop=loop), loop).trials[0]
+    arrays = {**log.as_dict(), "qpos": np.asarray(log.extras["qpos"])}
+    assert set(np.asarray(arrays["info.v_peak"]).tolist()) == {0.3}  # 30 steps stay before 5 m
+    np.testing.assert_allclose(arrays["info.target_energy"], _e_star(0.3))
+    from trmbrl.tasks.biped import speed_figure as sf
+
+    assert sf.tracking(arrays).keys() <= {"0.3"}

@@ -13,12 +13,24 @@ from pathlib import Path
 
 import numpy as np
 
+from trmbrl.errors import ConfigError
+from trmbrl.lab import results as R
 from trmbrl.lab.plots import new_figure, save_figure
 
 #: Fig. 4.9's order of the methods: No pMPC, standard pMPC, ours.
 ORDER = {"none": 0, "box": 1, "energy": 2}
 #: Fig. 4.7's order of the states: energy, TDE2 (both readings), standard.
 STATE_ORDER = {"energy": 0, "tde2": 1, "tde2-elastic": 2, "standard": 3}
+
+
+def longest_learnt_trial(run_dir: Path) -> int:
+    """The trial of a biped run that walked furthest among those planned with a model."""
+    t = R.load_trials(run_dir)
+    learnt = ~np.asarray(t["exploration"], bool)
+    if not learnt.any():
+        raise ConfigError(f"{run_dir} has no trial planned with a model yet")
+    dist = np.where(learnt, np.asarray(t["distance"], np.float64), -np.inf)
+    return int(np.asarray(t["trial"])[np.argmax(dist)])
 
 
 def _stages(methods: dict) -> list[tuple[float, float]]:
