@@ -152,6 +152,24 @@ def test_every_exploration_trial_walks_on_new_ground():
     assert clearance.shape == (trials[0].steps, 2) and np.all(clearance > -0.01)
 
 
+def test_cross_reads_the_source_runs_config_and_refuses_a_wrong_one(tmp_path):
+    from trmbrl.tasks.biped.robustness import learnt_run
+
+    run = tmp_path / "runs" / "speed=0.7" / "seed_001"
+    run.mkdir(parents=True)
+    cfg = dataclasses.asdict(SpeedRunConfig(speed="0.7", state="tde2", iterations=7))
+    (run / "config.json").write_text(json.dumps({"config": cfg, "seed": 1}))
+    path, learnt = learnt_run(CrossConfig(source=str(tmp_path), learnt_at="0.7"), 1)
+    assert path == run and learnt == SpeedRunConfig(speed="0.7", state="tde2", iterations=7)
+    with pytest.raises(ConfigError, match="seed_002"):
+        learnt_run(CrossConfig(source=str(tmp_path), learnt_at="0.7"), 2)
+    cfg["speed"] = "0.3"  # a run filed under the wrong speed
+    (run / "config.json").write_text(json.dumps({"config": cfg, "seed": 1}))
+    with pytest.raises(ConfigError, match="'0.3', not '0.7'"):
+        learnt_run(CrossConfig(source=str(tmp_path), learnt_at="0.7"), 1)
+
+
+@pytest.mark.slow  # compiles the biped planner on LGM-FF models: ~50 s idle, ~110 s loaded
 def test_cross_walks_frozen_models_at_the_other_speed(tmp_path):
     """A fig4_13 source run (its config and per-phase models) walked at the other speed."""
     from trmbrl.lab.recorder import NullRecorder

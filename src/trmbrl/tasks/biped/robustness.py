@@ -61,8 +61,14 @@ class SpeedRunConfig(BipedRunConfig):
     """Algorithm 1 settings; a trial lasts up to 120 s, so that 30 m fits at 0.3 m/s."""
 
 
-register("fig4_12", TerrainRunConfig, default_grid=("terrain_max_height=0.01,0.015",), **_COMMON)(run_biped)
-register("fig4_13", SpeedRunConfig, default_grid=("speed=0.3,0.7,alternating",), **_COMMON)(run_biped)
+def run_condition(config: BipedRunConfig, seed: int, rec: Recorder) -> dict:
+    """Learn to walk from scratch under this run's ground and speed (``run_biped``)."""
+    return run_biped(config, seed, rec)
+
+
+_TERRAINS, _SPEEDS = ("terrain_max_height=0.01,0.015",), ("speed=0.3,0.7,alternating",)
+register("fig4_12", TerrainRunConfig, default_grid=_TERRAINS, **_COMMON)(run_condition)
+register("fig4_13", SpeedRunConfig, default_grid=_SPEEDS, **_COMMON)(run_condition)
 
 
 def final_models(run_dir: Path) -> tuple[int, dict]:
@@ -155,4 +161,12 @@ def run_cross(config: CrossConfig, seed: int, rec: Recorder) -> dict:
     }
 
 
-__all__ = ["CrossConfig", "SpeedRunConfig", "TerrainRunConfig", "final_models", "learnt_run", "run_cross"]
+__all__ = [
+    "CrossConfig",
+    "SpeedRunConfig",
+    "TerrainRunConfig",
+    "final_models",
+    "learnt_run",
+    "run_condition",
+    "run_cross",
+]
