@@ -175,10 +175,9 @@ def _trial_metrics(log, n_before: int, view, config) -> tuple[dict, dict]:
     return metrics, steps
 
 
-def _run_learning(config: BipedRunConfig, seed: int, rec: Recorder) -> None:
-    from trmbrl.learning import learn
-    from trmbrl.tasks.biped import objective as ob
-    from trmbrl.tasks.biped.task import Refitter, make_biped
+def run_task(config: BipedRunConfig, seed: int):
+    """The biped task and loop settings of one run of ``config`` with ``seed``."""
+    from trmbrl.tasks.biped.task import make_biped
 
     loop = dataclasses.replace(config.loop, seed=seed)
     task = make_biped(
@@ -194,6 +193,15 @@ def _run_learning(config: BipedRunConfig, seed: int, rec: Recorder) -> None:
         speeds=config.speeds,
         env_options=config.env_options(),
     )
+    return task, loop
+
+
+def _run_learning(config: BipedRunConfig, seed: int, rec: Recorder) -> None:
+    from trmbrl.learning import learn
+    from trmbrl.tasks.biped import objective as ob
+    from trmbrl.tasks.biped.task import Refitter
+
+    task, loop = run_task(config, seed)
     view = ob.EnergyView(config.state)
     budget = int(round(config.sample_budget_s / CONTROL_DT))
     n = 0

@@ -31,7 +31,7 @@ from trmbrl.lab.config import config_from_dict
 from trmbrl.lab.recorder import Recorder
 from trmbrl.lab.registry import register
 from trmbrl.learning.config import LoopConfig
-from trmbrl.tasks.biped.experiments import _COMMON, BipedRunConfig, _trial_metrics, run_biped
+from trmbrl.tasks.biped.experiments import _COMMON, BipedRunConfig, _trial_metrics, run_biped, run_task
 from trmbrl.tasks.biped.speeds import FIG4_13_SPEEDS
 from trmbrl.tasks.biped.task import BIPED_LOOP
 
@@ -124,25 +124,11 @@ def run_cross(config: CrossConfig, seed: int, rec: Recorder) -> dict:
 
     from trmbrl.learning import planning_models, run_trial
     from trmbrl.tasks.biped import objective as ob
-    from trmbrl.tasks.biped.control import named_holds
-    from trmbrl.tasks.biped.task import make_biped
 
     run, learnt = learnt_run(config, seed)
     trial, models = final_models(run)
     walking = dataclasses.replace(learnt, speed=config.walk_at)
-    loop = dataclasses.replace(walking.loop, seed=seed)
-    task = make_biped(
-        state=walking.state,
-        space=walking.space,
-        iterations=walking.iterations or None,
-        holds=named_holds(walking.holds),
-        reset_noise=walking.reset_noise,
-        start=walking.start,
-        stall_s=walking.stall_s,
-        loop=loop,
-        speeds=walking.speeds,
-        env_options=walking.env_options(),
-    )
+    task, loop = run_task(walking, seed)
     spaces = {label: phase.space for label, phase in task.phases.items()}
     planning = planning_models(models, loop)
     view, rng, key, n = ob.EnergyView(walking.state), np.random.default_rng(seed), jax.random.key(seed), 0
