@@ -8,6 +8,8 @@ import json
 import gymnasium as gym
 import jax.numpy as jnp
 import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
 import pytest
 
 from trmbrl.errors import ConfigError
@@ -189,11 +191,15 @@ def test_cross_walks_frozen_models_at_the_other_speed(tmp_path):
     short = dataclasses.replace(SpeedRunConfig().loop, max_steps=25)
     cfg = dataclasses.asdict(SpeedRunConfig(speed="0.7", loop=short))
     (run / "config.json").write_text(json.dumps({"config": cfg, "seed": 2}))
+    rows = [{"trial": k, "sample_time_start": 10.0 * k, "distance": 1.0, "success": False} for k in range(6)]
+    pq.write_table(pa.Table.from_pylist(rows), run / "trials.parquet")
     rec = NullRecorder()
     out = run_cross(CrossConfig(source=str(tmp_path / "src"), learnt_at="0.7", walks=2), 2, rec)
     assert out["walks"] == 2 and out["models_after_trial"] == 4
     assert [t["steps"] <= 25 for t in rec.trials] == [True, True]
     assert not any(t["exploration"] for t in rec.trials)  # planned with the frozen models
+    # every walk's models were trained on the samples before trial 4 (40 s), and none adds any
+    assert [t["sample_time_start"] for t in rec.trials] == [40.0, 40.0]
     with pytest.raises(ConfigError, match="speed=0.3"):
         run_cross(CrossConfig(source=str(tmp_path / "src"), learnt_at="0.3"), 2, rec)
 

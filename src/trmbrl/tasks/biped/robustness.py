@@ -31,7 +31,14 @@ from trmbrl.lab.config import config_from_dict
 from trmbrl.lab.recorder import Recorder
 from trmbrl.lab.registry import register
 from trmbrl.learning.config import LoopConfig
-from trmbrl.tasks.biped.experiments import _COMMON, BipedRunConfig, _trial_metrics, run_biped, run_task
+from trmbrl.tasks.biped.experiments import (
+    _COMMON,
+    CONTROL_DT,
+    BipedRunConfig,
+    _trial_metrics,
+    run_biped,
+    run_task,
+)
 from trmbrl.tasks.biped.speeds import FIG4_13_SPEEDS
 from trmbrl.tasks.biped.task import BIPED_LOOP
 
@@ -131,12 +138,18 @@ def run_cross(config: CrossConfig, seed: int, rec: Recorder) -> dict:
     task, loop = run_task(walking, seed)
     spaces = {label: phase.space for label, phase in task.phases.items()}
     planning = planning_models(models, loop)
-    view, rng, key, n = ob.EnergyView(walking.state), np.random.default_rng(seed), jax.random.key(seed), 0
+    # the samples that trained the models: those before the trial they controlled, which
+    # is every walk's "sample time before the trial" (no walk adds any)
+    learnt_trials = R.load_trials(run)
+    rows = np.flatnonzero(np.asarray(learnt_trials["trial"]) == trial)
+    if not len(rows):
+        raise ConfigError(f"{run}/{R.TRIALS} has no row for trial {trial}, whose models it saved")
+    n_trained = int(round(float(learnt_trials["sample_time_start"][rows[0]]) / CONTROL_DT))
+    view, rng, key = ob.EnergyView(walking.state), np.random.default_rng(seed), jax.random.key(seed)
     for walk in range(config.walks):
         key, k_plan = jax.random.split(key)
         log = run_trial(task, planning, spaces, {}, trial=walk + 1, config=loop, key=k_plan, rng=rng)
-        metrics, steps = _trial_metrics(log, n, view, walking)
-        n += log.steps
+        metrics, steps = _trial_metrics(log, n_trained, view, walking)
         rec.callback(walk, {**metrics, "models_after_trial": trial}, steps=steps)
     trials = rec.trials
     return {
