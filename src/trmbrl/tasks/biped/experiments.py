@@ -124,7 +124,7 @@ def mujoco_model(config: BipedRunConfig, seed: int = 0, arrays: dict | None = No
     return env.model
 
 
-def _trial_metrics(log, n_before: int, view, config) -> tuple[dict, dict]:
+def trial_metrics(log, n_before: int, view, config) -> tuple[dict, dict]:
     ex = log.extras
     dist = np.asarray(ex["distance"], dtype=np.float64)
     energy = np.asarray(ex["energy"], dtype=np.float64)
@@ -208,7 +208,7 @@ def _run_learning(config: BipedRunConfig, seed: int, rec: Recorder) -> None:
 
     def on_trial_end(trial, log, models):
         nonlocal n
-        metrics, steps = _trial_metrics(log, n, view, config)
+        metrics, steps = trial_metrics(log, n, view, config)
         crossed = n // MODEL_EVERY != (n + log.steps) // MODEL_EVERY
         n += log.steps
         arrays = {k: v for k, v in log.as_dict().items() if k != "info.qpos"}
@@ -308,11 +308,11 @@ _PLOT = PlotSpec(
     analysis=report_section,
     labels=LABELS,
 )
-_COMMON = dict(
+REGISTRATION = dict(
     env_id=ENV_ID, mujoco_model=mujoco_model, plot=_PLOT, wall_clock_keys=("plan_time*",), default_seeds=30
 )
-register("fig4_7", BipedRunConfig, default_grid=("state=energy,tde2,standard",), **_COMMON)(run_biped)
-register("fig4_9", BipedRunConfig, default_grid=("space=none,box,energy",), **_COMMON)(run_biped)
+register("fig4_7", BipedRunConfig, default_grid=("state=energy,tde2,standard",), **REGISTRATION)(run_biped)
+register("fig4_9", BipedRunConfig, default_grid=("space=none,box,energy",), **REGISTRATION)(run_biped)
 
 
 @dataclass(frozen=True)

@@ -6,8 +6,10 @@ The same learning framework and settings as Figs. 4.7/4.9 (thesis line 1073), wi
   every trial (the robot never sees its ground twice), success = a 10 m walk.
 * **Fig. 4.13**: peak CoM speed v_p = 0.3 and 0.7 m/s (E* of Eq. 4.28), and an
   alternating mode that switches between them at the first DS past each 5 m mark
-  (:mod:`.speeds`); success = a 30 m walk. A 30 m walk at 0.3 m/s takes about 70 s, so a
-  trial may last 120 s (4,800 steps) instead of 60 s.
+  (:mod:`.speeds`); success = a 30 m walk. A trial may last 120 s (4,800 steps) instead
+  of 60 s: v_p is the speed at the stride's apex, and u* alone at v_p = 0.3 walked
+  0.61 m/s on average (robustness/README.md), so 30 m takes about 50 s, slower learnt
+  walks longer.
 * **Cross-performing** (``cross``): the final per-phase models of every ``fig4_13`` run
   learnt at one speed walk ``walks`` trials at the other, frozen (nothing is refit).
 
@@ -32,17 +34,17 @@ from trmbrl.lab.recorder import Recorder
 from trmbrl.lab.registry import register
 from trmbrl.learning.config import LoopConfig
 from trmbrl.tasks.biped.experiments import (
-    _COMMON,
     CONTROL_DT,
+    REGISTRATION,
     BipedRunConfig,
-    _trial_metrics,
     run_biped,
     run_task,
+    trial_metrics,
 )
 from trmbrl.tasks.biped.speeds import FIG4_13_SPEEDS
 from trmbrl.tasks.biped.task import BIPED_LOOP
 
-#: A trial may last this long in Fig. 4.13 (30 m at 0.3 m/s ≈ 70 s) [steps of 25 ms].
+#: A trial may last this long in Fig. 4.13 (120 s: 30 m with room at v_p = 0.3) [steps of 25 ms].
 SPEED_TRIAL_STEPS = 4800
 
 
@@ -74,8 +76,8 @@ def run_condition(config: BipedRunConfig, seed: int, rec: Recorder) -> dict:
 
 
 _TERRAINS, _SPEEDS = ("terrain_max_height=0.01,0.015",), ("speed=0.3,0.7,alternating",)
-register("fig4_12", TerrainRunConfig, default_grid=_TERRAINS, **_COMMON)(run_condition)
-register("fig4_13", SpeedRunConfig, default_grid=_SPEEDS, **_COMMON)(run_condition)
+register("fig4_12", TerrainRunConfig, default_grid=_TERRAINS, **REGISTRATION)(run_condition)
+register("fig4_13", SpeedRunConfig, default_grid=_SPEEDS, **REGISTRATION)(run_condition)
 
 
 def final_models(run_dir: Path) -> tuple[int, dict]:
@@ -124,7 +126,7 @@ def learnt_run(config: CrossConfig, seed: int) -> tuple[Path, SpeedRunConfig]:
     return run, learnt
 
 
-@register("cross", CrossConfig, default_grid=("learnt_at=0.3,0.7",), **_COMMON)
+@register("cross", CrossConfig, default_grid=("learnt_at=0.3,0.7",), **REGISTRATION)
 def run_cross(config: CrossConfig, seed: int, rec: Recorder) -> dict:
     """Walk the final models of ``seed``'s run learnt at ``learnt_at`` at the other speed."""
     import jax
@@ -149,7 +151,7 @@ def run_cross(config: CrossConfig, seed: int, rec: Recorder) -> dict:
     for walk in range(config.walks):
         key, k_plan = jax.random.split(key)
         log = run_trial(task, planning, spaces, {}, trial=walk + 1, config=loop, key=k_plan, rng=rng)
-        metrics, steps = _trial_metrics(log, n_trained, view, walking)
+        metrics, steps = trial_metrics(log, n_trained, view, walking)
         rec.callback(walk, {**metrics, "models_after_trial": trial}, steps=steps)
     trials = rec.trials
     return {
