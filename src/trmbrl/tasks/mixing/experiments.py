@@ -175,7 +175,7 @@ def run_mixing(config: MixingRunConfig, seed: int, rec: Recorder) -> dict:
     }
 
 
-BIPED_REGISTRATION = dict(env_id=ENV_ID, mujoco_model=mujoco_model)
+_COMMON = dict(env_id=ENV_ID, mujoco_model=mujoco_model)
 _CURVES = ("tracking_error", "force_top3", "force_top5", "force_top10", "k_s_mean")
 #: Curve titles and axes of ``trmbrl plot`` (Figs. 3.6-3.8's quantities).
 LABELS = (
@@ -229,7 +229,7 @@ register(
         setting_names=setting_name,
     ),
     default_grid=ALPHA_GRID,
-    **BIPED_REGISTRATION,
+    **_COMMON,
 )(run_mixing)
 register(
     "fig3_7",
@@ -242,7 +242,7 @@ register(
         setting_names=setting_name,
     ),
     default_grid=SPACE_GRID,
-    **BIPED_REGISTRATION,
+    **_COMMON,
 )(run_mixing)
 register(
     "fig3_8",
@@ -257,5 +257,5 @@ register(
     ),
     default_grid=ALPHA_GRID,
     default_seeds=1,
-    **BIPED_REGISTRATION,
+    **_COMMON,
 )(run_mixing)

@@ -189,7 +189,7 @@ def run_scooping(config: ScoopingRunConfig, seed: int, rec: Recorder) -> dict:
     }
 
 
-BIPED_REGISTRATION = dict(
+_COMMON = dict(
     env_id=ENV_ID,
     mujoco_model=mujoco_model,
     wall_clock_keys=("plan_time*",),
@@ -218,7 +218,7 @@ register(
         analysis=report_section,
         labels=LABELS,
     ),
-    **BIPED_REGISTRATION,
+    **_COMMON,
 )(run_scooping)
 register(
     "fig3_15",
@@ -229,5 +229,5 @@ register(
         analysis=report_section,
         labels=LABELS,
     ),
-    **BIPED_REGISTRATION,
+    **_COMMON,
 )(run_scooping)
