@@ -78,7 +78,7 @@ def main(argv=None) -> dict:
     ap.add_argument("--after", type=float, default=C.CLAIM_AFTER_S, help="samples before a trial [s]")
     ap.add_argument("--out", type=Path, default=None)
     args = ap.parse_args(argv)
-    runs = [p for d in args.dirs for p in R.find_runs(d) if R.run_status(p) == "done"]  # not running ones
+    runs = R.finished_runs(args.dirs)
     result = {m.label: method_failures(v, args.after) for m, v in C.collect(runs).items()}
     table = Table(title=f"Failed trials started after {args.after:g} s of samples")
     ended = [f"ended {lo:g}-{hi:g} m" for lo, hi in BINS]

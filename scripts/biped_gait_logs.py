@@ -102,7 +102,7 @@ def main(argv=None) -> dict:
     ap.add_argument("--after", type=float, default=C.CLAIM_AFTER_S, help="samples before a trial [s]")
     ap.add_argument("--out", type=Path, default=None)
     args = ap.parse_args(argv)
-    runs = [p for d in args.dirs for p in R.find_runs(d) if R.run_status(p) == "done"]
+    runs = R.finished_runs(args.dirs)
     result = {m.label: method_logs(v, args.after) for m, v in C.collect(runs).items() if m.space != "none"}
     table = Table(title=f"Learnt trials started after {args.after:g} s of samples: medians")
     for col in (

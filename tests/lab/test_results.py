@@ -147,3 +147,16 @@ def test_provenance_records_the_xla_flags_that_change_a_seeds_numbers(monkeypatc
     env = R.provenance()["numerics_env"]
     assert env["XLA_FLAGS"] == "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1"
     assert "JAX_ENABLE_X64" not in env
+
+
+def test_finished_runs_keeps_done_runs_of_every_path_in_order(tmp_path):
+    statuses = {"a/runs/x/seed_000": "done", "a/runs/x/seed_001": "running", "b/seed_002": "done"}
+    statuses["a/runs/x/seed_003"] = "failed"
+    for rel, status in statuses.items():
+        (tmp_path / rel).mkdir(parents=True)
+        R.atomic_write_json(tmp_path / rel / R.CONFIG, {"seed": 0})
+        R.atomic_write_json(tmp_path / rel / R.META, {"status": status})
+    (tmp_path / "a/runs/x/seed_004").mkdir()
+    R.atomic_write_json(tmp_path / "a/runs/x/seed_004" / R.CONFIG, {"seed": 4})  # no meta yet
+    found = R.finished_runs([tmp_path / "b", tmp_path / "a"])
+    assert found == [tmp_path / "b/seed_002", tmp_path / "a/runs/x/seed_000"]

@@ -227,6 +227,15 @@ def find_runs(path: str | os.PathLike) -> list[Path]:
     return sorted(p.parent for p in path.rglob(CONFIG) if QUARANTINE not in p.relative_to(path).parts)
 
 
+def finished_runs(paths) -> list[Path]:
+    """The finished (``"done"``) runs at or below each of ``paths``, in order.
+
+    A sweep still in flight holds started runs whose tables are partial; an analysis that
+    read them would mix a run's first trials with other runs' whole learning curves.
+    """
+    return [run for path in paths for run in find_runs(path) if run_status(run) == "done"]
+
+
 def load_trials(run_dir: str | os.PathLike) -> dict[str, np.ndarray]:
     """Per-trial metrics of a run as ``{column: array (n_trials,)}``; empty if none yet."""
     path = Path(run_dir) / TRIALS

@@ -68,6 +68,16 @@ def test_the_longer_budget_run_of_a_seed_wins(tmp_path):
     assert [r.path for r in runs] == [full]
 
 
+def test_a_run_in_flight_is_left_out_with_a_warning(tmp_path):
+    done = _run(tmp_path, "s", 0, [1, 1, 1, 1, 1])
+    running = _run(tmp_path, "s", 1, [0])  # a sweep's run after its first trial
+    (done / "meta.json").write_text(json.dumps({"status": "done"}))
+    (running / "meta.json").write_text(json.dumps({"status": "running"}))
+    with pytest.warns(UserWarning, match="seed_001.*'running'"):
+        (runs,) = C.collect([done, running]).values()
+    assert [r.path for r in runs] == [done]
+
+
 def test_box_slower_is_a_paired_one_sided_wilcoxon_on_window_rates(tmp_path):
     rng = np.random.default_rng(0)
     dirs, ours_rates, box_rates = [], [], []

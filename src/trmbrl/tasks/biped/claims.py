@@ -34,6 +34,7 @@ same section to a biped sweep's ``report.md``.
 from __future__ import annotations
 
 import dataclasses
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -132,11 +133,18 @@ class Run:
 
 def collect(run_dirs) -> dict[Method, list[Run]]:
     """Runs with trials grouped by method; per (method, seed) the run with the largest
-    sample budget (e.g. a 480 s run over a 120 s development run of the same seed)."""
+    sample budget (e.g. a 480 s run over a 120 s development run of the same seed).
+
+    A run still running (or failed) is left out, with a warning: its partial table would
+    count as a seed whose late trials never came. Runs without a ``meta.json`` (written
+    outside the runner) are taken as they are."""
     groups: dict[Method, dict[int, Run]] = {}
     for path in run_dirs:
         table = Path(path) / R.TRIALS
         if not table.exists():
+            continue
+        if (status := R.run_status(path)) not in ("done", "missing"):
+            warnings.warn(f"{path}: left out of the claims, its status is {status!r}", stacklevel=2)
             continue
         cfg = R.read_json(Path(path) / R.CONFIG)
         rows = pq.read_table(table).to_pylist()
