@@ -7,6 +7,10 @@ outlives a sitting can be committed run by run and finished later with ``--seed-
 Usage::
 
     python scripts/light_copy.py runs/bowl_fig3_6 docs/results/mixing/bowl_fig3_6
+    python scripts/light_copy.py runs/fig4_13 docs/results/biped/robustness/fig4_13 --final-models
+
+``--final-models`` also keeps the models saved after each run's last trial (a few hundred
+KB), so that ``cross`` can walk them in a later sitting, after ``runs/`` is gone.
 """
 
 from __future__ import annotations
@@ -20,8 +24,16 @@ from trmbrl.lab import results as R
 KEPT = (R.CONFIG, R.META, R.TRIALS)
 
 
-def light_copy(sweep: Path, out: Path) -> list[Path]:
-    """Copy each finished run's kept files under ``out/runs/...``; returns the copied runs."""
+def final_model_files(run: Path) -> list[Path]:
+    """The model files (one per phase, or one) saved after the run's newest saved trial."""
+    files = sorted((run / R.MODELS_DIR).glob("trial_*.npz"))
+    newest = files[-1].name.split("_")[1].removesuffix(".npz") if files else None
+    return [f for f in files if f.name.split("_")[1].removesuffix(".npz") == newest]
+
+
+def light_copy(sweep: Path, out: Path, final_models: bool = False) -> list[Path]:
+    """Copy each finished run's kept files under ``out/runs/...`` (and, with
+    ``final_models``, its newest models); returns the copied runs."""
     copied = []
     for run in R.find_runs(sweep):
         meta = R.read_json(run / R.META) if (run / R.META).exists() else {}
@@ -31,6 +43,9 @@ def light_copy(sweep: Path, out: Path) -> list[Path]:
         dest.mkdir(parents=True, exist_ok=True)
         for name in KEPT:
             shutil.copy2(run / name, dest / name)
+        for model in final_model_files(run) if final_models else []:
+            (dest / R.MODELS_DIR).mkdir(exist_ok=True)
+            shutil.copy2(model, dest / R.MODELS_DIR / model.name)
         copied.append(dest)
     if (sweep / R.SWEEP).exists():
         out.mkdir(parents=True, exist_ok=True)  # no finished run may have made it
@@ -42,8 +57,9 @@ def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("sweep", type=Path)
     ap.add_argument("out", type=Path)
+    ap.add_argument("--final-models", action="store_true", help="keep each run's newest models")
     args = ap.parse_args(argv)
-    runs = light_copy(args.sweep, args.out)
+    runs = light_copy(args.sweep, args.out, args.final_models)
     print(f"{len(runs)} finished runs copied to {args.out}")
 
 

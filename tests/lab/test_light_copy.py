@@ -43,3 +43,18 @@ def test_a_sweep_with_no_finished_run_copies_its_sweep_file(tmp_path):
     (sweep / R.SWEEP).write_text("{}")
     assert _load().light_copy(sweep, out) == []
     assert (out / R.SWEEP).read_text() == "{}"
+
+
+def test_final_models_keeps_only_the_newest_trials_models(tmp_path):
+    sweep, out = tmp_path / "sweep", tmp_path / "out"
+    run = _run(sweep, "speed=0.3", "done")
+    (run / R.MODELS_DIR).mkdir()
+    names = ["trial_008_DS.npz", "trial_008_SS.npz", "trial_011_DS.npz", "trial_011_SS.npz"]
+    for name in names:
+        (run / R.MODELS_DIR / name).write_bytes(name.encode())
+    (copied,) = _load().light_copy(sweep, out, final_models=True)
+    models = sorted(p.name for p in (copied / R.MODELS_DIR).iterdir())
+    assert models == ["trial_011_DS.npz", "trial_011_SS.npz"]
+    assert (copied / R.MODELS_DIR / "trial_011_SS.npz").read_bytes() == b"trial_011_SS.npz"
+    (plain,) = _load().light_copy(sweep, tmp_path / "plain")
+    assert not (plain / R.MODELS_DIR).exists()
