@@ -35,10 +35,7 @@ def light_copy(sweep: Path, out: Path, final_models: bool = False) -> list[Path]
     """Copy each finished run's kept files under ``out/runs/...`` (and, with
     ``final_models``, its newest models); returns the copied runs."""
     copied = []
-    for run in R.find_runs(sweep):
-        meta = R.read_json(run / R.META) if (run / R.META).exists() else {}
-        if meta.get("status") != "done":
-            continue
+    for run in R.finished_runs([sweep]):
         dest = out / run.relative_to(sweep)
         dest.mkdir(parents=True, exist_ok=True)
         for name in KEPT:
