@@ -205,7 +205,17 @@ def test_the_equal_iterations_control_pairs_every_state_at_the_same_count(tmp_pa
     np.testing.assert_allclose(c["energy_vs_standard_25it"]["b"], [0.5, 0.5, 0.5])
     np.testing.assert_allclose(c["energy_vs_tde2_25it"]["b"], [0.0, 0.0, 0.0])
     np.testing.assert_allclose(c["energy_vs_standard"]["a"], [1.0, 1.0, 1.0])
+    # the compute effect within a state: energy@25 and TDE2@25 against their own budgets;
+    # the standard state's own budget is 25, so it has no such pair
+    assert sorted(k for k in c if k.endswith("_vs_own")) == ["energy_25it_vs_own", "tde2_25it_vs_own"]
+    own = c["energy_25it_vs_own"]
+    np.testing.assert_allclose(own["a"], [0.25, 0.5, 0.25])
+    np.testing.assert_allclose(own["b"], [1.0, 1.0, 1.0])
+    assert own["p"] == pytest.approx(stats.wilcoxon([-0.75, -0.5, -0.75]).pvalue)
+    np.testing.assert_allclose(c["tde2_25it_vs_own"]["b"], [0.75, 0.75, 0.75])
     text = "\n".join(C.markdown(result))
+    assert "energy at 25 against its own 43 iterations" in text
+    assert "TDE2 at 25 against its own 30 iterations" in text
     assert "energy vs standard-16, both at 25 iterations" in text
     assert "energy vs TDE2, both at 25 iterations" in text
     shown = figures.split_figures(result["methods"])

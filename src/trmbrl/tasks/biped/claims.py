@@ -281,6 +281,10 @@ def _claims_in(groups: dict[Method, list[Run]], ctx: Method) -> dict:
             a, b = _at(runs, "energy", k), _at(runs, state, k)
             if a and b:
                 c[f"energy_vs_{state}_{k}it"] = _fig4_7(a, b, state, k)
+        for state in ("energy", "tde2"):  # the compute effect within one state
+            a, own = runs(state=state, iterations=k), runs(state=state)
+            if a and own and _own_iterations(state) != k:
+                c[f"{state}_{k}it_vs_own"] = _fig4_7(a, own, state, k)
     return c
 
 
@@ -290,12 +294,16 @@ def _control_iterations(groups: dict[Method, list[Run]], ctx: Method) -> list[in
     return sorted(counts - {0})
 
 
+def _own_iterations(state: str) -> int | None:
+    from trmbrl.tasks.biped.task import ITERATIONS
+
+    return ITERATIONS.get(state)
+
+
 def _at(runs, state: str, k: int) -> list[Run]:
     """The runs of ``state`` at ``k`` iterations: its default runs where ``k`` is its own
     25 ms budget (43 / 30 / 25), so the default runs serve as one arm of the control."""
-    from trmbrl.tasks.biped.task import ITERATIONS
-
-    return runs(state=state, iterations=0 if ITERATIONS.get(state) == k else k)
+    return runs(state=state, iterations=0 if _own_iterations(state) == k else k)
 
 
 def _fig4_7(a: list[Run], b: list[Run], state: str, k: int) -> dict:
@@ -359,6 +367,15 @@ def _claim_lines(c: dict) -> list[str]:
             lines.append(
                 f"- **Fig. 4.7, {which}** (trials after 120 s): {len(r['seeds'])} seed pairs, "
                 f"mean success difference {r['mean_diff']:+.2f}, {_fmt_p(r)}."
+            )
+    for key, r in c.items():
+        if key.endswith("it_vs_own"):
+            state, k = r["state"], r["iterations"]
+            name, own = STATE_NAMES.get(state) or state, _own_iterations(state)
+            lines.append(
+                f"- *{name} at {k} against its own {own} iterations* "
+                f"(not a thesis claim: the compute effect within the state; trials after 120 s): "
+                f"{len(r['seeds'])} seed pairs, mean success difference {r['mean_diff']:+.2f}, {_fmt_p(r)}."
             )
     return lines
 
