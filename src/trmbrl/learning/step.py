@@ -61,6 +61,11 @@ class Plan:
     """u is the phase's safe control: the plan was non-finite, or late (real time)."""
 
 
+def _first(a) -> np.ndarray:
+    """Row 0 of a device array, indexed on the host: jax indexing dispatches an op per call."""
+    return np.array(np.asarray(a)[0])
+
+
 @jax.jit
 def _one_step(model, x, u):
     return model.propagate(x, jnp.zeros_like(x), u)
@@ -244,10 +249,10 @@ class ControlStep:
         nan_d = np.full(ob.x.shape[0], np.nan)
         return u, Plan(
             u,
-            np.asarray(lo[0]),
-            np.asarray(hi[0]),
-            float(k_s[0]),
-            np.asarray(k_t[0]),
+            _first(lo),
+            _first(hi),
+            float(_first(k_s)),
+            _first(k_t),
             float(cost),
             int(its),
             time.perf_counter() - tic,
@@ -281,10 +286,10 @@ class ControlStep:
         pred_m, pred_v = self.predict(ob.phase, ob.x, u)
         return Plan(
             u,
-            np.asarray(applied.lo[0]),
-            np.asarray(applied.hi[0]),
-            float(applied.k_s[0]),
-            np.asarray(applied.k_t[0]),
+            _first(applied.lo),
+            _first(applied.hi),
+            float(_first(applied.k_s)),
+            _first(applied.k_t),
             float(plan_info.cost),
             int(plan_info.iterations),
             time.perf_counter() - tic,
