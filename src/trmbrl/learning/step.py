@@ -61,11 +61,6 @@ class Plan:
     """u is the phase's safe control: the plan was non-finite, or late (real time)."""
 
 
-def _first(a) -> np.ndarray:
-    """Row 0 of a device array, indexed on the host: jax indexing dispatches an op per call."""
-    return np.array(np.asarray(a)[0])
-
-
 @jax.jit
 def _one_step(model, x, u):
     return model.propagate(x, jnp.zeros_like(x), u)
@@ -249,10 +244,10 @@ class ControlStep:
         nan_d = np.full(ob.x.shape[0], np.nan)
         return u, Plan(
             u,
-            _first(lo),
-            _first(hi),
-            float(_first(k_s)),
-            _first(k_t),
+            np.asarray(lo[0]),
+            np.asarray(hi[0]),
+            float(k_s[0]),
+            np.asarray(k_t[0]),
             float(cost),
             int(its),
             time.perf_counter() - tic,
@@ -284,12 +279,14 @@ class ControlStep:
         applied = self._infos.popleft()  # the plan that produced u_t (n steps ago)
         u, fallback = self._checked(ob, u, applied, plan_info, t)
         pred_m, pred_v = self.predict(ob.phase, ob.x, u)
+        # one transfer, then NumPy, as in plan_ahead: eager slices of device arrays dispatch an op each
+        lo, hi, k_s, k_t = jax.device_get((applied.lo, applied.hi, applied.k_s, applied.k_t))
         return Plan(
             u,
-            _first(applied.lo),
-            _first(applied.hi),
-            float(_first(applied.k_s)),
-            _first(applied.k_t),
+            lo[0],
+            hi[0],
+            float(k_s[0]),
+            k_t[0],
             float(plan_info.cost),
             int(plan_info.iterations),
             time.perf_counter() - tic,
