@@ -93,9 +93,10 @@ def run_one(
     exp: registry.Experiment, config: Any, seed: int, out: Path | None, overwrite: bool, quiet: bool
 ) -> Path:
     """Execute one run into ``out`` (default ``runs/<exp>/run_seed<S>_<time>``)."""
+    from trmbrl.lab import checkpoint as checkpoints
     from trmbrl.lab import store
     from trmbrl.lab.progress import SweepProgress, summary_table
-    from trmbrl.lab.runner import execute, make_task
+    from trmbrl.lab.runner import execute, make_task, task_identity
     from trmbrl.lab.sweep import check_seeds
 
     check_seeds([seed])
@@ -104,8 +105,10 @@ def run_one(
     if R.run_status(run_dir) == "done" and not overwrite:
         raise R.ResultsError(f"{run_dir} already holds a finished run; pass --overwrite to redo it")
     task = make_task(exp, config, seed, run_dir, run_id=f"seed_{seed}")
+    if not overwrite and (resume := checkpoints.resumable(run_dir, task_identity(task))) is not None:
+        _say(f"{run_dir} was killed after trial {resume.n_trials - 1}: resuming from its checkpoint")
     with SweepProgress(1, enabled=not quiet) as progress:
-        result = execute(task, progress.event, replace_done=True)
+        result = execute(task, progress.event, replace_done=True, resume=not overwrite)
         progress.result(result)
     console.print(summary_table([result], exp.plot.headline, title=f"{exp.name} run"))
     _say(f"run directory: {run_dir}")

@@ -75,7 +75,7 @@ class BenchCmd:
 RUN_OPTIONS = [
     ("seed", int, 0, "Seed of the run; with the config it fully determines the run."),
     ("out", Path | None, None, "Run directory (default: runs/EXPERIMENT/run_seedS_TIME)."),
-    ("overwrite", bool, False, "Redo a run whose directory already holds a finished run."),
+    ("overwrite", bool, False, "Redo a finished run; redo a killed one from scratch."),
     ("quiet", bool, False, "No progress bars."),
 ]
 SWEEP_OPTIONS = [

@@ -29,6 +29,7 @@ import numpy as np
 import pyarrow as pa
 
 from trmbrl.errors import ShapeError, TrmbrlError
+from trmbrl.lab import checkpoint as checkpoints
 from trmbrl.lab import results as R
 from trmbrl.lab import store
 
@@ -71,6 +72,8 @@ class Recorder:
             (0 rewrites it after every trial).
         guard: Called before every write; raises if this writer no longer owns the
             directory (the runner passes its lock's ``check``).
+        resume: A checkpoint of this run (:mod:`trmbrl.lab.checkpoint`) to go on from:
+            its trials count as recorded, and the run function reads ``resumed``.
     """
 
     def __init__(
@@ -80,6 +83,7 @@ class Recorder:
         on_trial: ProgressHook | None = None,
         table_every_s: float = 1.0,
         guard: Callable[[], None] | None = None,
+        resume: checkpoints.Resume | None = None,
     ):
         self.run_dir = Path(run_dir)
         self._guard = guard or (lambda: None)
@@ -92,6 +96,15 @@ class Recorder:
         self._on_trial = on_trial
         self._trials: list[dict[str, Any]] = []
         self._model_class: str | None = None
+        self.resumed = resume
+        self.prior_run_s = 0.0  # compute time of earlier attempts, up to their checkpoint
+        if resume is not None:
+            self._trials = [dict(row) for row in resume.trials]
+            self._files = dict(resume.files)
+            self._model_class = resume.model_class
+            self.io_seconds, self.prior_run_s = resume.io_s, resume.run_s
+        self._started = time.perf_counter()
+        self._io_at_start = self.io_seconds
 
     @property
     def n_trials(self) -> int:
@@ -203,6 +216,30 @@ class Recorder:
         self._model_class = f"{cls.__module__}:{cls.__qualname__}"
         return path
 
+    @property
+    def run_seconds(self) -> float:
+        """Compute time of the run so far, earlier attempts' included, writes excluded [s]."""
+        elapsed = time.perf_counter() - self._started - (self.io_seconds - self._io_at_start)
+        return self.prior_run_s + elapsed
+
+    def checkpoint(self, write_files: Callable[[Path], None], extra: Mapping[str, Any] | None = None) -> Path:
+        """Save a checkpoint after the trials recorded so far: ``write_files(directory)``
+        writes the run function's state, ``extra`` is its JSON state (read back as
+        ``resumed.extra``). A killed run then resumes from here (:mod:`trmbrl.lab.checkpoint`).
+        """
+        start = time.perf_counter()
+        record = {
+            "trials": self._trials,
+            "files": {k: v for k, v in self._files.items() if k != R.TRIALS},  # rewritten on
+            "model_class": self._model_class,
+            "extra": dict(extra or {}),
+            "run_s": self.run_seconds,
+            "io_s": self.io_seconds,
+        }
+        path = checkpoints.write(self.run_dir, len(self._trials), write_files, record, self._guard)
+        self.io_seconds += time.perf_counter() - start
+        return path
+
     def callback(
         self,
         trial: int,
@@ -233,6 +270,12 @@ class NullRecorder(Recorder):
         self._on_trial = on_trial
         self._trials = []
         self._model_class = None
+        self.resumed = None
+        self.prior_run_s, self._started, self._io_at_start = 0.0, time.perf_counter(), 0.0
+
+    def checkpoint(self, write_files, extra=None) -> Path:
+        """Do nothing."""
+        return Path("/nonexistent")
 
     def log_trial(self, metrics, steps=None, arrays=None, model=None) -> int:
         """Validate and keep the metrics in memory; write nothing."""

@@ -49,6 +49,7 @@ CONFIG, META, TRIALS = "config.json", "meta.json", "trials.parquet"
 STEPS_DIR, ARRAYS_DIR, MODELS_DIR = "steps", "arrays", "models"
 SWEEP, SUMMARY = "sweep.json", "summary.parquet"
 QUARANTINE = "quarantine"
+CHECKPOINT_DIR = "checkpoint"  # an unfinished run's trial-level checkpoints (lab/checkpoint.py)
 TRACKED_PACKAGES = (
     "trmbrl",
     "numpy",

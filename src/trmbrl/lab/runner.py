@@ -8,7 +8,9 @@ Order of writes: the run directory's lock is taken (:mod:`trmbrl.lab.store`), th
 of an unfinished run of ours are removed, then ``config.json`` and a ``meta.json`` with
 ``"status": "running"`` are written, then the run's own files, and ``meta.json`` with
 ``"done"`` (after the files were checked against their manifest) or ``"failed"`` last. A
-run killed at any point therefore reads as unfinished and is redone on resume.
+run killed at any point therefore reads as unfinished and is redone on resume, from its
+last trial-level checkpoint if its run function writes them (:mod:`trmbrl.lab.checkpoint`;
+``meta.json`` then lists each ``resumed`` attempt, and ``run_s`` sums the attempts).
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from trmbrl.errors import TrmbrlError
+from trmbrl.lab import checkpoint as checkpoints
 from trmbrl.lab import registry, store
 from trmbrl.lab import results as R
 from trmbrl.lab.config import config_from_dict, config_to_dict
@@ -166,12 +169,15 @@ def config_defaults(experiment: str, module: str | None = None) -> dict[str, Any
         return None
 
 
-def execute(task: RunTask, emit: EventSink | None = None, *, replace_done: bool = False) -> RunResult:
+def execute(
+    task: RunTask, emit: EventSink | None = None, *, replace_done: bool = False, resume: bool = True
+) -> RunResult:
     """Execute ``task`` into its run directory and return its result.
 
     The directory must be missing, empty, or a run directory of ours (see
     :mod:`trmbrl.lab.store`); the run holds its lock throughout. A run found finished and
-    intact once the lock is held is kept (``skipped``) unless ``replace_done``.
+    intact once the lock is held is kept (``skipped``) unless ``replace_done``. A killed run
+    with an intact checkpoint goes on from it unless ``resume`` is False.
 
     An exception inside the run function is recorded (status ``failed`` with the traceback
     in meta.json) and reported in the result; it does not propagate, and neither does a
@@ -196,7 +202,7 @@ def execute(task: RunTask, emit: EventSink | None = None, *, replace_done: bool 
         defaults = config_defaults(task.experiment, task.module)
         if not replace_done and store.why_not_done(run_dir, task_identity(task), defaults) is None:
             return skipped_result(task)  # finished by another invocation meanwhile
-        return _execute_locked(task, emit, run_dir, lock, wall_start)
+        return _execute_locked(task, emit, run_dir, lock, wall_start, resume)
     except (OSError, TrmbrlError) as exc:  # recording failed: the run stays unfinished
         return _failed_result(task, f"{type(exc).__name__}: {R.error_text(exc)}", wall_start, emit)
     finally:
@@ -212,45 +218,58 @@ def execute_in_sweep(task: RunTask, emit: EventSink | None = None) -> RunResult:
 
 
 def _execute_locked(
-    task: RunTask, emit: EventSink, run_dir: Path, lock: store.DirLock, wall_start: float
+    task: RunTask, emit: EventSink, run_dir: Path, lock: store.DirLock, wall_start: float, allow_resume: bool
 ) -> RunResult:
-    store.clear_own(run_dir)
-    R.atomic_write_json(
-        run_dir / R.CONFIG,
-        {
-            "experiment": task.experiment,
-            "seed": task.seed,
-            "setting": task.setting,
-            "overrides": task.overrides,
-            "config": task.config,
-        },
-    )
+    defaults = config_defaults(task.experiment, task.module)
+    resume = checkpoints.resumable(run_dir, task_identity(task), defaults) if allow_resume else None
+    resumed: list[dict[str, Any]] = []
+    if resume is None:
+        store.clear_own(run_dir)
+        R.atomic_write_json(
+            run_dir / R.CONFIG,
+            {
+                "experiment": task.experiment,
+                "seed": task.seed,
+                "setting": task.setting,
+                "overrides": task.overrides,
+                "config": task.config,
+            },
+        )
+        started = R.now_iso()
+    else:  # a killed run goes on after its last checkpointed trial
+        checkpoints.prune(run_dir, resume)
+        old = R.read_json(run_dir / R.META)
+        started = old.get("start", R.now_iso())
+        resumed = list(old.get("resumed", [])) + [{"at": R.now_iso(), "trials": resume.n_trials}]
     config_sha = store.sha256_file(run_dir / R.CONFIG)
     meta: dict[str, Any] = {
         "status": "running",
         "experiment": task.experiment,
         "seed": task.seed,
         "run_id": task.run_id,
-        "start": R.now_iso(),
+        "start": started,
         "pid": os.getpid(),
         **task.provenance,
     }
+    if resumed:
+        meta["resumed"] = resumed
     R.atomic_write_json(run_dir / R.META, meta)
     emit(("start", task.run_id, None))
 
     def on_trial(trial: int, n_expected: int | None, metrics: dict) -> None:
         emit(("trial", task.run_id, (trial, n_expected)))
 
-    rec = Recorder(run_dir, on_trial=on_trial, guard=lock.check)
+    rec = Recorder(run_dir, on_trial=on_trial, guard=lock.check, resume=resume)
     error = tb = None
-    run_start = time.perf_counter()
     try:
         exp = registry.get(task.experiment, task.module)
         summary = exp.run(config_from_dict(exp.config_cls, task.config), task.seed, rec)
     except Exception as exc:  # recorded below; one failed run must not stop a sweep
         summary, tb = None, traceback.format_exc()
         error = f"{type(exc).__name__}: {exc}"
-    run_s = time.perf_counter() - run_start - rec.io_seconds
+    run_s = rec.run_seconds
+    if error is None:
+        checkpoints.remove(run_dir)  # a finished run needs none (a failed one is redone whole)
     rec.flush()  # before "done": a finished run always has its complete trial table
     if summary is None:
         summary = {k: v for k, v in (rec.trials[-1] if rec.trials else {}).items() if k != "trial"}

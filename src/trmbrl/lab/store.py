@@ -151,7 +151,7 @@ def foreign_files(run_dir: str | os.PathLike) -> list[str]:
                 if not (_TRIAL_FILE[name].match(p.name) or _is_tmp(p.name)) or not p.is_file()
             ]
             continue
-        if name in DERIVED_DIRS and entry.is_dir():
+        if name in (*DERIVED_DIRS, R.CHECKPOINT_DIR) and entry.is_dir():
             continue
         foreign.append(name + ("/" if entry.is_dir() else ""))
     return foreign
@@ -242,17 +242,28 @@ def why_not_done(
         if problems:
             return "; ".join(problems[:3]) + (" ..." if len(problems) > 3 else "")
         if expect is not None:
-            cfg = R.read_json(run_dir / R.CONFIG)
-            for key, value in expect.items():
-                same = (
-                    same_config(cfg.get(key), value, defaults)
-                    if key == "config" and defaults is not None
-                    else cfg.get(key) == value
-                )
-                if not same:
-                    return f"its config.json has a different {key}"
+            return holds_other_task(run_dir, expect, defaults)
     except R.ResultsError as exc:
         return str(exc)
+    return None
+
+
+def holds_other_task(
+    run_dir: str | os.PathLike, expect: dict[str, Any], defaults: dict | None = None
+) -> str | None:
+    """None if the run's config.json holds ``expect`` (see :func:`why_not_done`), else why not."""
+    try:
+        cfg = R.read_json(Path(run_dir) / R.CONFIG)
+    except R.ResultsError as exc:
+        return str(exc)
+    for key, value in expect.items():
+        same = (
+            same_config(cfg.get(key), value, defaults)
+            if key == "config" and defaults is not None
+            else cfg.get(key) == value
+        )
+        if not same:
+            return f"its config.json has a different {key}"
     return None
 
 

@@ -4,9 +4,10 @@ A sweep is an experiment, a base config, a grid (``{dotted key: [values]}``, exp
 Cartesian product) and a list of seeds. Its directory holds ``sweep.json`` and one run
 directory per (setting, seed) at ``runs/<setting>/seed_<k>``. Starting the same sweep on
 the same directory again resumes it: runs that are ``done`` with every file matching the
-manifest in their ``meta.json`` are skipped; every other run (never started, killed
-mid-way, failed, corrupt) is redone from scratch, its old directory moved to
-``quarantine/`` with a warning (see :mod:`trmbrl.lab.store`). The sweep directory is locked
+manifest in their ``meta.json`` are skipped; a run killed mid-way after a trial-level
+checkpoint goes on from it, in place (:mod:`trmbrl.lab.checkpoint`); every other run (never
+started, killed before a checkpoint, failed, corrupt) is redone from scratch, its old
+directory moved to ``quarantine/`` with a warning (see :mod:`trmbrl.lab.store`). The sweep directory is locked
 while a sweep runs in it, so two sweeps never write one directory. Since a
 run is a pure function of its config and seed, the resumed sweep's results equal those of
 an uninterrupted one. A different base config or grid on an existing directory is an
@@ -32,6 +33,7 @@ import numpy as np
 import pyarrow as pa
 
 from trmbrl.errors import ConfigError
+from trmbrl.lab import checkpoint as checkpoints
 from trmbrl.lab import registry, store
 from trmbrl.lab import results as R
 from trmbrl.lab.config import (
@@ -306,6 +308,9 @@ def run_sweep(
         runnable, quarantined = [], []
         for task, why in todo:
             try:
+                if why is None and (resume := checkpoints.latest(task.run_dir)) is not None:
+                    last = resume.n_trials - 1
+                    warn(f"{task.run_id} was killed after trial {last}: it resumes from its checkpoint")
                 if why is not None:
                     moved = store.quarantine(task.run_dir, sweep_dir)
                     quarantined.append(str(moved.relative_to(sweep_dir)))
@@ -356,7 +361,8 @@ def split_finished(
     must be moved aside first (None: there is nothing to move).
 
     A run counts as finished only if its files match its manifest and its config.json is
-    this task's; with ``keep_failed`` a recorded failure counts as finished too.
+    this task's; with ``keep_failed`` a recorded failure counts as finished too. A killed
+    run with an intact checkpoint is not moved: it resumes from it.
     """
     finished: dict[str, RunResult] = {}
     todo: list[tuple[RunTask, str | None]] = []
@@ -366,9 +372,12 @@ def split_finished(
             todo.append((task, None))
             continue
         status = R.run_status(run_dir)
-        why = store.why_not_done(run_dir, task_identity(task), config_defaults(task.experiment, task.module))
+        defaults = config_defaults(task.experiment, task.module)
+        why = store.why_not_done(run_dir, task_identity(task), defaults)
         if why is None or (keep_failed and status == "failed"):
             finished[task.run_id] = skipped_result(task)
+        elif checkpoints.resumable(run_dir, task_identity(task), defaults) is not None:
+            todo.append((task, None))  # killed after a checkpoint: resumed in place
         else:
             todo.append((task, why))
     return finished, todo

@@ -32,6 +32,26 @@ class Dataset:
         self._trial = np.empty(capacity, dtype=np.int64)
         self._n = 0
 
+    @classmethod
+    def from_arrays(cls, inputs, targets, trials, control_dim: int, phase=None) -> Dataset:
+        """Samples from arrays: inputs x̃ (N, D + U), targets (N, D), trial indices (N,)."""
+        inputs, targets = np.asarray(inputs, np.float64), np.asarray(targets, np.float64)
+        trials = np.asarray(trials)
+        d = inputs.shape[1] - int(control_dim)
+        if d < 0 or targets.shape != (inputs.shape[0], d) or trials.shape != inputs.shape[:1]:
+            raise ShapeError(
+                f"need inputs (N, D + {control_dim}), targets (N, D), trials (N,); got "
+                f"{inputs.shape}, {targets.shape}, {trials.shape}"
+            )
+        data = cls(d, control_dim, capacity=max(1, inputs.shape[0]), phase=phase)
+        data.extend(inputs[:, :d], inputs[:, d:], targets)
+        data._trial[: len(data)] = trials
+        return data
+
+    def copy(self) -> Dataset:
+        """An independent copy (later samples added to either stay out of the other)."""
+        return Dataset.from_arrays(self.inputs, self.targets, self.trials, self.control_dim, phase=self.phase)
+
     def __len__(self) -> int:
         return self._n
 

@@ -26,12 +26,13 @@ import jax
 import numpy as np
 
 from trmbrl.errors import ConfigError
+from trmbrl.learning.checkpoint import LoopState, is_checkpointable
 from trmbrl.learning.config import LoopConfig
 from trmbrl.learning.dataset import Dataset
 from trmbrl.learning.step import ControlStep, StepLog
 from trmbrl.learning.task import Task
 
-__all__ = ["LearningResult", "LoopConfig", "TrialLog", "default_fit", "learn", "run_trial"]
+__all__ = ["LearningResult", "LoopConfig", "TrialLog", "WarmStartFit", "default_fit", "learn", "run_trial"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -120,32 +121,42 @@ def _only(mapping: dict, what: str):
     return next(iter(mapping.values()))
 
 
-def default_fit(config: LoopConfig) -> Callable[[np.ndarray, np.ndarray, jax.Array], Any]:
+class WarmStartFit:
     """``fit(X, Y, key) -> LGMFF`` with the config's feature and restart settings.
 
-    Each refit is warm-started from the previous fit's hyperparameters (one ``fit`` per
-    phase, so warm starts never mix phases).
+    Each refit is warm-started from the previous fit's hyperparameters (one instance per
+    phase, so warm starts never mix phases). It is checkpointable
+    (:mod:`trmbrl.learning.checkpoint`): its state is the last fit.
     """
-    from trmbrl.models import LGMFF, FitOptions
 
-    options = FitOptions(restarts=config.fit_restarts)
-    last = None
+    def __init__(self, config: LoopConfig):
+        self.config, self.last = config, None
 
-    def fit(X, Y, key):
-        nonlocal last
-        last = LGMFF.fit(
+    def __call__(self, X, Y, key):
+        from trmbrl.models import LGMFF, FitOptions
+
+        self.last = LGMFF.fit(
             X,
             Y,
-            num_frequencies=config.num_frequencies,
+            num_frequencies=self.config.num_frequencies,
             key=key,
-            shared_features=config.shared_features,
-            delta_targets=config.delta_targets,
-            options=options,
-            init=last,
+            shared_features=self.config.shared_features,
+            delta_targets=self.config.delta_targets,
+            options=FitOptions(restarts=self.config.fit_restarts),
+            init=self.last,
         )
-        return last
+        return self.last
 
-    return fit
+    def checkpoint(self) -> tuple[dict, dict[str, Any]]:
+        return {}, ({} if self.last is None else {"last": self.last})
+
+    def restore(self, state: dict, models: dict[str, Any]) -> None:
+        self.last = models.get("last")
+
+
+def default_fit(config: LoopConfig) -> WarmStartFit:
+    """A warm-started LGM-FF fit with the config's settings (:class:`WarmStartFit`)."""
+    return WarmStartFit(config)
 
 
 def run_trial(
@@ -218,6 +229,8 @@ def learn(
     fit: Callable[[np.ndarray, np.ndarray, jax.Array], Any] | None = None,
     stop: Callable[[int, TrialLog], bool] | None = None,
     run: Callable[..., TrialLog] | None = None,
+    resume: LoopState | None = None,
+    on_checkpoint: Callable[[LoopState], None] | None = None,
 ) -> LearningResult:
     """Run Algorithm 1 on ``task`` for ``config.trials`` trials (or until ``stop`` says so).
 
@@ -235,16 +248,41 @@ def learn(
         stop: ``(trial_index, trial_log) -> bool`` ends learning early when True.
         run: how a trial runs, with :func:`run_trial`'s signature (default: simulated steps;
             :meth:`RealTimeRunner.learn` passes a wall-clock trial).
+        resume: a :class:`LoopState` saved by an earlier call with the same task, config
+            and fit: learning goes on from its trial as if it had never stopped.
+        on_checkpoint: called with the :class:`LoopState` after each trial that does not
+            stop learning (after ``on_trial_end``); needs checkpointable fits.
+
+    Returns:
+        The trials of this call (from ``resume.trial`` on when resuming), the last models
+        and all samples.
     """
     config = task.loop if config is None else config
     run = run_trial if run is None else run
     fits = {label: (default_fit(config) if fit is None else fit) for label in task.labels}
-    rng = np.random.default_rng(config.seed)
-    key = jax.random.key(config.seed)
-    datasets: dict[Hashable, Dataset] = {}
-    models: dict[Hashable, Any] = {}
+    named = _named_fits(fits, shared=fit is not None)
+    if on_checkpoint is not None or resume is not None:
+        for name, f in named.items():
+            if not is_checkpointable(f):
+                what = getattr(f, "__qualname__", type(f).__name__)
+                raise ConfigError(
+                    f"fit {what!r} ({name}) cannot be checkpointed: it needs checkpoint() "
+                    f"and restore() (trmbrl.learning.checkpoint)"
+                )
+    if resume is None:
+        first, rng, key = 0, np.random.default_rng(config.seed), jax.random.key(config.seed)
+        datasets: dict[Hashable, Dataset] = {}
+        models: dict[Hashable, Any] = {}
+    else:
+        if set(resume.fits) != set(named):
+            raise ConfigError(f"the resumed state has fits {sorted(resume.fits)}, this call {sorted(named)}")
+        first, rng, key = resume.trial, resume.generator(), resume.key
+        datasets = {label: data.copy() for label, data in resume.datasets.items()}  # state stays as saved
+        models = dict(resume.models)
+        for name, f in named.items():
+            f.restore(*resume.fits[name])
     logs = []
-    for trial in range(config.trials):
+    for trial in range(first, config.trials):
         key, k_fit, k_plan = jax.random.split(key, 3)
         if trial >= config.exploration_trials:
             for i, (label, data) in enumerate(sorted(datasets.items(), key=_order(task))):
@@ -265,7 +303,18 @@ def learn(
             on_trial_end(trial, log, dict(models))
         if stop is not None and stop(trial, log):
             break
+        if on_checkpoint is not None and trial + 1 < config.trials:
+            state = {name: f.checkpoint() for name, f in named.items()}
+            samples = {label: data.copy() for label, data in datasets.items()}  # they grow on
+            on_checkpoint(LoopState(trial + 1, rng.bit_generator.state, key, samples, dict(models), state))
     return LearningResult(logs, models, datasets)
+
+
+def _named_fits(fits: dict[Hashable, Any], shared: bool) -> dict[str, Any]:
+    """The distinct fit objects by a stable name: one shared fit, or one per phase."""
+    if shared:
+        return {"shared": next(iter(fits.values()))}
+    return {f"phase_{i}": f for i, f in enumerate(fits.values())}
 
 
 # A fit normalises its data, which needs two samples. A phase reached only once in the

@@ -197,6 +197,7 @@ def run_task(config: BipedRunConfig, seed: int):
 
 
 def _run_learning(config: BipedRunConfig, seed: int, rec: Recorder) -> None:
+    from trmbrl.lab.checkpoint import loop_checkpointer, loop_resume
     from trmbrl.learning import learn
     from trmbrl.tasks.biped import objective as ob
     from trmbrl.tasks.biped.task import Refitter
@@ -204,7 +205,8 @@ def _run_learning(config: BipedRunConfig, seed: int, rec: Recorder) -> None:
     task, loop = run_task(config, seed)
     view = ob.EnergyView(config.state)
     budget = int(round(config.sample_budget_s / CONTROL_DT))
-    n = 0
+    resume, saved = loop_resume(rec, task.labels)  # a killed run goes on after its last trial
+    n = int(saved.get("samples", 0))
 
     def on_trial_end(trial, log, models):
         nonlocal n
@@ -223,6 +225,8 @@ def _run_learning(config: BipedRunConfig, seed: int, rec: Recorder) -> None:
         on_trial_end=on_trial_end,
         fit=Refitter(loop, config.refit_growth),
         stop=lambda trial, log: n >= budget,
+        resume=resume,
+        on_checkpoint=loop_checkpointer(rec, task.labels, lambda: {"samples": n}),
     )
 
 

@@ -125,6 +125,16 @@ class Refitter:
         self._state[width] = (model, n_full, n)
         return model
 
+    def checkpoint(self) -> tuple[dict, dict[str, Any]]:
+        """The per-phase models and their sample counts (:mod:`trmbrl.learning.checkpoint`)."""
+        counts = {str(w): [n_full, n] for w, (_, n_full, n) in self._state.items()}
+        models = {str(w): m for w, (m, _, _) in self._state.items()}
+        return {"full_fits": self.full_fits, "counts": counts}, models
+
+    def restore(self, state: dict, models: dict[str, Any]) -> None:
+        self.full_fits = int(state["full_fits"])
+        self._state = {int(w): (models[w], int(a), int(b)) for w, (a, b) in state["counts"].items()}
+
 
 def target_info(info_next: dict, info_t: dict) -> dict:
     """t+1's reading in the roles of time t (the env adds it at a swap)."""

@@ -137,6 +137,7 @@ def _trial_record(log, state, objective, env, trial: int, n_samples: int, config
 )
 def run(config: ToyTrackingConfig, seed: int, rec: Recorder) -> dict:
     """Learn the toy task from scratch with the given seed, recording every trial."""
+    from trmbrl.lab.checkpoint import loop_checkpointer, loop_resume
     from trmbrl.learning import learn
     from trmbrl.tasks.toy.task import make_toy
 
@@ -153,7 +154,8 @@ def run(config: ToyTrackingConfig, seed: int, rec: Recorder) -> dict:
     )
     objective = toy.phases["main"].loss  # the CircleTracking objective
     rec.expect_trials(loop.trials)
-    n_samples = 0
+    resume, saved = loop_resume(rec, toy.labels)  # a killed run goes on after its last trial
+    n_samples = int(saved.get("samples", 0))
 
     def on_trial_end(trial, log, models):
         nonlocal n_samples
@@ -166,7 +168,14 @@ def run(config: ToyTrackingConfig, seed: int, rec: Recorder) -> dict:
     def stop(trial, log):
         return config.stop_on_success and float(np.mean(log.extras["tracking_error"])) < config.success_error
 
-    learn(toy, loop, on_trial_end=on_trial_end, stop=stop)
+    learn(
+        toy,
+        loop,
+        on_trial_end=on_trial_end,
+        stop=stop,
+        resume=resume,
+        on_checkpoint=loop_checkpointer(rec, toy.labels, lambda: {"samples": n_samples}),
+    )
     trials = rec.trials
     best = min(t["tracking_error"] for t in trials)
     first_success = next((t["trial"] for t in trials if t["success"]), -1)
