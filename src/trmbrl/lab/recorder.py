@@ -11,6 +11,8 @@ A run function gets a :class:`Recorder` and calls, once per trial::
 
 A learning loop that should not depend on this package takes ``on_trial=rec.callback``:
 a plain function ``callback(trial, metrics, steps=None, arrays=None, model=None)``.
+After a trial, ``rec.checkpoint(write_files, extra)`` saves what the run needs to go on; a
+run killed later resumes from there with ``rec.resumed`` set (:mod:`trmbrl.lab.checkpoint`).
 
 Every write is atomic (see :mod:`trmbrl.lab.results`); the time spent writing is
 accumulated in ``rec.io_seconds`` so that sweeps can report their own overhead. The
