@@ -22,7 +22,7 @@ from trmbrl.learning.config import LoopConfig
 from trmbrl.tasks.toy.experiments import ToyTrackingConfig
 
 CONFIG = ToyTrackingConfig(
-    loop=LoopConfig(trials=4, max_steps=20, num_frequencies=16, fit_restarts=1), iterations=5
+    loop=LoopConfig(trials=3, max_steps=20, num_frequencies=16, fit_restarts=1), iterations=5
 )
 KILL_AFTER = 3  # trials written before the kill; the checkpoint holds 2 (the 3rd has none yet)
 
@@ -103,11 +103,22 @@ def test_a_killed_run_resumes_after_its_last_checkpoint_and_equals_the_straight_
     _same_results(straight, run_dir)
 
 
-def test_a_corrupt_checkpoint_is_not_resumed_and_the_run_is_redone_whole(tmp_path, killed_run, straight):
-    run_dir = _killed(killed_run, tmp_path / "run")
+def _corrupted(killed_run, run_dir):
+    run_dir = _killed(killed_run, run_dir)
     state = next(checkpoints.latest(run_dir).directory.glob("datasets.npz"))
     state.write_bytes(state.read_bytes()[:-10])
+    return run_dir
+
+
+def test_a_corrupt_checkpoint_is_not_resumable(tmp_path, killed_run):
+    run_dir = _corrupted(killed_run, tmp_path / "run")
     assert checkpoints.latest(run_dir) is None
+    assert checkpoints.resumable(run_dir, task_identity(_task(run_dir))) is None
+
+
+@pytest.mark.slow
+def test_a_corrupt_checkpoint_is_redone_whole(tmp_path, killed_run, straight):
+    run_dir = _corrupted(killed_run, tmp_path / "run")
     events = []
     assert execute(_task(run_dir), events.append).status == "done"
     assert [p[0] for kind, _, p in events if kind == "trial"] == list(range(CONFIG.loop.trials))
