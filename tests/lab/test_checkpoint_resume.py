@@ -8,14 +8,12 @@ attempt must run only the trials after the checkpoint.
 import dataclasses
 import shutil
 
-import numpy as np
-import pyarrow.parquet as pq
 import pytest
 
+from resume_check import assert_same_results, run_killed_after
 from trmbrl.lab import checkpoint as checkpoints
 from trmbrl.lab import registry, store
 from trmbrl.lab import results as R
-from trmbrl.lab.recorder import Recorder
 from trmbrl.lab.runner import config_defaults, execute, make_task, task_identity
 from trmbrl.lab.sweep import split_finished
 from trmbrl.learning.config import LoopConfig
@@ -34,20 +32,7 @@ def _task(run_dir, seed=1):
 @pytest.fixture(scope="module")
 def killed_run(tmp_path_factory):
     """A run executed until trial KILL_AFTER - 1 was on disk, then killed."""
-    run_dir = tmp_path_factory.mktemp("killed") / "run"
-    original = Recorder.log_trial
-
-    def log_then_die(self, *args, **kwargs):
-        trial = original(self, *args, **kwargs)
-        if trial == KILL_AFTER - 1:
-            raise KeyboardInterrupt  # propagates: the run stays "running", like a kill
-        return trial
-
-    with pytest.MonkeyPatch.context() as m:
-        m.setattr(Recorder, "log_trial", log_then_die)
-        with pytest.raises(KeyboardInterrupt):
-            execute(_task(run_dir))
-    return run_dir
+    return run_killed_after(_task(tmp_path_factory.mktemp("killed") / "run"), KILL_AFTER)
 
 
 def _killed(killed_run, run_dir):
@@ -63,26 +48,8 @@ def straight(tmp_path_factory):
     return run_dir
 
 
-def _no_wall_clock(names):
-    return [n for n in names if not n.startswith("plan_time")]
-
-
 def _same_results(a, b):
-    ta, tb = R.load_trials(a), R.load_trials(b)
-    for col in _no_wall_clock(ta):
-        np.testing.assert_array_equal(ta[col], tb[col], err_msg=col)
-    for trial in range(CONFIG.loop.trials):
-        name = R.trial_name(trial)
-        sa, sb = (pq.read_table(d / R.STEPS_DIR / f"{name}.parquet").to_pydict() for d in (a, b))
-        for col in _no_wall_clock(sa):
-            np.testing.assert_array_equal(sa[col], sb[col], err_msg=f"{name} {col}")
-        with np.load(a / R.ARRAYS_DIR / f"{name}.npz") as xa, np.load(b / R.ARRAYS_DIR / f"{name}.npz") as xb:
-            for k in _no_wall_clock(xa.files):
-                np.testing.assert_array_equal(xa[k], xb[k], err_msg=f"{name} {k}")
-    last = R.MODELS_DIR + f"/{R.trial_name(CONFIG.loop.trials - 1)}.npz"
-    with np.load(a / last) as ma, np.load(b / last) as mb:
-        for k in ma.files:
-            np.testing.assert_array_equal(ma[k], mb[k], err_msg=k)
+    assert_same_results(a, b, CONFIG.loop.trials)
 
 
 def test_a_killed_run_resumes_after_its_last_checkpoint_and_equals_the_straight_run(

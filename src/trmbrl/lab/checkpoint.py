@@ -36,6 +36,8 @@ from trmbrl.lab import store
 
 DIR = R.CHECKPOINT_DIR
 RECORD = "recorder.json"
+#: The run function's own arrays in a checkpoint (:func:`loop_checkpointer`).
+RUN_ARRAYS = "run_arrays.npz"
 FORMAT, VERSION = "trmbrl.RunCheckpoint", 1
 _NAME = re.compile(r"^trial_(\d+)$")
 
@@ -181,12 +183,37 @@ def loop_resume(rec, labels: tuple[Hashable, ...]):
     return load_loop_state(resume.directory, labels), dict(resume.extra)
 
 
-def loop_checkpointer(rec, labels: tuple[Hashable, ...], extra: Callable[[], dict]):
-    """``on_checkpoint`` for :func:`trmbrl.learning.learn` that writes the loop state and
-    ``extra()`` (the run function's own JSON state) through the recorder."""
+def loop_checkpointer(
+    rec,
+    labels: tuple[Hashable, ...],
+    extra: Callable[[], dict],
+    arrays: Callable[[], dict[str, Any]] | None = None,
+):
+    """``on_checkpoint`` for :func:`trmbrl.learning.learn` that writes the loop state,
+    ``extra()`` (the run function's own JSON state) and, if given, ``arrays()`` (its own
+    arrays, e.g. an env's physics state, read back by :func:`resumed_arrays`) through the
+    recorder."""
     from trmbrl.learning.checkpoint import save_loop_state
 
+    def write(state, directory: Path) -> None:
+        save_loop_state(state, directory, labels)
+        if arrays is not None:
+            R.atomic_write_npz(directory / RUN_ARRAYS, arrays())
+
     def on_checkpoint(state) -> None:
-        rec.checkpoint(lambda directory: save_loop_state(state, directory, labels), extra())
+        rec.checkpoint(lambda directory: write(state, directory), extra())
 
     return on_checkpoint
+
+
+def resumed_arrays(rec) -> dict[str, Any]:
+    """The arrays :func:`loop_checkpointer` saved with the checkpoint the run resumes from
+    ({} on a fresh start). The checkpoint's checksums were verified before the resume."""
+    import numpy as np
+
+    resume = rec.resumed
+    path = None if resume is None else resume.directory / RUN_ARRAYS
+    if path is None or not path.exists():
+        return {}
+    with np.load(path, allow_pickle=False) as saved:
+        return {k: saved[k] for k in saved.files}

@@ -1,6 +1,8 @@
 """trmbrl/Scooping-v0: Gymnasium contract, determinism, action semantics (Eq. 3.8 command),
 gravity compensation, the wrist F/T tare, particle persistence and counting."""
 
+import re
+
 import gymnasium as gym
 import mujoco
 import numpy as np
@@ -162,3 +164,36 @@ def test_a_particle_on_the_table_does_not_roll_away():
     # rolling friction stops it within centimetres; without it, it rolls 0.7 m in these 2 s
     assert abs(env.particle_positions()[0, 0] - 0.45) < 0.06
     assert np.linalg.norm(env.data.qvel[4:7]) < 1e-3
+
+
+def test_a_restored_physics_state_continues_the_pile_exactly():
+    """What a resumed run relies on: a fresh env given a stepped env's physics state makes
+    the same next trial (the pile persists across resets) as the env it came from."""
+
+    def trial(env, seed):
+        obs, _ = env.reset(seed=seed)
+        rng = np.random.default_rng(seed)
+        trace = [obs]
+        for _ in range(6):
+            obs, *_ = env.step(rng.uniform(-0.2, 0.2, 4))
+            trace.append(obs)
+        return np.stack(trace), env.particle_positions()
+
+    source = ScoopingEnv(num_particles=40, init_noise=0.02)
+    trial(source, 1)  # the pile is no longer the settled one
+    fresh = ScoopingEnv(num_particles=40, init_noise=0.02)
+    fresh.restore_physics_state(source.physics_state())
+    (a, pa), (b, pb) = trial(source, 2), trial(fresh, 2)
+    np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(pa, pb)
+    # the check can fail: without the state, the fresh env starts from the settled pile
+    _, settled = trial(ScoopingEnv(num_particles=40, init_noise=0.02), 2)
+    assert not np.array_equal(settled, pa)
+
+
+def test_a_physics_state_of_another_scene_is_refused_by_size():
+    env = ScoopingEnv(num_particles=10)
+    other = ScoopingEnv(num_particles=20).physics_state()
+    expected = f"{env.physics_state().size} finite entries, got shape {other.shape}"
+    with pytest.raises(ConfigError, match=re.escape(expected)):
+        env.restore_physics_state(other)

@@ -138,6 +138,7 @@ def _trial_record(log, task, objective, trial: int, config: MixingRunConfig):
 
 def run_mixing(config: MixingRunConfig, seed: int, rec: Recorder) -> dict:
     """Learn the mixing task from scratch with the given seed, recording every trial."""
+    from trmbrl.lab.checkpoint import loop_checkpointer, loop_resume
     from trmbrl.learning import learn
     from trmbrl.tasks.mixing.task import make_mixing
 
@@ -156,12 +157,21 @@ def run_mixing(config: MixingRunConfig, seed: int, rec: Recorder) -> dict:
     )
     objective = task.phases["main"].loss  # the CircleTracking objective
     rec.expect_trials(loop.trials)
+    # The env keeps nothing between trials (each reset rebuilds its pile from the seed it
+    # is given), so the loop state alone resumes a killed run after its last trial.
+    resume, _ = loop_resume(rec, task.labels)
 
     def on_trial_end(trial, log, models):
         metrics, steps, arrays = _trial_record(log, task, objective, trial, config)
         rec.callback(trial, metrics, steps=steps, arrays=arrays, model=models.get("main"))
 
-    learn(task, loop, on_trial_end=on_trial_end)
+    learn(
+        task,
+        loop,
+        on_trial_end=on_trial_end,
+        resume=resume,
+        on_checkpoint=loop_checkpointer(rec, task.labels, dict),
+    )
     trials = rec.trials
     first = next((t["trial"] for t in trials if t["success"]), -1)
     # force_top5: the mean over all trials, Fig. 3.6's headline (the sweep table shows it)

@@ -69,6 +69,9 @@ _SPOON_BOX_LO = np.array([0.035, -0.030, -0.080])
 _SPOON_BOX_HI = np.array([0.105, 0.030, -0.055])
 
 
+_STATE = mujoco.mjtState.mjSTATE_INTEGRATION
+
+
 class ScoopingEnv(gym.Env):
     """4-DoF velocity-servoed arm with a spoon, two containers and persistent particles.
 
@@ -206,6 +209,27 @@ class ScoopingEnv(gym.Env):
         return info
 
     # --- Gymnasium API --------------------------------------------------------------
+    # --- what persists between trials ---------------------------------------------------
+    def physics_state(self) -> np.ndarray:
+        """MuJoCo's full integration state (``mjSTATE_INTEGRATION``: time, qpos, qvel, act,
+        the warm start, controls, applied forces, mocap): with ``particle_reset="never"``
+        the pile is the one thing a trial hands the next, so a resumed run restores it."""
+        state = np.empty(mujoco.mj_stateSize(self.model, _STATE))
+        mujoco.mj_getState(self.model, self.data, state, _STATE)
+        return state
+
+    def restore_physics_state(self, state: np.ndarray) -> None:
+        """Put back a :meth:`physics_state` of this scene; the next ``reset`` keeps its pile."""
+        state = np.asarray(state, dtype=np.float64)
+        size = mujoco.mj_stateSize(self.model, _STATE)
+        if state.shape != (size,) or not np.all(np.isfinite(state)):
+            raise ConfigError(
+                f"a physics state of this scene has {size} finite entries, got shape {state.shape}"
+            )
+        mujoco.mj_setState(self.model, self.data, state, _STATE)
+        mujoco.mj_forward(self.model, self.data)
+        self._fresh = False
+
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         """Move the arm to the start pose at rest; restore the particles only on request."""
         super().reset(seed=seed)

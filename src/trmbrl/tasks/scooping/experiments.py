@@ -143,7 +143,11 @@ def _trial_record(log, env, state, trial: int, ref_transfer: float, config: Scoo
 
 
 def run_scooping(config: ScoopingRunConfig, seed: int, rec: Recorder) -> dict:
-    """Learn the scooping task from scratch with the given seed, recording every trial."""
+    """Learn the scooping task from scratch with the given seed, recording every trial.
+
+    A killed run resumes after its last trial: the checkpoint holds the loop state and the
+    env's physics state, since with ``particle_reset="never"`` the pile persists."""
+    from trmbrl.lab.checkpoint import loop_checkpointer, loop_resume, resumed_arrays
     from trmbrl.learning import learn
     from trmbrl.tasks.scooping.model import ScoopingConfig
     from trmbrl.tasks.scooping.replay import reference_transfer
@@ -164,7 +168,13 @@ def run_scooping(config: ScoopingRunConfig, seed: int, rec: Recorder) -> dict:
         loop=loop,
     )
     rec.expect_trials(loop.trials)
-    distances, successes = [], [0]
+    resume, saved = loop_resume(rec, task.labels)  # a killed run goes on after its last trial
+    env = task.environment
+    state = resumed_arrays(rec)
+    if "physics" in state:  # the pile as the last checkpointed trial left it
+        env.restore_physics_state(state["physics"])
+    distances = [state["distances"]] if "distances" in state else []
+    successes = [int(saved.get("successes", 0))]
 
     def on_trial_end(trial, log, models):
         metrics, steps, arrays = _trial_record(log, task.environment, task.state, trial, ref_transfer, config)
@@ -174,7 +184,16 @@ def run_scooping(config: ScoopingRunConfig, seed: int, rec: Recorder) -> dict:
         distances.append(steps["top_view_distance"])
         rec.callback(trial, metrics, steps=steps, arrays=arrays, model=models.get("main"))
 
-    learn(task, loop, on_trial_end=on_trial_end)
+    def run_state():
+        return {"physics": env.physics_state(), "distances": np.concatenate(distances)}
+
+    learn(
+        task,
+        loop,
+        on_trial_end=on_trial_end,
+        resume=resume,
+        on_checkpoint=loop_checkpointer(rec, task.labels, lambda: {"successes": successes[-1]}, run_state),
+    )
     trials = rec.trials
     sixth = next((t["trial"] for t in trials if t["successes"] >= SUCCESSES_FOR_FIG3_15), -1)
     # distance_p95 / scattered: the claims' measures (p95 over all trials; at the end)
