@@ -300,3 +300,28 @@ def test_an_alternating_run_logs_what_the_speed_plot_reads():
     from trmbrl.tasks.biped import speed_figure as sf
 
     assert sf.tracking(arrays).keys() <= {"0.3"}
+
+
+def test_terrain_lines_give_flat_ground_at_the_same_goal(tmp_path):
+    """A flat 20 m trial that fell at 12 m walked the 10 m of a terrain trial: it counts
+    at the 10 m goal, not at 20 m; trials before t₉₀ (here the 120 s fallback) do not."""
+    from support import TESTS, load_module
+    from trmbrl.tasks.biped import claims as C
+    from trmbrl.tasks.biped import robustness_claims as RC
+
+    tc = load_module(TESTS / "tasks" / "biped" / "test_claims.py")
+    flat = tc._run(tmp_path, "flat", 0, [0] * 8)  # never 90 %: t₉₀ = 120 s; trials at 0-210 s
+    table = pq.read_table(flat / "trials.parquet").to_pylist()
+    # before 120 s: 20 m walks (not counted); after: 12, 9.9, 10.0 and 20 m
+    for row, d in zip(table, [20.0, 20.0, 20.0, 20.0, 12.0, 9.9, 10.0, 20.0]):
+        row.update(distance=d, success=d >= 20.0)
+    pq.write_table(pa.Table.from_pylist(table), flat / "trials.parquet")
+    t10 = tc._run(tmp_path, "t10", 0, [0] * 8, terrain_max_height=0.01, goal_distance=10.0)
+    groups = C.collect([flat, t10])
+    rob = RC.claims(groups)
+    assert rob["after_s"] == 120.0
+    ref = rob["methods"]["ours (terrain 0-10 mm, 10 m)"]["flat_same_goal"]
+    assert (ref["k"], ref["n"]) == (3, 4)  # 12, 10.0 and 20 m; not 9.9
+    assert RC.flat_at_goal(groups, 20.0, 120.0)["k"] == 1
+    assert RC.flat_at_goal(groups, 30.0, 120.0) is None  # flat walks stop at 20 m
+    assert "Flat ground at the same goal: 3/4 = 75.0%" in "\n".join(RC.markdown(rob))

@@ -12,6 +12,10 @@ t₉₀ is the sample time at which ours on flat ground reaches 90 %: the first 
 Where flat ground never gets there (or was not given), t₉₀ falls back to 120 s, the
 thesis' "two minutes", and the line says so. A claim is *shown* when the Wilson lower
 bound clears the thesis' rate, *consistent* when the rate does, else it *does not hold*.
+
+Each terrain line also gives flat ground at the same goal: the flat runs' trials after t₉₀
+that walked at least the terrain's 10 m (a flat 20 m trial that fell at 12 m would have
+ended a 10 m walk as a success), so that what the ground costs is read off one line.
 """
 
 from __future__ import annotations
@@ -27,9 +31,24 @@ CROSS_RATE = 0.75
 FLAT_RATE = 0.90
 
 
+def _flat_trials(groups: dict) -> list[dict]:
+    return [t for m, runs in groups.items() if _is_ours(m) and m.flat_default for r in runs for t in r.trials]
+
+
+def flat_at_goal(groups: dict, goal: float, after_s: float) -> dict | None:
+    """Flat ground's success at a ``goal`` of at most its own 20 m, over its trials started
+    after ``after_s`` (module docstring); None without flat runs or for a longer goal."""
+    flat = _flat_trials(groups)
+    if not flat or goal > 20.0:
+        return None
+    start, _, dist = C._columns(flat)
+    late = start >= after_s
+    return C._rate(int((dist[late] >= goal).sum()), int(late.sum()))
+
+
 def flat_threshold(groups: dict) -> tuple[float, str]:
     """t₉₀ [s] and how it was found (module docstring)."""
-    flat = [t for m, runs in groups.items() if _is_ours(m) and m.flat_default for r in runs for t in r.trials]
+    flat = _flat_trials(groups)
     if not flat:
         return C.CLAIM_AFTER_S, "no flat-ground runs of ours given: t₉₀ = 120 s (the thesis' two minutes)"
     start, ok, _ = C._columns(flat)
@@ -78,6 +97,8 @@ def claims(groups: dict) -> dict:
         else:
             rate = TERRAIN_RATES.get(round(m.terrain, 6), np.nan) if m.terrain else SPEED_RATE
             r, what = _after(runs, after_s), ("Fig. 4.12" if m.terrain else "Fig. 4.13")
+            if m.terrain:
+                r["flat_same_goal"] = flat_at_goal(groups, m.goal, after_s)
         out[m.label] = {**r, "thesis_rate": rate, "figure": what, "verdict": _verdict(r, rate)}
     return {"after_s": after_s, "after_how": how, "methods": out} if out else {}
 
@@ -88,14 +109,23 @@ def markdown(result: dict) -> list[str]:
         return []
     lines = ["## Figs. 4.12-4.13: terrain, speeds, cross-performing", "", f"t₉₀: {result['after_how']}.", ""]
     for label, r in result["methods"].items():
+        flat = r.get("flat_same_goal")
         cross = r["figure"] == "cross-performing"
         when = "over all frozen walks" if cross else f"after {result['after_s']:g} s"
         lines.append(
             f"- **{r['figure']}, {label}** (thesis > {r['thesis_rate']:.0%}): {when}, "
             f"{C._fmt_rate(r)} over {len(r['seeds'])} seeds, mean distance {r['distance_mean']:.2f} m: "
-            f"{r['verdict']}."
+            f"{r['verdict']}." + (f" Flat ground at the same goal: {C._fmt_rate(flat)}." if flat else "")
         )
     return lines + [""]
 
 
-__all__ = ["CROSS_RATE", "SPEED_RATE", "TERRAIN_RATES", "claims", "flat_threshold", "markdown"]
+__all__ = [
+    "CROSS_RATE",
+    "SPEED_RATE",
+    "TERRAIN_RATES",
+    "claims",
+    "flat_at_goal",
+    "flat_threshold",
+    "markdown",
+]
