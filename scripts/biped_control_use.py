@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 from trmbrl.lab import results as R
@@ -95,7 +96,7 @@ def main(argv=None) -> None:
             "|SS ψ̇|",
             "1ᵀE err [J]",
         ):
-            table.add_column(col)
+            table.add_column(escape(col))
         for r in rows:
             table.add_row(
                 str(r["trial"]),

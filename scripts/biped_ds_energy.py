@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 from trmbrl.lab import results as R
@@ -146,7 +147,7 @@ def main(argv=None) -> None:
         "plans predicting flight",
     )
     for c in cols:
-        table.add_column(c)
+        table.add_column(escape(c))
     for space in args.spaces:
         for seed in args.seeds:
             r = episode(seed, space, args.max_steps)

@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 from trmbrl.lab import results as R
@@ -83,7 +84,7 @@ def main(argv=None) -> dict:
     table = Table(title=f"Failed trials started after {args.after:g} s of samples")
     ended = [f"ended {lo:g}-{hi:g} m" for lo, hi in BINS]
     for col in ("method", "seeds", "trials", "failed", *ended, *REASONS):
-        table.add_column(col)
+        table.add_column(escape(col))
     for label, r in result.items():
         table.add_row(
             label,

@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 from trmbrl.lab import results as R
@@ -65,7 +66,7 @@ def main(argv=None) -> dict:
     columns = ("method", "seeds", "median over seeds [J]", "range of seed medians [J]")
     columns += ("DS share", "plan p50 [ms]")
     for col in columns:
-        table.add_column(col)
+        table.add_column(escape(col))
     for label, r in result.items():
         e, s = r["energy_err_1step_J"], list(r["per_seed"].values())
         table.add_row(

@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 from trmbrl.lab import results as R
@@ -74,7 +75,7 @@ def main(argv=None) -> None:
         "θ_T [deg]",
         "wall [s]",
     ):
-        table.add_column(col)
+        table.add_column(escape(col))
     for name in args.variants:
         env = SpringBipedEnv(reset_noise=args.reset_noise)
         episodes[name] = []
@@ -130,7 +131,7 @@ def errors_table(con: Console, train, test, variant: str) -> list[dict]:
         "3-step ℓ RMSE",
         "fit [s]",
     ):
-        table.add_column(col)
+        table.add_column(escape(col))
     for phase in (oe.DS, oe.SS):
         for state in oe.STATES:
             start = time.perf_counter()

@@ -30,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 from trmbrl.errors import ConfigError
@@ -142,7 +143,7 @@ def main(argv=None) -> None:
     cols = ("seed", "ticks", "distance [m]", "20 m", "misses", "skipped jobs")
     cols += ("|jitter| mean / p99 / max [ms]", "plan p50 / p99 / max [ms]", "iterations per plan p5 / p50")
     for c in cols:
-        table.add_column(c)
+        table.add_column(escape(c))
     rows = []
     for seed in args.seeds:
         log, rt = runner.run_trial(models, ticks=args.ticks, seed=seed)

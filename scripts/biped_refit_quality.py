@@ -26,6 +26,7 @@ from pathlib import Path
 import jax
 import numpy as np
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 from trmbrl.lab import results as R
@@ -143,7 +144,7 @@ def main(argv=None) -> None:
         "1ᵀE RMSE upd / refit [J]",
         "update / refit [s]",
     ):
-        table.add_column(c)
+        table.add_column(escape(c))
     for r in rows:
         u, f = r["updated"], r["refit"]
         e = f"{u['sum_e_rmse_j']:.2f} / {f['sum_e_rmse_j']:.2f}" if "sum_e_rmse_j" in u else "–"

@@ -22,6 +22,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 from rich.console import Console
+from rich.markup import escape
 from rich.progress import track
 from rich.table import Table
 
@@ -86,7 +87,7 @@ def main(argv=None) -> dict:
         rows.append({"method": label, "seed": run.seed, "after_trial": k, "threshold": threshold, **out})
     table = Table(title="Reference replay from the pile left after trial k (threshold: half a fresh pile's)")
     for col in ("method", "seed", "after trial", "source before", "transferred", "threshold", "success"):
-        table.add_column(col, justify="right")
+        table.add_column(escape(col), justify="right")
     for r in rows:
         ok = r["transferred"] >= r["threshold"]
         table.add_row(

@@ -61,6 +61,7 @@ def test_summary_table_mean_and_ci():
     row_s = next(line for line in text.splitlines() if "│ s " in line)
     assert "│    3 │      1 │" in row_s  # 3 done, 1 failed
     assert "0.3" in next(line for line in text.splitlines() if "│ t " in line)
+    assert "run time [s]" in text  # a unit in brackets is not taken for rich markup
     failures = _render(failures_table(results))
     assert "RuntimeError: boom" in failures and "s/9" in failures
     assert failures_table(results[:3]) is None

@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 from rich.console import Console
+from rich.markup import escape
 from rich.progress import (
     BarColumn,
     MofNCompleteColumn,
@@ -131,7 +132,7 @@ def summary_table(
         by_setting[r.setting].append(r)
     table = Table(title=title)
     for col in ("setting", "done", "failed", "trials", f"{headline or '-'} (mean ± 95% CI)", "run time [s]"):
-        table.add_column(col, justify="left" if col == "setting" else "right")
+        table.add_column(escape(col), justify="left" if col == "setting" else "right")
     for setting, rows in by_setting.items():
         ok = [r for r in rows if r.status in ("done", "skipped")]
         values = [float(r.summary.get(headline, np.nan)) for r in ok] if headline else []
@@ -155,7 +156,7 @@ def failures_table(results: Sequence[RunResult]) -> Table | None:
         return None
     table = Table(title="failed runs (tracebacks in meta.json)")
     for col in ("run", "error", "run dir"):
-        table.add_column(col)
+        table.add_column(escape(col))
     for r in failed:
         table.add_row(r.run_id, r.error or "?", r.run_dir)
     return table

@@ -28,6 +28,7 @@ import time
 
 import numpy as np
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 from trmbrl.lab.video import Camera, render_frames, render_states_to_mp4, save_png
@@ -88,7 +89,7 @@ def _table(title: str, rows: list[dict], key: str) -> Table:
         "rtf_wall",
     )
     for c in cols:
-        t.add_column(c)
+        t.add_column(escape(c))
     for r in rows:
         t.add_row(
             *[
