@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 from trmbrl.lab import results as R
@@ -76,13 +77,8 @@ def method_logs(runs: list[C.Run], after_s: float) -> dict:
         cfg = R.read_json(run.path / R.CONFIG)["config"]
         schedule = SpeedSchedule.parse(str(cfg.get("speed", "0.4")))
         e_star = target_energy(schedule.gait(schedule.speed(0)))
-        for t in run.trials:
-            if t["sample_time_start"] < after_s or t.get("exploration", False):
-                continue
-            path = run.path / R.ARRAYS_DIR / f"{R.trial_name(int(t['trial']))}.npz"
-            if not path.exists():
-                continue
-            logs = trial_logs(dict(np.load(path)), e_star)
+        for t, arrays in C.late_learnt_trials(run, after_s):
+            logs = trial_logs(arrays, e_star)
             group = pooled["reached" if t["success"] else "failed"]
             group["trials"] += 1
             for key, values in logs.items():
@@ -114,7 +110,7 @@ def main(argv=None) -> dict:
         "DS-end |1ᵀE − E*| [J]",
         "swing clearance [mm]",
     ):
-        table.add_column(col)
+        table.add_column(escape(col))
     for label, r in result.items():
         for k in ("reached", "failed"):
             g = r[k]

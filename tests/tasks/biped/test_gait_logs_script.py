@@ -26,7 +26,7 @@ def _arrays(ds_end_total: float, swing_peak: float) -> dict:
     return {"info.phase": phase, "info.energy": energy, "info.foot_clearance": clearance}
 
 
-def test_each_walk_is_read_from_its_arrays(tmp_path):
+def test_each_walk_is_read_from_its_arrays(tmp_path, capsys):
     run = tmp_path / "speed=0.7" / "seed_000"
     (run / "arrays").mkdir(parents=True)
     config = {"space": "energy", "state": "energy", "speed": "0.7", "goal_distance": 30.0}
@@ -51,3 +51,5 @@ def test_each_walk_is_read_from_its_arrays(tmp_path):
     assert reached["median_swing_clearance_m"] == pytest.approx(0.06)
     assert failed["median_swing_clearance_m"] == pytest.approx(0.015)
     assert json.loads((tmp_path / "out" / "gait_logs.json").read_text())["after_s"] == 120.0
+    printed = capsys.readouterr().out
+    assert "[s]" in printed and "[mm]" in printed  # the units are not eaten as rich markup

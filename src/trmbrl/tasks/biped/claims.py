@@ -158,6 +158,18 @@ def collect(run_dirs) -> dict[Method, list[Run]]:
     return {k: [v[s] for s in sorted(v)] for k, v in sorted(groups.items())}
 
 
+def late_learnt_trials(run: Run, after_s: float):
+    """Yield (trial row, saved arrays) for each learnt trial of ``run`` that started after
+    ``after_s`` s of samples and saved its arrays (No pMPC runs save none)."""
+    for t in run.trials:
+        if t["sample_time_start"] < after_s or t.get("exploration", False):
+            continue
+        path = run.path / R.ARRAYS_DIR / f"{R.trial_name(int(t['trial']))}.npz"
+        if path.exists():
+            with np.load(path) as saved:
+                yield t, {k: saved[k] for k in saved.files}
+
+
 def _rate(k: int, n: int) -> dict:
     ci = wilson_interval(k, n) if n else (float("nan"), float("nan"))
     return {"k": k, "n": n, "rate": k / n if n else float("nan"), "ci": list(ci)}
