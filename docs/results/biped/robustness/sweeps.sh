@@ -1,0 +1,50 @@
+#!/bin/bash
+# Issue 13's sweeps, continued from wherever the last sitting stopped (README.md here):
+# restores the parked unfinished runs, then runs each experiment's seeds that have not
+# landed in this folder yet. Run from anywhere in the checkout; stop it at any time and
+# park (README.md, "Across machines").
+#
+#   PY=/path/to/venv/bin/python bash docs/results/biped/robustness/sweeps.sh [SEEDS]
+#
+# SEEDS: seeds per setting (default 10). PY: a Python whose mujoco is 4.1.0, the simulator
+# of Fig. 4.9's flat runs, which set t90.
+set -euo pipefail
+cd "$(git rev-parse --show-toplevel)"
+HERE=docs/results/biped/robustness
+PY=${PY:-python}
+SEEDS=${1:-10}
+export XLA_FLAGS="--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1"
+
+"$PY" -c 'import mujoco, sys; v = mujoco.__version__; sys.exit(0 if v == "4.1.0" else f"mujoco {v}, not 4.1.0")'
+
+# The first seed K such that every setting of the experiment has landed seeds 0..K-1.
+first_unlanded() {
+    "$PY" - "$1" <<'EOF'
+import json, sys
+from pathlib import Path
+
+runs = Path(sys.argv[1]) / "runs"
+settings = [d for d in runs.iterdir() if d.is_dir()] if runs.is_dir() else []
+def landed(setting):
+    done = {int(m.parent.name.split("_")[1]) for m in setting.glob("seed_*/meta.json")
+            if json.loads(m.read_text()).get("status") == "done"}
+    k = 0
+    while k in done:
+        k += 1
+    return k
+print(min((landed(s) for s in settings), default=0))
+EOF
+}
+
+for exp in fig4_12 fig4_13; do
+    if [ -d "$HERE/parked/$exp" ]; then
+        "$PY" scripts/park_runs.py restore "$HERE/parked/$exp" "runs/$exp"
+    fi
+    K=$(first_unlanded "$HERE/$exp")
+    if [ "$K" -lt "$SEEDS" ]; then
+        echo "$(date -u +%FT%TZ) $exp: seeds $K..$((SEEDS - 1))"
+        "$PY" -m trmbrl.cli sweep "$exp" --seed-start "$K" --seeds $((SEEDS - K)) \
+            --workers 2 --quiet --out "runs/$exp"
+    fi
+done
+echo "$(date -u +%FT%TZ) fig4_12 and fig4_13 done; cross: trmbrl sweep cross --source $HERE/fig4_13"
