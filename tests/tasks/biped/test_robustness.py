@@ -325,3 +325,25 @@ def test_terrain_lines_give_flat_ground_at_the_same_goal(tmp_path):
     assert RC.flat_at_goal(groups, 20.0, 120.0)["k"] == 1
     assert RC.flat_at_goal(groups, 30.0, 120.0) is None  # flat walks stop at 20 m
     assert "Flat ground at the same goal: 3/4 = 75.0%" in "\n".join(RC.markdown(rob))
+
+
+def test_terrain_lines_give_no_pmpc_on_the_same_ground_only(tmp_path):
+    """No pMPC on 0-10 mm ground is the 10 mm line's baseline, never the 15 mm line's."""
+    from support import TESTS, load_module
+    from trmbrl.tasks.biped import claims as C
+    from trmbrl.tasks.biped import robustness_claims as RC
+
+    tc = load_module(TESTS / "tasks" / "biped" / "test_claims.py")
+    kw = dict(goal_distance=10.0)
+    dirs = [
+        tc._run(tmp_path, "t10", 0, [0] * 8, terrain_max_height=0.01, **kw),
+        tc._run(tmp_path, "t15", 0, [0] * 8, terrain_max_height=0.015, **kw),
+        # trials at 120, 150, 180, 210 s: 3 of 4 succeed
+        tc._run(tmp_path, "none10", 0, [1] * 4 + [1, 0, 1, 1], space="none", terrain_max_height=0.01, **kw),
+    ]
+    rob = RC.claims(C.collect(dirs))
+    t10, t15 = rob["methods"]["ours (terrain 0-10 mm, 10 m)"], rob["methods"]["ours (terrain 0-15 mm, 10 m)"]
+    assert (t10["none_same_ground"]["k"], t10["none_same_ground"]["n"]) == (3, 4)
+    assert t15["none_same_ground"] is None
+    assert "No pMPC (terrain 0-10 mm, 10 m)" not in rob["methods"]  # a baseline, not a claim
+    assert "No pMPC on the same ground: 3/4 = 75.0%" in "\n".join(RC.markdown(rob))

@@ -15,10 +15,14 @@ bound clears the thesis' rate, *consistent* when the rate does, else it *does no
 
 Each terrain line also gives flat ground at the same goal: the flat runs' trials after t₉₀
 that walked at least the terrain's 10 m (a flat 20 m trial that fell at 12 m would have
-ended a 10 m walk as a success), so that what the ground costs is read off one line.
+ended a 10 m walk as a success), so that what the ground costs is read off one line; and,
+where they were run, No pMPC (u* alone, nothing learnt) on the same kind of ground, so that
+what learning adds there is read off it too.
 """
 
 from __future__ import annotations
+
+import dataclasses
 
 import numpy as np
 
@@ -99,6 +103,8 @@ def claims(groups: dict) -> dict:
             r, what = _after(runs, after_s), ("Fig. 4.12" if m.terrain else "Fig. 4.13")
             if m.terrain:
                 r["flat_same_goal"] = flat_at_goal(groups, m.goal, after_s)
+                none = dataclasses.replace(m, space="none", iterations=0)
+                r["none_same_ground"] = _after(groups[none], after_s) if none in groups else None
         out[m.label] = {**r, "thesis_rate": rate, "figure": what, "verdict": _verdict(r, rate)}
     return {"after_s": after_s, "after_how": how, "methods": out} if out else {}
 
@@ -109,13 +115,15 @@ def markdown(result: dict) -> list[str]:
         return []
     lines = ["## Figs. 4.12-4.13: terrain, speeds, cross-performing", "", f"t₉₀: {result['after_how']}.", ""]
     for label, r in result["methods"].items():
-        flat = r.get("flat_same_goal")
+        flat, none = r.get("flat_same_goal"), r.get("none_same_ground")
         cross = r["figure"] == "cross-performing"
         when = "over all frozen walks" if cross else f"after {result['after_s']:g} s"
         lines.append(
             f"- **{r['figure']}, {label}** (thesis > {r['thesis_rate']:.0%}): {when}, "
             f"{C._fmt_rate(r)} over {len(r['seeds'])} seeds, mean distance {r['distance_mean']:.2f} m: "
-            f"{r['verdict']}." + (f" Flat ground at the same goal: {C._fmt_rate(flat)}." if flat else "")
+            f"{r['verdict']}."
+            + (f" Flat ground at the same goal: {C._fmt_rate(flat)}." if flat else "")
+            + (f" No pMPC on the same ground: {C._fmt_rate(none)}." if none else "")
         )
     return lines + [""]
 
