@@ -347,3 +347,5 @@ def test_terrain_lines_give_no_pmpc_on_the_same_ground_only(tmp_path):
     assert t15["none_same_ground"] is None
     assert "No pMPC (terrain 0-10 mm, 10 m)" not in rob["methods"]  # a baseline, not a claim
     assert "No pMPC on the same ground: 3/4 = 75.0%" in "\n".join(RC.markdown(rob))
+    pairs = t10["ours_vs_none"]  # seed 0: ours 0 / 4 after 120 s, No pMPC 3 / 4
+    assert pairs["seeds"] == [0] and pairs["mean_diff"] == pytest.approx(-0.75)

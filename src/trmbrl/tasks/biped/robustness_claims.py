@@ -105,8 +105,15 @@ def claims(groups: dict) -> dict:
                 r["flat_same_goal"] = flat_at_goal(groups, m.goal, after_s)
                 none = dataclasses.replace(m, space="none", iterations=0)
                 r["none_same_ground"] = _after(groups[none], after_s) if none in groups else None
+                if none in groups:  # the same seeds learnt, and not: per-seed pairs
+                    r["ours_vs_none"] = C.paired_rates(runs, groups[none], after_s, np.inf, "two-sided")
         out[m.label] = {**r, "thesis_rate": rate, "figure": what, "verdict": _verdict(r, rate)}
     return {"after_s": after_s, "after_how": how, "methods": out} if out else {}
+
+
+def _fmt_pairs(pairs: dict) -> str:
+    n = len(pairs["seeds"])
+    return f"; ours − No pMPC per seed {pairs['mean_diff']:+.1%} over {n} seeds, {C._fmt_p(pairs)}."
 
 
 def markdown(result: dict) -> list[str]:
@@ -123,7 +130,8 @@ def markdown(result: dict) -> list[str]:
             f"{C._fmt_rate(r)} over {len(r['seeds'])} seeds, mean distance {r['distance_mean']:.2f} m: "
             f"{r['verdict']}."
             + (f" Flat ground at the same goal: {C._fmt_rate(flat)}." if flat else "")
-            + (f" No pMPC on the same ground: {C._fmt_rate(none)}." if none else "")
+            + (f" No pMPC on the same ground: {C._fmt_rate(none)}" if none else "")
+            + (_fmt_pairs(r["ours_vs_none"]) if none else "")
         )
     return lines + [""]
 
