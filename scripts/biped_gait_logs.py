@@ -7,7 +7,7 @@ walks that did not, from each trial's saved arrays:
 * **phase timings**: the mean duration of a double and of a single support [s];
 * **energy tracking**: |1ᵀE − E*| at the last step of each DS, after the kick that should
   deliver E* (Eq. 4.28; E* per step from ``info.target_energy`` when the speed alternates,
-  else from the run's v_p) [J];
+  else from the run's v_p) [J], and its signed median (> 0: the kick overshoots E*);
 * **foot clearance**: per SS, the highest the swing foot rises over the ground below it
   (``info.foot_clearance``, the larger of the two feet: the support foot is on the ground)
   [m]; a low swing over uneven ground scuffs. Runs recorded before the clearance was
@@ -55,6 +55,7 @@ def trial_logs(arrays: dict, e_star: float) -> dict:
         "ds_s": [len(r) * CONTROL_DT for r in ds],
         "ss_s": [len(r) * CONTROL_DT for r in ss],
         "ds_end_energy_error_J": [float(abs(total[r[-1]] - target[r[-1]])) for r in ds],
+        "ds_end_energy_excess_J": [float(total[r[-1]] - target[r[-1]]) for r in ds],
         "swing_clearance_m": [],
     }
     if "info.foot_clearance" in arrays:
@@ -70,7 +71,14 @@ def _median(values: list) -> float:
 def method_logs(runs: list[C.Run], after_s: float) -> dict:
     """Medians over the late learnt trials of one method, for walks that reached the goal and not."""
     pooled = {
-        k: {"trials": 0, "ds_s": [], "ss_s": [], "ds_end_energy_error_J": [], "swing_clearance_m": []}
+        k: {
+            "trials": 0,
+            "ds_s": [],
+            "ss_s": [],
+            "ds_end_energy_error_J": [],
+            "ds_end_energy_excess_J": [],
+            "swing_clearance_m": [],
+        }
         for k in ("reached", "failed")
     }
     for run in runs:
@@ -108,6 +116,7 @@ def main(argv=None) -> dict:
         "DS [s]",
         "SS [s]",
         "DS-end |1ᵀE − E*| [J]",
+        "DS-end 1ᵀE − E* [J]",
         "swing clearance [mm]",
     ):
         table.add_column(escape(col))
@@ -121,6 +130,7 @@ def main(argv=None) -> dict:
                 f"{g['median_ds_s']:.3f}",
                 f"{g['median_ss_s']:.3f}",
                 f"{g['median_ds_end_energy_error_J']:.2f}",
+                f"{g['median_ds_end_energy_excess_J']:+.2f}",
                 f"{1e3 * g['median_swing_clearance_m']:.1f}",
             )
     Console().print(table)

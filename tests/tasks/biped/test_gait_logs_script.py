@@ -47,6 +47,8 @@ def test_each_walk_is_read_from_its_arrays(tmp_path, capsys):
     assert reached["median_ds_s"] == pytest.approx(0.1) and reached["median_ss_s"] == pytest.approx(0.15)
     assert reached["median_ds_end_energy_error_J"] == pytest.approx(0.5)  # E* of v_p = 0.7
     assert failed["median_ds_end_energy_error_J"] == pytest.approx(2.0)
+    assert reached["median_ds_end_energy_excess_J"] == pytest.approx(0.5)  # above E*
+    assert failed["median_ds_end_energy_excess_J"] == pytest.approx(-2.0)  # short of it
     # the swing peaks of the two SS: 0.08 and 0.04 -> median 0.06
     assert reached["median_swing_clearance_m"] == pytest.approx(0.06)
     assert failed["median_swing_clearance_m"] == pytest.approx(0.015)
