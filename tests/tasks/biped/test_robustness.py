@@ -324,6 +324,12 @@ def test_terrain_lines_give_flat_ground_at_the_same_goal(tmp_path):
     assert (ref["k"], ref["n"]) == (3, 4)  # 12, 10.0 and 20 m; not 9.9
     assert RC.flat_at_goal(groups, 20.0, 120.0)["k"] == 1
     assert RC.flat_at_goal(groups, 30.0, 120.0) is None  # flat walks stop at 20 m
+    assert RC.flat_at_goal(groups, 10.0, 120.0, space="none") is None  # no flat No pMPC run given
+    none = tc._run(tmp_path, "flat_none", 0, [0] * 8, space="none")
+    table[4]["distance"] = 3.0  # the No pMPC run: 10.0 and 20 m walk 10 m, 3 and 9.9 m do not
+    pq.write_table(pa.Table.from_pylist(table), none / "trials.parquet")
+    ref = RC.flat_at_goal(C.collect([flat, t10, none]), 10.0, 120.0, space="none")
+    assert (ref["k"], ref["n"]) == (2, 4)
     assert "Flat ground at the same goal: 3/4 = 75.0%" in "\n".join(RC.markdown(rob))
 
 

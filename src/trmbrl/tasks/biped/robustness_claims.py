@@ -35,14 +35,18 @@ CROSS_RATE = 0.75
 FLAT_RATE = 0.90
 
 
-def _flat_trials(groups: dict) -> list[dict]:
-    return [t for m, runs in groups.items() if _is_ours(m) and m.flat_default for r in runs for t in r.trials]
+def _flat_trials(groups: dict, space: str = "energy") -> list[dict]:
+    def wanted(m: C.Method) -> bool:
+        return m.flat_default and (_is_ours(m) if space == "energy" else m.space == space)
+
+    return [t for m, runs in groups.items() if wanted(m) for r in runs for t in r.trials]
 
 
-def flat_at_goal(groups: dict, goal: float, after_s: float) -> dict | None:
-    """Flat ground's success at a ``goal`` of at most its own 20 m, over its trials started
-    after ``after_s`` (module docstring); None without flat runs or for a longer goal."""
-    flat = _flat_trials(groups)
+def flat_at_goal(groups: dict, goal: float, after_s: float, space: str = "energy") -> dict | None:
+    """Flat ground's success of ``space`` (ours, or "none": No pMPC) at a ``goal`` of at
+    most its own 20 m, over its trials started after ``after_s`` (module docstring); None
+    without such flat runs or for a longer goal."""
+    flat = _flat_trials(groups, space)
     if not flat or goal > 20.0:
         return None
     start, _, dist = C._columns(flat)
@@ -105,6 +109,7 @@ def claims(groups: dict) -> dict:
                 r["flat_same_goal"] = flat_at_goal(groups, m.goal, after_s)
                 none = dataclasses.replace(m, space="none", iterations=0)
                 r["none_same_ground"] = _after(groups[none], after_s) if none in groups else None
+                r["flat_none_same_goal"] = flat_at_goal(groups, m.goal, after_s, space="none")
                 if none in groups:  # the same seeds learnt, and not: per-seed pairs
                     r["ours_vs_none"] = C.paired_rates(runs, groups[none], after_s, np.inf, "two-sided")
         out[m.label] = {**r, "thesis_rate": rate, "figure": what, "verdict": _verdict(r, rate)}
@@ -122,7 +127,7 @@ def markdown(result: dict) -> list[str]:
         return []
     lines = ["## Figs. 4.12-4.13: terrain, speeds, cross-performing", "", f"t₉₀: {result['after_how']}.", ""]
     for label, r in result["methods"].items():
-        flat, none = r.get("flat_same_goal"), r.get("none_same_ground")
+        flat, none, fn = r.get("flat_same_goal"), r.get("none_same_ground"), r.get("flat_none_same_goal")
         cross = r["figure"] == "cross-performing"
         when = "over all frozen walks" if cross else f"after {result['after_s']:g} s"
         lines.append(
@@ -132,6 +137,7 @@ def markdown(result: dict) -> list[str]:
             + (f" Flat ground at the same goal: {C._fmt_rate(flat)}." if flat else "")
             + (f" No pMPC on the same ground: {C._fmt_rate(none)}" if none else "")
             + (_fmt_pairs(r["ours_vs_none"]) if none else "")
+            + (f" No pMPC on flat ground at the same goal: {C._fmt_rate(fn)}." if fn else "")
         )
     return lines + [""]
 
