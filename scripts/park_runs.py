@@ -55,8 +55,10 @@ def park_run(run: Path, dest: Path) -> int | None:
     own = [p.relative_to(run).as_posix() for p in sorted(resume.directory.iterdir()) if p.is_file()]
     names = [R.CONFIG, R.META, *sorted(resume.files), *own]
     names += [store.LOCK] if (run / store.LOCK).exists() else []
-    if dest.exists():
-        shutil.rmtree(dest)  # an older parking of the same run: this one supersedes it
+    if dest.exists():  # an older parking of the same run: this one supersedes it
+        if checkpoints.latest(dest) is None:
+            raise ParkError(f"{dest} exists and is not a parked run; choose another OUT")
+        shutil.rmtree(dest)
     _copy(run, dest, names)
     parked = checkpoints.latest(dest)
     if parked is None or parked.n_trials != resume.n_trials:
@@ -109,8 +111,10 @@ def main(argv=None) -> None:
     r.add_argument("sweep", type=Path)
     args = ap.parse_args(argv)
     if args.command == "park":
-        for run, trials in park(args.sweep, args.out).items() or {"(none)": 0}.items():
-            print(f"parked {run}" + (f" after {trials} trials" if trials else ""))
+        parked = park(args.sweep, args.out)
+        for run, trials in parked.items():
+            print(f"parked {run} after {trials} trials")
+        print(f"{len(parked)} unfinished runs parked in {args.out}")
         return
     restored, kept = restore(args.out, args.sweep)
     for run, trials in restored.items():

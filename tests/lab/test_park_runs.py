@@ -99,3 +99,15 @@ def test_restore_leaves_a_run_the_sweep_already_holds(tmp_path, parking, killed_
 def test_restore_refuses_a_folder_with_no_parked_runs(tmp_path, parking):
     with pytest.raises(parking.ParkError, match="no parked runs"):
         parking.restore(tmp_path / "empty", tmp_path / "sweep")
+
+
+def test_park_refuses_to_replace_a_folder_that_is_not_a_parked_run(tmp_path, parking, killed_sweep):
+    parked = tmp_path / "parked"
+    (parked / REL).mkdir(parents=True)
+    (parked / REL / "notes.txt").write_text("mine")
+    with pytest.raises(parking.ParkError, match="not a parked run"):
+        parking.park(killed_sweep, parked)
+    assert (parked / REL / "notes.txt").read_text() == "mine"
+    shutil.rmtree(parked / REL)
+    parking.park(killed_sweep, parked)
+    assert parking.park(killed_sweep, parked) == {REL: KILL_AFTER - 1}  # a re-park supersedes
