@@ -110,3 +110,17 @@ def test_the_checkpoint_directory_is_part_of_the_run_layout(tmp_path, killed_run
     run_dir = _killed(killed_run, tmp_path / "run")
     assert store.foreign_files(run_dir) == []
     store.check_writable_run_dir(run_dir)  # no error
+
+
+def test_per_phase_model_files_are_part_of_the_run_layout(tmp_path, killed_run):
+    # A biped run killed after saving trial_008_DS.npz, before its next checkpoint, could not
+    # resume: the sweep took its own per-phase model files for foreign ones.
+    run_dir = _killed(killed_run, tmp_path / "run")
+    for phase in ("DS", "SS"):
+        path = R.model_path(run_dir, KILL_AFTER, phase)
+        path.parent.mkdir(exist_ok=True)
+        path.write_bytes(b"model")
+    assert store.foreign_files(run_dir) == []
+    store.check_writable_run_dir(run_dir)  # no error
+    (run_dir / R.MODELS_DIR / "notes.npz").write_bytes(b"x")  # still foreign
+    assert store.foreign_files(run_dir) == [f"{R.MODELS_DIR}/notes.npz"]

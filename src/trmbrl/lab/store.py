@@ -43,7 +43,8 @@ _TMP = re.compile(r"^\..+\.tmp\d+(\.\w+)?$")
 _TRIAL_FILE = {
     R.STEPS_DIR: re.compile(r"^trial_\d+\.parquet$"),
     R.ARRAYS_DIR: re.compile(r"^[\w.-]+\.npz$"),
-    R.MODELS_DIR: re.compile(r"^trial_\d+\.npz$"),
+    # trial_XXX.npz, or trial_XXX_<phase>.npz for a per-phase model (results.model_path)
+    R.MODELS_DIR: re.compile(r"^trial_\d+(_[\w-]+)?\.npz$"),
 }
 
 
