@@ -7,12 +7,17 @@
 #   PY=/path/to/venv/bin/python bash docs/results/biped/robustness/sweeps.sh [SEEDS]
 #
 # SEEDS: seeds per setting (default 10). PY: a Python whose mujoco is 4.1.0, the simulator
-# of Fig. 4.9's flat runs, which set t90.
+# of Fig. 4.9's flat runs, which set t90. EXPS: the experiments, in order (default
+# "fig4_12 fig4_13"). Seeds go CHUNK (default 2) at a time, so every setting (v_p 0.3, 0.7,
+# alternating) lands seed by seed instead of one setting after the other, and cross can
+# walk each seed's 0.3 and 0.7 models as soon as both have landed.
 set -euo pipefail
 cd "$(git rev-parse --show-toplevel)"
 HERE=docs/results/biped/robustness
 PY=${PY:-python}
 SEEDS=${1:-10}
+EXPS=${EXPS:-"fig4_12 fig4_13"}
+CHUNK=${CHUNK:-2}
 export XLA_FLAGS="--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1"
 
 "$PY" -c 'import mujoco, sys; v = mujoco.__version__; sys.exit(0 if v == "4.1.0" else f"mujoco {v}, not 4.1.0")'
@@ -36,15 +41,16 @@ print(min((landed(s) for s in settings), default=0))
 EOF
 }
 
-for exp in fig4_12 fig4_13; do
+for exp in $EXPS; do
     if [ -d "$HERE/parked/$exp" ]; then
         "$PY" scripts/park_runs.py restore "$HERE/parked/$exp" "runs/$exp"
     fi
     K=$(first_unlanded "$HERE/$exp")
-    if [ "$K" -lt "$SEEDS" ]; then
-        echo "$(date -u +%FT%TZ) $exp: seeds $K..$((SEEDS - 1))"
-        "$PY" -m trmbrl.cli sweep "$exp" --seed-start "$K" --seeds $((SEEDS - K)) \
+    for ((start = K; start < SEEDS; start += CHUNK)); do
+        n=$((SEEDS - start < CHUNK ? SEEDS - start : CHUNK))
+        echo "$(date -u +%FT%TZ) $exp: seeds $start..$((start + n - 1))"
+        "$PY" -m trmbrl.cli sweep "$exp" --seed-start "$start" --seeds "$n" \
             --workers 2 --quiet --out "runs/$exp"
-    fi
+    done
 done
 echo "$(date -u +%FT%TZ) fig4_12 and fig4_13 done; cross: trmbrl sweep cross --source $HERE/fig4_13"
