@@ -11,6 +11,10 @@ Usage::
 
 ``--final-models`` also keeps the models saved after each run's last trial (a few hundred
 KB), so that ``cross`` can walk them in a later sitting, after ``runs/`` is gone.
+
+Copying several sweeps of one experiment into the same ``out`` (a run resumed in its own
+sweep directory, say) keeps one ``sweep.json``: the seeds are merged when the grids agree,
+and the first one is kept when they do not (each run's config.json holds its setting).
 """
 
 from __future__ import annotations
@@ -46,8 +50,33 @@ def light_copy(sweep: Path, out: Path, final_models: bool = False) -> list[Path]
         copied.append(dest)
     if (sweep / R.SWEEP).exists():
         out.mkdir(parents=True, exist_ok=True)  # no finished run may have made it
-        shutil.copy2(sweep / R.SWEEP, out / R.SWEEP)
+        note = copy_spec(sweep / R.SWEEP, out / R.SWEEP)
+        if note:
+            print(note)
     return copied
+
+
+def copy_spec(src: Path, dst: Path) -> str | None:
+    """Write ``src`` (a sweep.json) to ``dst``, merged with the one already there; returns
+    a note when ``dst`` is kept as it was."""
+    new = R.read_json(src)
+    if not dst.exists():
+        R.atomic_write_json(dst, new)
+        return None
+    old = R.read_json(dst)
+    if old.get("experiment") != new.get("experiment"):
+        raise R.ResultsError(
+            f"{dst} is a sweep of {old.get('experiment')!r}, not of {new.get('experiment')!r} "
+            f"as {src}; copy into another directory"
+        )
+    if (old.get("grid"), old.get("base")) != (new.get("grid"), new.get("base")):
+        return f"kept {dst}: {src} has another grid or base ({new.get('grid')} vs {old.get('grid')})"
+    seeds = sorted(set(old.get("seeds", [])) | set(new.get("seeds", [])))
+    invocations = new.get("invocations", [])
+    invocations = [i for i in old.get("invocations", []) if i not in invocations] + invocations
+    created = min(filter(None, (old.get("created"), new.get("created"))), default=None)
+    R.atomic_write_json(dst, dict(new, seeds=seeds, invocations=invocations, created=created))
+    return None
 
 
 def main(argv=None) -> None:
@@ -56,7 +85,10 @@ def main(argv=None) -> None:
     ap.add_argument("out", type=Path)
     ap.add_argument("--final-models", action="store_true", help="keep each run's newest models")
     args = ap.parse_args(argv)
-    runs = light_copy(args.sweep, args.out, args.final_models)
+    try:
+        runs = light_copy(args.sweep, args.out, args.final_models)
+    except R.ResultsError as exc:
+        raise SystemExit(f"light_copy: {exc}") from None
     print(f"{len(runs)} finished runs copied to {args.out}")
 
 

@@ -3,6 +3,8 @@
 import json
 from pathlib import Path
 
+import pytest
+
 from support import SCRIPTS, load_module
 from trmbrl.lab import results as R
 
@@ -42,7 +44,7 @@ def test_a_sweep_with_no_finished_run_copies_its_sweep_file(tmp_path):
     _run(sweep, "a=1", "running")
     (sweep / R.SWEEP).write_text("{}")
     assert _load().light_copy(sweep, out) == []
-    assert (out / R.SWEEP).read_text() == "{}"
+    assert R.read_json(out / R.SWEEP) == {}
 
 
 def test_final_models_keeps_only_the_newest_trials_models(tmp_path):
@@ -58,3 +60,29 @@ def test_final_models_keeps_only_the_newest_trials_models(tmp_path):
     assert (copied / R.MODELS_DIR / "trial_011_SS.npz").read_bytes() == b"trial_011_SS.npz"
     (plain,) = _load().light_copy(sweep, tmp_path / "plain")
     assert not (plain / R.MODELS_DIR).exists()
+
+
+def _spec(sweep: Path, **spec) -> None:
+    sweep.mkdir(parents=True, exist_ok=True)
+    (sweep / R.SWEEP).write_text(json.dumps({"experiment": "fig4_12", "base": {}, **spec}))
+
+
+def test_a_second_sweep_merges_its_seeds_or_keeps_the_first_sweep_file(tmp_path):
+    """A run resumed in a sweep directory of its own (grid 0.01 only) once overwrote the
+    main sweep's sweep.json (grid 0.01, 0.015) in the light copy."""
+    light = _load()
+    out = tmp_path / "out"
+    _spec(tmp_path / "main", grid={"h": [0.01, 0.015]}, seeds=[0, 1], created="2026-01-02")
+    _spec(tmp_path / "later", grid={"h": [0.01, 0.015]}, seeds=[2], created="2026-01-03")
+    _spec(tmp_path / "one", grid={"h": [0.01]}, seeds=[7])
+    light.light_copy(tmp_path / "main", out)
+    light.light_copy(tmp_path / "later", out)
+    spec = R.read_json(out / R.SWEEP)
+    assert spec["seeds"] == [0, 1, 2] and spec["created"] == "2026-01-02"
+    light.light_copy(tmp_path / "one", out)
+    assert R.read_json(out / R.SWEEP)["grid"] == {"h": [0.01, 0.015]}
+    other = tmp_path / "other"
+    other.mkdir()
+    (other / R.SWEEP).write_text(json.dumps({"experiment": "fig4_13"}))
+    with pytest.raises(SystemExit, match="fig4_12"):
+        light.main([str(other), str(out)])
