@@ -10,7 +10,9 @@ Usage::
     python scripts/light_copy.py runs/fig4_13 docs/results/biped/robustness/fig4_13 --final-models
 
 ``--final-models`` also keeps the models saved after each run's last trial (a few hundred
-KB), so that ``cross`` can walk them in a later sitting, after ``runs/`` is gone.
+MB), so that ``cross`` can walk them in a later sitting, after ``runs/`` is gone;
+``--models-of SETTING`` (repeatable) keeps them only for those settings' runs
+(``--models-of speed=0.3 --models-of speed=0.7``: cross walks no alternating model).
 
 Copying several sweeps of one experiment into the same ``out`` (a run resumed in its own
 sweep directory, say) keeps one ``sweep.json``: the seeds are merged when the grids agree,
@@ -21,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import shutil
+from collections.abc import Sequence
 from pathlib import Path
 
 from trmbrl.lab import results as R
@@ -35,16 +38,20 @@ def final_model_files(run: Path) -> list[Path]:
     return [f for f in files if f.name.split("_")[1].removesuffix(".npz") == newest]
 
 
-def light_copy(sweep: Path, out: Path, final_models: bool = False) -> list[Path]:
+def light_copy(
+    sweep: Path, out: Path, final_models: bool = False, models_of: Sequence[str] | None = None
+) -> list[Path]:
     """Copy each finished run's kept files under ``out/runs/...`` (and, with
-    ``final_models``, its newest models); returns the copied runs."""
+    ``final_models``, its newest models, for the settings in ``models_of`` if given);
+    returns the copied runs."""
     copied = []
     for run in R.finished_runs([sweep]):
         dest = out / run.relative_to(sweep)
         dest.mkdir(parents=True, exist_ok=True)
         for name in KEPT:
             shutil.copy2(run / name, dest / name)
-        for model in final_model_files(run) if final_models else []:
+        keep = final_models and (models_of is None or run.parent.name in models_of)
+        for model in final_model_files(run) if keep else []:
             (dest / R.MODELS_DIR).mkdir(exist_ok=True)
             shutil.copy2(model, dest / R.MODELS_DIR / model.name)
         copied.append(dest)
@@ -84,9 +91,12 @@ def main(argv=None) -> None:
     ap.add_argument("sweep", type=Path)
     ap.add_argument("out", type=Path)
     ap.add_argument("--final-models", action="store_true", help="keep each run's newest models")
+    ap.add_argument("--models-of", action="append", metavar="SETTING", help="only these settings' models")
     args = ap.parse_args(argv)
+    if args.models_of and not args.final_models:
+        ap.error("--models-of needs --final-models")
     try:
-        runs = light_copy(args.sweep, args.out, args.final_models)
+        runs = light_copy(args.sweep, args.out, args.final_models, args.models_of)
     except R.ResultsError as exc:
         raise SystemExit(f"light_copy: {exc}") from None
     print(f"{len(runs)} finished runs copied to {args.out}")

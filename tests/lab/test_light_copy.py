@@ -86,3 +86,15 @@ def test_a_second_sweep_merges_its_seeds_or_keeps_the_first_sweep_file(tmp_path)
     (other / R.SWEEP).write_text(json.dumps({"experiment": "fig4_13"}))
     with pytest.raises(SystemExit, match="fig4_12"):
         light.main([str(other), str(out)])
+
+
+def test_models_of_keeps_only_those_settings_models(tmp_path):
+    sweep, out = tmp_path / "sweep", tmp_path / "out"
+    for setting in ("speed=0.3", "speed=alternating"):
+        run = _run(sweep, setting, "done")
+        (run / R.MODELS_DIR).mkdir()
+        (run / R.MODELS_DIR / "trial_004_DS.npz").write_bytes(b"m")
+    _load().main([str(sweep), str(out), "--final-models", "--models-of", "speed=0.3"])
+    assert (out / "runs/speed=0.3/seed_000" / R.MODELS_DIR / "trial_004_DS.npz").exists()
+    assert (out / "runs/speed=alternating/seed_000" / R.TRIALS).exists()
+    assert not (out / "runs/speed=alternating/seed_000" / R.MODELS_DIR).exists()

@@ -45,7 +45,8 @@ EOF
 # Light-copy the finished runs of experiment $1 into $HERE/$1.
 land() {
     local keep=()
-    [ "$1" = fig4_13 ] && keep=(--final-models)  # cross walks them, in any later sitting
+    # cross walks the 0.3 and 0.7 models, in any later sitting
+    [ "$1" = fig4_13 ] && keep=(--final-models --models-of speed=0.3 --models-of speed=0.7)
     "$PY" scripts/light_copy.py "runs/$1" "$HERE/$1" "${keep[@]}"
 }
 
