@@ -2,10 +2,11 @@
 
 For the trials that started after ``--after`` s of samples (the 97.1 % claim's trials), per
 method (grouped as ``trmbrl.tasks.biped.claims`` groups them, so holds and starts never
-pool), this counts the failed trials by the distance they reached (< 1 m, 1–2 m, 2–5 m,
-5–10 m, 10–20 m) and, where a run saved its trial arrays (the learners do, No pMPC does
-not), by the end reason of §4.3.4 read from the last step: "fall" (hip P_z ≤ 0.35 m),
-"backward" (Ṗ_x ≤ −0.75 m/s), otherwise "stall" (our 10 s rule) or the step cap. A start
+pool), this counts the failed trials by the distance they reached (< 1 m, backward ones
+included, 1–2 m, 2–5 m, 5–10 m, 10–20 m, ≥ 20 m for Fig. 4.13's 30 m walks) and, where a
+run saved its trial arrays (the learners do, No pMPC does not), by the end reason of
+§4.3.4 read from the last step: "fall" (hip P_z ≤ 0.35 m), "backward" (Ṗ_x ≤ −0.75 m/s),
+otherwise "stall" (our 10 s rule) or the step cap. A start
 failure (within 1 m, the first strides from rest) and a failure in mid-walk point to
 different causes: the thesis does not say how a trial starts.
 
@@ -31,8 +32,17 @@ from trmbrl.lab import results as R
 from trmbrl.tasks.biped import claims as C
 from trmbrl.tasks.biped.config import SpringBipedConfig
 
-EDGES = (0.0, 1.0, 2.0, 5.0, 10.0, 20.0)
+# every failure falls in one bin: a walk that ended behind its start is "< 1 m"
+EDGES = (-np.inf, 1.0, 2.0, 5.0, 10.0, 20.0, np.inf)
 BINS = tuple(zip(EDGES[:-1], EDGES[1:]))
+
+
+def bin_name(lo: float, hi: float) -> str:
+    if lo == -np.inf:
+        return f"< {hi:g} m"
+    return f"≥ {lo:g} m" if hi == np.inf else f"{lo:g}-{hi:g} m"
+
+
 REASONS = ("fall", "backward", "stall or cap", "unknown")
 
 
@@ -62,7 +72,7 @@ def method_failures(runs: list[C.Run], after_s: float) -> dict:
             path = run.path / "arrays" / f"{R.trial_name(int(t['trial']))}.npz"
             reasons.append(end_reason(dict(np.load(path)), cfg) if path.exists() else "unknown")
     dist_a = np.asarray(dist)
-    by_distance = {f"{lo:g}-{hi:g} m": int(((dist_a >= lo) & (dist_a < hi)).sum()) for lo, hi in BINS}
+    by_distance = {bin_name(lo, hi): int(((dist_a >= lo) & (dist_a < hi)).sum()) for lo, hi in BINS}
     return {
         "seeds": [r.seed for r in runs],
         "trials": n,
@@ -82,7 +92,7 @@ def main(argv=None) -> dict:
     runs = R.finished_runs(args.dirs)
     result = {m.label: method_failures(v, args.after) for m, v in C.collect(runs).items()}
     table = Table(title=f"Failed trials started after {args.after:g} s of samples")
-    ended = [f"ended {lo:g}-{hi:g} m" for lo, hi in BINS]
+    ended = [f"ended {bin_name(lo, hi)}" for lo, hi in BINS]
     for col in ("method", "seeds", "trials", "failed", *ended, *REASONS):
         table.add_column(escape(col))
     for label, r in result.items():

@@ -38,6 +38,8 @@ def _run(root: Path, status: str, seed: int = 0) -> Path:
         (130.0, False, False, 0.5, _end(0.30, 0.1)),  # fall within 1 m
         (150.0, False, False, 7.0, _end(0.45, -0.9)),  # backward at 7 m
         (170.0, False, False, 3.0, _end(0.45, 0.2)),  # neither: the stall rule or the cap
+        (180.0, False, False, -0.4, _end(0.30, -0.8)),  # fell behind its start: within 1 m
+        (190.0, False, False, 24.0, _end(0.30, 0.3)),  # a 30 m walk (Fig. 4.13) that fell at 24 m
         (200.0, False, True, 20.0, _end(0.5, 0.5)),  # success
     ]
     rows = []
@@ -56,8 +58,9 @@ def test_late_failures_are_binned_by_distance_and_reason_and_running_runs_skippe
     result = mod.main([str(tmp_path / "a"), str(tmp_path / "b"), "--out", str(tmp_path / "out")])
     r = result["ours"]
     assert r["seeds"] == [0]
-    assert (r["trials"], r["failures"]) == (4, 3)
-    assert r["by_distance"] == {"0-1 m": 1, "1-2 m": 0, "2-5 m": 1, "5-10 m": 1, "10-20 m": 0}
-    assert r["by_reason"] == {"fall": 1, "backward": 1, "stall or cap": 1, "unknown": 0}
+    assert (r["trials"], r["failures"]) == (6, 5)
+    bins = {"< 1 m": 2, "1-2 m": 0, "2-5 m": 1, "5-10 m": 1, "10-20 m": 0, "≥ 20 m": 1}
+    assert r["by_distance"] == bins  # every failure in one bin
+    assert r["by_reason"] == {"fall": 3, "backward": 1, "stall or cap": 1, "unknown": 0}
     assert r["median_failure_distance"] == 3.0
     assert R.read_json(tmp_path / "out" / "failures.json")["methods"]["ours"] == r
