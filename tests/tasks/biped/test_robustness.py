@@ -349,9 +349,38 @@ def test_terrain_lines_give_no_pmpc_on_the_same_ground_only(tmp_path):
     ]
     rob = RC.claims(C.collect(dirs))
     t10, t15 = rob["methods"]["ours (terrain 0-10 mm, 10 m)"], rob["methods"]["ours (terrain 0-15 mm, 10 m)"]
-    assert (t10["none_same_ground"]["k"], t10["none_same_ground"]["n"]) == (3, 4)
-    assert t15["none_same_ground"] is None
+    assert (t10["none_same_condition"]["k"], t10["none_same_condition"]["n"]) == (3, 4)
+    assert t15["none_same_condition"] is None
     assert "No pMPC (terrain 0-10 mm, 10 m)" not in rob["methods"]  # a baseline, not a claim
     assert "No pMPC on the same ground: 3/4 = 75.0%" in "\n".join(RC.markdown(rob))
     pairs = t10["ours_vs_none"]  # seed 0: ours 0 / 4 after 120 s, No pMPC 3 / 4
     assert pairs["seeds"] == [0] and pairs["mean_diff"] == pytest.approx(-0.75)
+
+
+def test_speed_and_cross_lines_give_no_pmpc_at_their_own_walking_speed(tmp_path):
+    """No pMPC at v_p 0.7 is the 0.7 line's baseline and that of the models learnt at 0.3
+    that walk at 0.7; never the 0.3 line's."""
+    from support import TESTS, load_module
+    from trmbrl.tasks.biped import claims as C
+    from trmbrl.tasks.biped import robustness_claims as RC
+
+    tc = load_module(TESTS / "tasks" / "biped" / "test_claims.py")
+    kw = dict(goal_distance=30.0)
+    dirs = [
+        tc._run(tmp_path, "v3", 0, [0] * 4 + [1, 0, 0, 0], speed="0.3", **kw),
+        tc._run(tmp_path, "v7", 0, [0] * 8, speed="0.7", **kw),
+        # trials at 120, 150, 180, 210 s: 1 of 4 succeed
+        tc._run(tmp_path, "none7", 0, [1] * 4 + [0, 0, 1, 0], space="none", speed="0.7", **kw),
+        tc._run(tmp_path, "cross", 0, [0, 0, 0, 0, 0], learnt_at="0.3"),
+    ]
+    rob = RC.claims(C.collect(dirs))["methods"]
+    v3, v7 = rob["ours (v_p 0.3 m/s, 30 m)"], rob["ours (v_p 0.7 m/s, 30 m)"]
+    cross = rob["ours (learnt at 0.3 m/s, walks at 0.7 m/s, 30 m)"]
+    assert v3["none_same_condition"] is None and "ours_vs_none" not in v3
+    assert (v7["none_same_condition"]["k"], v7["none_same_condition"]["n"]) == (1, 4)
+    assert v7["ours_vs_none"]["mean_diff"] == pytest.approx(-0.25)  # ours 0 / 4 after 120 s
+    assert cross["none_same_condition"] == v7["none_same_condition"]
+    assert "ours_vs_none" not in cross  # frozen walks are not paired with learning trials
+    text = "\n".join(RC.markdown({"after_s": 120.0, "after_how": "", "methods": rob}))
+    assert "No pMPC at the same v_p: 1/4 = 25.0%" in text
+    assert "No pMPC at the walking speed, after 120 s: 1/4 = 25.0%" in text

@@ -21,6 +21,8 @@ from trmbrl.lab.plots import new_figure, save_figure
 ORDER = {"none": 0, "box": 1, "energy": 2}
 #: Fig. 4.7's order of the states: energy, TDE2 (both readings), standard.
 STATE_ORDER = {"energy": 0, "tde2": 1, "tde2-elastic": 2, "standard": 3}
+#: Up to this many methods, each axes carries its own legend; more go below the figure.
+LEGEND_INSIDE = 4
 
 
 def longest_learnt_trial(run_dir: Path) -> int:
@@ -59,7 +61,7 @@ def success_bars(methods: dict, path: Path, title: str) -> Path:
     goals = sorted({float(m.get("goal", 20.0)) for m in methods.values()})
     goal = goals[-1]  # the longest walk sets the axis; the labels say when goals differ
     goal_name = f"{goal:g} m" if len(goals) == 1 else "goal"
-    fig, (ax, ax2) = new_figure(2, width=6.5, height=4.2)
+    fig, (ax, ax2) = new_figure(2, width=6.5, height=4.2 if len(names) <= LEGEND_INSIDE else 5.0)
     width = 0.8 / max(1, len(names))
     x = np.arange(len(stages))
     for j, name in enumerate(names):
@@ -80,7 +82,7 @@ def success_bars(methods: dict, path: Path, title: str) -> Path:
             if b["n"]:
                 ax.annotate(
                     f"{b['rate']:.0%}\n({b['k']}/{b['n']})",
-                    (bar.get_x() + bar.get_width() / 2, min(top, 1.3 * goal)),
+                    (bar.get_x() + bar.get_width() / 2, min(top, 1.25 * goal)),
                     xytext=(0, 3),
                     textcoords="offset points",
                     ha="center",
@@ -116,7 +118,10 @@ def success_bars(methods: dict, path: Path, title: str) -> Path:
     for a in (ax, ax2):
         a.set(xticks=x, xticklabels=labels, xlabel="samples collected before the trial")
         a.tick_params(axis="x", labelsize=7)
-        a.legend(fontsize=7, loc="upper left")
+        if len(names) <= LEGEND_INSIDE:
+            a.legend(fontsize=7, loc="upper left")
+    if len(names) > LEGEND_INSIDE:  # one legend below both axes, clear of the bars
+        fig.legend(*ax.get_legend_handles_labels(), loc="outside lower center", ncol=4, fontsize=7)
     return save_figure(fig, path)
 
 

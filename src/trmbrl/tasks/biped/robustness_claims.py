@@ -17,7 +17,8 @@ Each terrain line also gives flat ground at the same goal: the flat runs' trials
 that walked at least the terrain's 10 m (a flat 20 m trial that fell at 12 m would have
 ended a 10 m walk as a success), so that what the ground costs is read off one line; and,
 where they were run, No pMPC (u* alone, nothing learnt) on the same kind of ground, so that
-what learning adds there is read off it too.
+what learning adds there is read off it too. Each speed line gives No pMPC at the same v_p,
+and each cross line No pMPC at the speed the frozen models walk at (its trials after t₉₀).
 """
 
 from __future__ import annotations
@@ -100,18 +101,19 @@ def claims(groups: dict) -> dict:
     for m, runs in groups.items():
         if not _is_ours(m) or m.flat_default:
             continue
+        none = dataclasses.replace(m, space="none", iterations=0)
         if "->" in m.speed:  # frozen cross walks: every walk counts
             r, rate, what = _after(runs, -np.inf), CROSS_RATE, "cross-performing"
+            none = dataclasses.replace(none, speed=m.speed.split("->")[1])  # u* at the walking speed
         else:
             rate = TERRAIN_RATES.get(round(m.terrain, 6), np.nan) if m.terrain else SPEED_RATE
             r, what = _after(runs, after_s), ("Fig. 4.12" if m.terrain else "Fig. 4.13")
-            if m.terrain:
-                r["flat_same_goal"] = flat_at_goal(groups, m.goal, after_s)
-                none = dataclasses.replace(m, space="none", iterations=0)
-                r["none_same_ground"] = _after(groups[none], after_s) if none in groups else None
-                r["flat_none_same_goal"] = flat_at_goal(groups, m.goal, after_s, space="none")
-                if none in groups:  # the same seeds learnt, and not: per-seed pairs
-                    r["ours_vs_none"] = C.paired_rates(runs, groups[none], after_s, np.inf, "two-sided")
+        if m.terrain:
+            r["flat_same_goal"] = flat_at_goal(groups, m.goal, after_s)
+            r["flat_none_same_goal"] = flat_at_goal(groups, m.goal, after_s, space="none")
+        r["none_same_condition"] = _after(groups[none], after_s) if none in groups else None
+        if none in groups and what != "cross-performing":  # the same seeds learnt, and not
+            r["ours_vs_none"] = C.paired_rates(runs, groups[none], after_s, np.inf, "two-sided")
         out[m.label] = {**r, "thesis_rate": rate, "figure": what, "verdict": _verdict(r, rate)}
     return {"after_s": after_s, "after_how": how, "methods": out} if out else {}
 
@@ -127,16 +129,20 @@ def markdown(result: dict) -> list[str]:
         return []
     lines = ["## Figs. 4.12-4.13: terrain, speeds, cross-performing", "", f"t₉₀: {result['after_how']}.", ""]
     for label, r in result["methods"].items():
-        flat, none, fn = r.get("flat_same_goal"), r.get("none_same_ground"), r.get("flat_none_same_goal")
+        flat, none, fn = r.get("flat_same_goal"), r.get("none_same_condition"), r.get("flat_none_same_goal")
         cross = r["figure"] == "cross-performing"
         when = "over all frozen walks" if cross else f"after {result['after_s']:g} s"
+        where = {"Fig. 4.12": "on the same ground", "Fig. 4.13": "at the same v_p"}.get(
+            r["figure"], "at the walking speed, after " + f"{result['after_s']:g} s"
+        )
+        pairs = r.get("ours_vs_none")
         lines.append(
             f"- **{r['figure']}, {label}** (thesis > {r['thesis_rate']:.0%}): {when}, "
             f"{C._fmt_rate(r)} over {len(r['seeds'])} seeds, mean distance {r['distance_mean']:.2f} m: "
             f"{r['verdict']}."
             + (f" Flat ground at the same goal: {C._fmt_rate(flat)}." if flat else "")
-            + (f" No pMPC on the same ground: {C._fmt_rate(none)}" if none else "")
-            + (_fmt_pairs(r["ours_vs_none"]) if none else "")
+            + (f" No pMPC {where}: {C._fmt_rate(none)}" if none else "")
+            + (_fmt_pairs(pairs) if pairs else "." if none else "")
             + (f" No pMPC on flat ground at the same goal: {C._fmt_rate(fn)}." if fn else "")
         )
     return lines + [""]
