@@ -36,14 +36,13 @@ from trmbrl.tasks.biped.config import SpringBipedConfig
 EDGES = (-np.inf, 1.0, 2.0, 5.0, 10.0, 20.0, np.inf)
 BINS = tuple(zip(EDGES[:-1], EDGES[1:]))
 
+REASONS = ("fall", "backward", "stall or cap", "unknown")
+
 
 def bin_name(lo: float, hi: float) -> str:
     if lo == -np.inf:
         return f"< {hi:g} m"
     return f"≥ {lo:g} m" if hi == np.inf else f"{lo:g}-{hi:g} m"
-
-
-REASONS = ("fall", "backward", "stall or cap", "unknown")
 
 
 def end_reason(arrays: dict, cfg: SpringBipedConfig) -> str:

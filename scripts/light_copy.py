@@ -9,8 +9,9 @@ Usage::
     python scripts/light_copy.py runs/bowl_fig3_6 docs/results/mixing/bowl_fig3_6
     python scripts/light_copy.py runs/fig4_13 docs/results/biped/robustness/fig4_13 --final-models
 
-``--final-models`` also keeps the models saved after each run's last trial (a few hundred
-MB), so that ``cross`` can walk them in a later sitting, after ``runs/`` is gone;
+``--final-models`` also keeps the models saved after each run's last trial (≈ 2.4 MB for
+a biped run: two per-phase models), so that ``cross`` can walk them in a later sitting,
+after ``runs/`` is gone;
 ``--models-of SETTING`` (repeatable) keeps them only for those settings' runs
 (``--models-of speed=0.3 --models-of speed=0.7``: cross walks no alternating model).
 
@@ -44,6 +45,8 @@ def light_copy(
     """Copy each finished run's kept files under ``out/runs/...`` (and, with
     ``final_models``, its newest models, for the settings in ``models_of`` if given);
     returns the copied runs."""
+    if (sweep / R.SWEEP).exists() and (out / R.SWEEP).exists():
+        check_same_experiment(sweep / R.SWEEP, out / R.SWEEP)  # before any run is copied
     copied = []
     for run in R.finished_runs([sweep]):
         dest = out / run.relative_to(sweep)
@@ -63,6 +66,17 @@ def light_copy(
     return copied
 
 
+def check_same_experiment(src: Path, dst: Path) -> dict:
+    """``dst``'s sweep.json, if it is a sweep of ``src``'s experiment; else ResultsError."""
+    old, new = R.read_json(dst), R.read_json(src)
+    if old.get("experiment") != new.get("experiment"):
+        raise R.ResultsError(
+            f"{dst} is a sweep of {old.get('experiment')!r}, not of {new.get('experiment')!r} "
+            f"as {src}; copy into another directory"
+        )
+    return old
+
+
 def copy_spec(src: Path, dst: Path) -> str | None:
     """Write ``src`` (a sweep.json) to ``dst``, merged with the one already there; returns
     a note when ``dst`` is kept as it was."""
@@ -70,12 +84,7 @@ def copy_spec(src: Path, dst: Path) -> str | None:
     if not dst.exists():
         R.atomic_write_json(dst, new)
         return None
-    old = R.read_json(dst)
-    if old.get("experiment") != new.get("experiment"):
-        raise R.ResultsError(
-            f"{dst} is a sweep of {old.get('experiment')!r}, not of {new.get('experiment')!r} "
-            f"as {src}; copy into another directory"
-        )
+    old = check_same_experiment(src, dst)
     if (old.get("grid"), old.get("base")) != (new.get("grid"), new.get("base")):
         return f"kept {dst}: {src} has another grid or base ({new.get('grid')} vs {old.get('grid')})"
     seeds = sorted(set(old.get("seeds", [])) | set(new.get("seeds", [])))

@@ -84,8 +84,10 @@ def test_a_second_sweep_merges_its_seeds_or_keeps_the_first_sweep_file(tmp_path)
     other = tmp_path / "other"
     other.mkdir()
     (other / R.SWEEP).write_text(json.dumps({"experiment": "fig4_13"}))
+    _run(other, "speed=0.3", "done")
     with pytest.raises(SystemExit, match="fig4_12"):
         light.main([str(other), str(out)])
+    assert not (out / "runs" / "speed=0.3").exists()  # refused before any run was copied
 
 
 def test_models_of_keeps_only_those_settings_models(tmp_path):

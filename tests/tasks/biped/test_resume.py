@@ -3,7 +3,8 @@ run: the per-phase models, the refitter's bookkeeping and the sample count all c
 Models are saved every 5 s of samples here (60 s in the experiments), so the killed run
 already holds per-phase model files (``models/trial_XXX_DS.npz``) when it resumes.
 
-Slow (two short biped runs, ~5 min on 2 cores): ``pytest -m slow tests/tasks/biped/test_resume.py``.
+Slow (two short biped runs; 1,184 s on 2 cores beside two sweeps):
+``pytest -m slow tests/tasks/biped/test_resume.py``.
 """
 
 import numpy as np
