@@ -399,7 +399,7 @@ def markdown(result: dict) -> list[str]:
         "",
         "| method | seeds | "
         + " | ".join(f"{b[0]:g}–{b[1]:g} s" for b in zip(BINS[:-1], BINS[1:]))
-        + " | after 120 s (claim ≥ 90 %) | mean distance |",
+        + " | after 120 s (claim ≥ 90 %) | mean distance, all trials |",
         "|---|---|" + "---|" * (len(BINS) - 1) + "---|---|",
     ]
     for label, r in result["methods"].items():
