@@ -138,7 +138,8 @@ def markdown(result: dict) -> list[str]:
         pairs = r.get("ours_vs_none")
         lines.append(
             f"- **{r['figure']}, {label}** (thesis > {r['thesis_rate']:.0%}): {when}, "
-            f"{C._fmt_rate(r)} over {len(r['seeds'])} seeds, mean distance of these walks {r['distance_mean']:.2f} m: "
+            f"{C._fmt_rate(r)} over {len(r['seeds'])} seeds, "
+            f"mean distance of these walks {r['distance_mean']:.2f} m: "
             f"{r['verdict']}."
             + (f" Flat ground at the same goal: {C._fmt_rate(flat)}." if flat else "")
             + (f" No pMPC {where}: {C._fmt_rate(none)}" if none else "")
