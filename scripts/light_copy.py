@@ -32,13 +32,6 @@ from trmbrl.lab import results as R
 KEPT = (R.CONFIG, R.META, R.TRIALS)
 
 
-def final_model_files(run: Path) -> list[Path]:
-    """The model files (one per phase, or one) saved after the run's newest saved trial."""
-    files = sorted((run / R.MODELS_DIR).glob("trial_*.npz"))
-    newest = files[-1].name.split("_")[1].removesuffix(".npz") if files else None
-    return [f for f in files if f.name.split("_")[1].removesuffix(".npz") == newest]
-
-
 def light_copy(
     sweep: Path, out: Path, final_models: bool = False, models_of: Sequence[str] | None = None
 ) -> list[Path]:
@@ -54,7 +47,7 @@ def light_copy(
         for name in KEPT:
             shutil.copy2(run / name, dest / name)
         keep = final_models and (models_of is None or run.parent.name in models_of)
-        for model in final_model_files(run) if keep else []:
+        for model in R.newest_model_files(run)[1] if keep else []:
             (dest / R.MODELS_DIR).mkdir(exist_ok=True)
             shutil.copy2(model, dest / R.MODELS_DIR / model.name)
         copied.append(dest)

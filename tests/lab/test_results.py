@@ -160,3 +160,18 @@ def test_finished_runs_keeps_done_runs_of_every_path_in_order(tmp_path):
     R.atomic_write_json(tmp_path / "a/runs/x/seed_004" / R.CONFIG, {"seed": 4})  # no meta yet
     found = R.finished_runs([tmp_path / "b", tmp_path / "a"])
     assert found == [tmp_path / "b/seed_002", tmp_path / "a/runs/x/seed_000"]
+
+
+def test_newest_model_files_picks_the_newest_trial_by_number(tmp_path):
+    """A name sort puts trial_1000 before trial_999: light_copy once kept trial 999's models."""
+    assert R.newest_model_files(tmp_path) == (None, [])
+    models = tmp_path / R.MODELS_DIR
+    models.mkdir()
+    newer = ("trial_999_DS.npz", "trial_999_SS.npz", "trial_1000_DS.npz", "trial_1000_SS.npz")
+    for name in ("trial_008.npz", *newer):
+        (models / name).write_bytes(b"m")
+    trial, files = R.newest_model_files(tmp_path)
+    assert trial == 1000 and [f.name for f in files] == ["trial_1000_DS.npz", "trial_1000_SS.npz"]
+    for name in newer:
+        (models / name).unlink()
+    assert R.newest_model_files(tmp_path) == (8, [models / "trial_008.npz"])

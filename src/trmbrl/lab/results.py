@@ -281,6 +281,17 @@ def model_path(run_dir: str | os.PathLike, trial: int, phase: str | None = None)
     return Path(run_dir) / MODELS_DIR / f"{trial_name(trial)}{suffix}.npz"
 
 
+def newest_model_files(run_dir: str | os.PathLike) -> tuple[int | None, list[Path]]:
+    """The newest trial a run saved models after, and those files (one per phase, or one);
+    ``(None, [])`` when it saved none."""
+    files = sorted((Path(run_dir) / MODELS_DIR).glob("trial_*.npz"))
+    trials = [int(f.name.split("_")[1].removesuffix(".npz")) for f in files]
+    if not trials:
+        return None, []
+    newest = max(trials)  # by number: a name sort puts trial_1000 before trial_999
+    return newest, [f for f, t in zip(files, trials, strict=True) if t == newest]
+
+
 def load_model(run_dir: str | os.PathLike, trial: int, model_cls: type, phase: str | None = None) -> Any:
     """Load the model saved after ``trial`` (of ``phase``, if per phase) with ``model_cls.load``."""
     path = model_path(run_dir, trial, phase)

@@ -84,10 +84,9 @@ def final_models(run_dir: Path) -> tuple[int, dict]:
     """The trial index and phase -> LGM-FF of a biped run's newest per-phase model files."""
     from trmbrl.models import LGMFF
 
-    files = sorted((Path(run_dir) / R.MODELS_DIR).glob("trial_*_DS.npz"))
-    if not files:
+    trial, files = R.newest_model_files(run_dir)
+    if not any(f.name.endswith("_DS.npz") for f in files):
         raise ConfigError(f"{run_dir} holds no per-phase models (models/trial_XXX_DS.npz)")
-    trial = int(files[-1].name.split("_")[1])
     return trial, {p: R.load_model(run_dir, trial, LGMFF, phase=p) for p in ("DS", "SS")}
 
 
