@@ -384,3 +384,30 @@ def test_speed_and_cross_lines_give_no_pmpc_at_their_own_walking_speed(tmp_path)
     text = "\n".join(RC.markdown({"after_s": 120.0, "after_how": "", "methods": rob}))
     assert "No pMPC at the same v_p: 1/4 = 25.0%" in text
     assert "No pMPC at the walking speed, after 120 s: 1/4 = 25.0%" in text
+
+
+def test_condition_figures_pair_no_pmpc_with_ours_in_one_hue():
+    """Fig. 4.13 once coloured its 8 methods by name order: No pMPC at 0.3 m/s sat four bars
+    away from ours at 0.3 m/s, in an unrelated colour."""
+    from trmbrl.tasks.biped import figures
+
+    def m(space, speed):
+        return {"space": space, "speed": speed, "terrain": 0.0}
+
+    methods = {
+        "ours 0.3": m("energy", "0.3"),
+        "ours 0.7": m("energy", "0.7"),
+        "none 0.7": m("none", "0.7"),
+        "cross": m("energy", "0.3->0.7"),
+        "none 0.3": m("none", "0.3"),
+    }
+    order = sorted(
+        methods, key=lambda k: (figures._condition(methods[k]), figures._thesis_order(methods[k]), k)
+    )
+    assert order == ["none 0.3", "ours 0.3", "none 0.7", "ours 0.7", "cross"]
+    styles = figures._styles(methods, order)
+    hue = {k: tuple(np.asarray(s["line"]["color"])) for k, s in styles.items()}
+    assert hue["none 0.3"] == hue["ours 0.3"] != hue["ours 0.7"] == hue["none 0.7"] != hue["cross"]
+    assert styles["none 0.3"]["bar"]["hatch"] and "hatch" not in styles["ours 0.3"]["bar"]
+    flat = {"ours": m("energy", "0.4"), "No pMPC": m("none", "0.4")}
+    assert figures._styles(flat, list(flat)) == {k: {"bar": {}, "line": {}} for k in flat}  # Fig. 4.9's cycle

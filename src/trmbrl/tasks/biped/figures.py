@@ -12,6 +12,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from matplotlib import colormaps
 
 from trmbrl.errors import ConfigError
 from trmbrl.lab import results as R
@@ -54,10 +55,39 @@ def _thesis_order(m: dict) -> tuple:
     )
 
 
+def _condition(m: dict) -> tuple:
+    """Figs. 4.12-4.13's condition of a method: its ground, then v_p, the frozen cross
+    walks last."""
+    speed = m.get("speed", "0.4")
+    return (m.get("terrain", 0.0), "->" in speed, speed)
+
+
+def _styles(methods: dict, names: list[str]) -> dict[str, dict]:
+    """Bar and line styles. Where a figure compares conditions (Figs. 4.12, 4.13), each
+    condition has one hue, and No pMPC is drawn pale and hatched beside ours in that hue, so
+    the pairs the claims compare read at a glance; otherwise matplotlib's colour cycle."""
+    conditions = list(dict.fromkeys(_condition(methods[k]) for k in names))
+    if len(conditions) == 1:
+        return {k: {"bar": {}, "line": {}} for k in names}
+    hues = colormaps["tab10"].colors
+    out = {}
+    for k in names:
+        hue = np.asarray(hues[conditions.index(_condition(methods[k])) % len(hues)])
+        if methods[k].get("space") == "none":
+            bar = {"color": 0.45 * hue + 0.55, "edgecolor": hue, "hatch": "////", "linewidth": 0}
+            line = {"color": hue, "ls": "--", "mfc": "white"}
+        else:
+            bar, line = {"color": hue}, {"color": hue}
+        out[k] = {"bar": bar, "line": line}
+    return out
+
+
 def success_bars(methods: dict, path: Path, title: str) -> Path:
     """Distance bars with success labels (left) and pooled success per stage (right)."""
     stages = _stages(methods)
-    names = sorted(methods, key=lambda k: (_thesis_order(methods[k]), k))
+    names = sorted(methods, key=lambda k: (_condition(methods[k]), _thesis_order(methods[k]), k))
+    styles = _styles(methods, names)
+    crowded = len(names) > LEGEND_INSIDE  # labels stand upright, or they run into each other
     goals = sorted({float(m.get("goal", 20.0)) for m in methods.values()})
     goal = goals[-1]  # the longest walk sets the axis; the labels say when goals differ
     goal_name = f"{goal:g} m" if len(goals) == 1 else "goal"
@@ -77,17 +107,21 @@ def success_bars(methods: dict, path: Path, title: str) -> Path:
             yerr=np.where(np.isfinite(sem), 1.96 * sem, 0.0),
             capsize=2,
             label=name,
+            **styles[name]["bar"],
         )
         for bar, b, top in zip(bars, rows, np.nan_to_num(mean + 1.96 * np.nan_to_num(sem))):
             if b["n"]:
                 ax.annotate(
-                    f"{b['rate']:.0%}\n({b['k']}/{b['n']})",
-                    (bar.get_x() + bar.get_width() / 2, min(top, 1.25 * goal)),
+                    f"{b['rate']:.0%} ({b['k']}/{b['n']})"
+                    if crowded
+                    else f"{b['rate']:.0%}\n({b['k']}/{b['n']})",
+                    (bar.get_x() + bar.get_width() / 2, min(top, (1.1 if crowded else 1.25) * goal)),
                     xytext=(0, 3),
                     textcoords="offset points",
                     ha="center",
                     va="bottom",
-                    fontsize=6,
+                    fontsize=5.5 if crowded else 6,
+                    rotation=90 if crowded else 0,
                 )
         rate = np.array([b["rate"] for b in rows])
         lo = np.array([b["ci"][0] for b in rows])
@@ -98,8 +132,8 @@ def success_bars(methods: dict, path: Path, title: str) -> Path:
             yerr=100 * np.clip(np.nan_to_num(np.array([rate - lo, hi - rate])), 0.0, None),
             marker="o",
             capsize=3,
-            color=bars.patches[0].get_facecolor() if len(bars.patches) else None,
             label=name,
+            **(styles[name]["line"] or {"color": bars.patches[0].get_facecolor() if bars.patches else None}),
         )
     labels = [_stage_name(*s) for s in stages]
     ax.set(
@@ -118,9 +152,9 @@ def success_bars(methods: dict, path: Path, title: str) -> Path:
     for a in (ax, ax2):
         a.set(xticks=x, xticklabels=labels, xlabel="samples collected before the trial")
         a.tick_params(axis="x", labelsize=7)
-        if len(names) <= LEGEND_INSIDE:
+        if not crowded:
             a.legend(fontsize=7, loc="upper left")
-    if len(names) > LEGEND_INSIDE:  # one legend below both axes, clear of the bars
+    if crowded:  # one legend below both axes, clear of the bars
         fig.legend(*ax.get_legend_handles_labels(), loc="outside lower center", ncol=4, fontsize=7)
     return save_figure(fig, path)
 
