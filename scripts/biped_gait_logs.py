@@ -1,8 +1,9 @@
 """What goes wrong in a learnt walk, read from its logs: phase timings, energy tracking, foot clearance.
 
-For the learnt trials that started after ``--after`` s of samples, per method (grouped as
-``trmbrl.tasks.biped.claims`` groups them), split into walks that reached their goal and
-walks that did not, from each trial's saved arrays:
+For the trials that started after ``--after`` s of samples, per method (grouped as
+``trmbrl.tasks.biped.claims`` groups them: ours' learnt trials, and No pMPC's, which apply u*
+alone and, since session 20, save the arrays read here), split into walks that reached their
+goal and walks that did not, from each trial's saved arrays:
 
 * **phase timings**: the mean duration of a double and of a single support [s];
 * **energy tracking**: |1ᵀE − E*| at the last step of each DS, after the kick that should
@@ -107,8 +108,13 @@ def main(argv=None) -> dict:
     ap.add_argument("--out", type=Path, default=None)
     args = ap.parse_args(argv)
     runs = R.finished_runs(args.dirs)
-    result = {m.label: method_logs(v, args.after) for m, v in C.collect(runs).items() if m.space != "none"}
-    table = Table(title=f"Learnt trials started after {args.after:g} s of samples: medians")
+    result = {m.label: method_logs(v, args.after) for m, v in C.collect(runs).items()}
+    # No pMPC runs recorded before session 20 saved no arrays: they have nothing to show
+    result = {k: r for k, r in result.items() if r["reached"]["trials"] + r["failed"]["trials"]}
+    title = (
+        f"Trials started after {args.after:g} s of samples (ours: planned with a model; No pMPC: u* alone)"
+    )
+    table = Table(title=f"{title}: medians")
     for col in (
         "method",
         "walks",

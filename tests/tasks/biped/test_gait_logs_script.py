@@ -55,3 +55,38 @@ def test_each_walk_is_read_from_its_arrays(tmp_path, capsys):
     assert json.loads((tmp_path / "out" / "gait_logs.json").read_text())["after_s"] == 120.0
     printed = capsys.readouterr().out
     assert "[s]" in printed and "[mm]" in printed  # the units are not eaten as rich markup
+
+
+def test_no_pmpc_runs_save_the_arrays_the_gait_logs_read(tmp_path):
+    """No pMPC runs saved no arrays, so the logs could not set u* alone's gait beside ours."""
+    import dataclasses
+
+    from trmbrl.lab import results as R
+    from trmbrl.lab.recorder import Recorder
+    from trmbrl.tasks.biped.experiments import run_biped
+    from trmbrl.tasks.biped.robustness import SpeedRunConfig
+
+    base = SpeedRunConfig()
+    cfg = SpeedRunConfig(
+        space="none",
+        speed="alternating",
+        sample_budget_s=6.0,
+        loop=dataclasses.replace(base.loop, max_steps=120),
+    )
+    run = tmp_path / "runs" / "speed=alternating,space=none" / "seed_000"
+    run_biped(cfg, 0, Recorder(run))
+    config = {"config": dataclasses.asdict(cfg), "seed": 0, "experiment": "fig4_13"}
+    (run / "config.json").write_text(json.dumps(config))
+    (run / "meta.json").write_text(json.dumps({"status": "done"}))
+    trials = R.load_trials(run)
+    for trial, steps in zip(trials["trial"], trials["steps"], strict=True):
+        arrays = R.load_arrays(run, int(trial))
+        assert arrays["info.energy"].shape == (steps, 4) and arrays["info.foot_clearance"].shape == (steps, 2)
+        assert set(np.unique(arrays["info.phase"])) <= {DS, SS}
+        # the alternating mode starts at v_p = 0.3: E* of Eq. 4.28 at 0.3 m/s
+        assert arrays["info.target_energy"][0] == pytest.approx(target_energy(GaitParams(v_peak=0.3)))
+        np.testing.assert_allclose(R.load_steps(run, int(trial))["energy_0"], arrays["info.energy"][:, 0])
+    out = load_module(SCRIPTS / "biped_gait_logs.py").main([str(tmp_path), "--after", "0"])
+    (r,) = out.values()
+    assert r["reached"]["trials"] + r["failed"]["trials"] == len(trials["trial"])
+    assert 0.0 < r["failed"]["median_ds_s"] < 1.0 and r["failed"]["median_swing_clearance_m"] > 0.0

@@ -230,6 +230,10 @@ def _run_learning(config: BipedRunConfig, seed: int, rec: Recorder) -> None:
     )
 
 
+#: Per-step env info a No pMPC trial saves beside 1ᵀE and the phase (ours saves all its info).
+NO_PMPC_LOGGED = ("foot_clearance", "target_energy")
+
+
 def _run_no_pmpc(config: BipedRunConfig, seed: int, rec: Recorder) -> None:
     """Fig. 4.9's "No pMPC": the theoretical velocities applied directly, same trials."""
     from trmbrl.tasks.biped.control import phase_action
@@ -252,16 +256,22 @@ def _run_no_pmpc(config: BipedRunConfig, seed: int, rec: Recorder) -> None:
     n, trial = 0, 0
     while n < budget:
         _, info = env.reset(seed=int(rng.integers(2**31)))
-        rows = {k: [] for k in ("distance", "energy", "phase", "time")}
+        rows = {k: [] for k in ("distance", "energy", "phase", "time", *NO_PMPC_LOGGED)}
         for _ in range(config.loop.max_steps):
             u = theoretical(info, info["phase"], speeds.gait(info.get("v_peak", speeds.speed(0)), base))
             _, _, term, trunc, info = env.step(phase_action(u, info, info["phase"], holds))
             for k in rows:
-                rows[k].append(np.asarray(info[k], dtype=np.float64))
+                if k in info:  # the clearance and E* of each step are logged where the env gives them
+                    rows[k].append(np.asarray(info[k], dtype=np.float64))
             if term or trunc or stall(None, info):
                 break
         k = len(rows["time"])
         dist = np.array(rows["distance"])
+        # what scripts/biped_gait_logs.py reads, so that u* alone's gait sits beside ours
+        arrays = {
+            f"info.{key}": np.array(v) for key, v in rows.items() if key in ("energy", *NO_PMPC_LOGGED) and v
+        }
+        arrays["info.phase"] = np.array(rows["phase"]).astype(np.int64)
         metrics = {
             "distance": float(dist[-1]),
             "success": bool(dist[-1] >= config.goal_distance),
@@ -275,6 +285,7 @@ def _run_no_pmpc(config: BipedRunConfig, seed: int, rec: Recorder) -> None:
             trial,
             metrics,
             steps={"t": np.array(rows["time"]), "distance": dist, "energy": np.array(rows["energy"])},
+            arrays=arrays,
         )
         n += k
         trial += 1
