@@ -86,7 +86,12 @@ def test_no_pmpc_runs_save_the_arrays_the_gait_logs_read(tmp_path):
         # the alternating mode starts at v_p = 0.3: E* of Eq. 4.28 at 0.3 m/s
         assert arrays["info.target_energy"][0] == pytest.approx(target_energy(GaitParams(v_peak=0.3)))
         np.testing.assert_allclose(R.load_steps(run, int(trial))["energy_0"], arrays["info.energy"][:, 0])
+        assert arrays["qpos"].shape == (steps, 11) and arrays["info.com_vel"].shape == (steps, 2)
+        # qpos[0] is the hip's x: the trial's distance, as the trial table has it
+        assert arrays["qpos"][-1, 0] == pytest.approx(trials["distance"][int(trial)], abs=1e-9)
     out = load_module(SCRIPTS / "biped_gait_logs.py").main([str(tmp_path), "--after", "0"])
     (r,) = out.values()
     assert r["reached"]["trials"] + r["failed"]["trials"] == len(trials["trial"])
     assert 0.0 < r["failed"]["median_ds_s"] < 1.0 and r["failed"]["median_swing_clearance_m"] > 0.0
+    failures = load_module(SCRIPTS / "biped_failures.py").main([str(tmp_path), "--after", "0"])
+    assert failures[next(iter(failures))]["by_reason"]["unknown"] == 0  # each end reason read from the arrays

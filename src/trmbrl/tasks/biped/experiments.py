@@ -230,8 +230,9 @@ def _run_learning(config: BipedRunConfig, seed: int, rec: Recorder) -> None:
     )
 
 
-#: Per-step env info a No pMPC trial saves beside 1ᵀE and the phase (ours saves all its info).
-NO_PMPC_LOGGED = ("foot_clearance", "target_energy")
+#: Per-step env info a No pMPC trial saves (ours saves all of it): what the gait and failure
+#: logs read (scripts/biped_gait_logs.py, biped_failures.py) and what ``trmbrl video`` replays.
+NO_PMPC_LOGGED = ("phase", "energy", "foot_clearance", "target_energy", "com_vel", "terrain_seed", "qpos")
 
 
 def _run_no_pmpc(config: BipedRunConfig, seed: int, rec: Recorder) -> None:
@@ -256,22 +257,21 @@ def _run_no_pmpc(config: BipedRunConfig, seed: int, rec: Recorder) -> None:
     n, trial = 0, 0
     while n < budget:
         _, info = env.reset(seed=int(rng.integers(2**31)))
-        rows = {k: [] for k in ("distance", "energy", "phase", "time", *NO_PMPC_LOGGED)}
+        rows = {k: [] for k in ("distance", "time", *NO_PMPC_LOGGED)}
         for _ in range(config.loop.max_steps):
             u = theoretical(info, info["phase"], speeds.gait(info.get("v_peak", speeds.speed(0)), base))
             _, _, term, trunc, info = env.step(phase_action(u, info, info["phase"], holds))
             for k in rows:
-                if k in info:  # the clearance and E* of each step are logged where the env gives them
+                if k in info:  # E* is in info only where the speed alternates
                     rows[k].append(np.asarray(info[k], dtype=np.float64))
             if term or trunc or stall(None, info):
                 break
         k = len(rows["time"])
         dist = np.array(rows["distance"])
-        # what scripts/biped_gait_logs.py reads, so that u* alone's gait sits beside ours
-        arrays = {
-            f"info.{key}": np.array(v) for key, v in rows.items() if key in ("energy", *NO_PMPC_LOGGED) and v
-        }
-        arrays["info.phase"] = np.array(rows["phase"]).astype(np.int64)
+        arrays = {f"info.{key}": np.array(rows[key]) for key in NO_PMPC_LOGGED if key != "qpos" and rows[key]}
+        arrays["info.phase"] = arrays["info.phase"].astype(np.int64)
+        arrays["info.terrain_seed"] = arrays["info.terrain_seed"].astype(np.int64)
+        arrays.update(qpos=np.array(rows["qpos"]), dt=np.asarray(CONTROL_DT))  # as ours saves them
         metrics = {
             "distance": float(dist[-1]),
             "success": bool(dist[-1] >= config.goal_distance),
