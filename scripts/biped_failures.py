@@ -4,7 +4,7 @@ For the trials that started after ``--after`` s of samples (the 97.1 % claim's t
 method (grouped as ``trmbrl.tasks.biped.claims`` groups them, so holds and starts never
 pool), this counts the failed trials by the distance they reached (< 1 m, backward ones
 included, 1–2 m, 2–5 m, 5–10 m, 10–20 m, ≥ 20 m for Fig. 4.13's 30 m walks) and, where a
-run saved its trial arrays (the learners do, No pMPC does not), by the end reason of
+run saved its trial arrays (the learners do, and No pMPC since session 20), by the end reason of
 §4.3.4 read from the last step: "fall" (hip P_z ≤ 0.35 m), "backward" (Ṗ_x ≤ −0.75 m/s),
 otherwise "stall" (our 10 s rule) or the step cap. A start
 failure (within 1 m, the first strides from rest) and a failure in mid-walk point to
